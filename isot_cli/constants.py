@@ -1,0 +1,65 @@
+"""Names and paths that Python code uses to address the MJCF models, kept in one place (as MuJoCo Menagerie does)."""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+import numpy as np
+
+PROJECT_ROOT = Path(__file__).resolve().parent.parent
+ROBOTS_DIR = PROJECT_ROOT / "robots"
+SCENES_DIR = PROJECT_ROOT / "scenes"
+STACKS_DIR = PROJECT_ROOT / "stacks"
+TASKS_DIR = PROJECT_ROOT / "tasks"
+REPORTS_DIR = PROJECT_ROOT / "reports"
+
+PANDA_XML = ROBOTS_DIR / "panda" / "panda.xml"
+HUMAN_XML = ROBOTS_DIR / "human" / "human.xml"
+
+# --- robot -------------------------------------------------------------------------------------------------------
+ARM_JOINTS = tuple(f"joint{i}" for i in range(1, 8))
+FINGER_JOINTS = ("finger_joint1", "finger_joint2")
+ARM_ACTUATORS = tuple(f"actuator{i}" for i in range(1, 8))
+GRIPPER_ACTUATOR = "gripper"
+ROBOT_BODIES = ("link0", "link1", "link2", "link3", "link4", "link5", "link6", "link7", "hand", "leftfinger",
+                "rightfinger")
+TCP_SITE = "tcp"
+HAND_BODY = "hand"
+VELOCITY_LIMIT_NUMERIC = "panda_velocity_limit"
+ACCELERATION_LIMIT_NUMERIC = "panda_acceleration_limit"
+#: Franka's "ready" configuration [rad]: elbow up, hand pointing down.
+HOME_Q = np.array([0.0, -0.785398, 0.0, -2.356194, 0.0, 1.570796, 0.785398])
+#: Finger opening per finger [m].
+GRIPPER_OPEN = 0.04
+
+# --- tactile pads (added to the compiled scene, not to the PlaCo file) --------------------------------------------
+FINGER_BODIES = ("leftfinger", "rightfinger")
+PAD_GEOMS = ("leftpad", "rightpad")
+TACTILE_SENSORS = ("left_tactile", "right_tactile")
+TACTILE_SURFACES = ("left_tactile_surface", "right_tactile_surface")
+TACTILE_MESH = "tactile_plate"
+#: Taxel grid per pad (the paper's sensors have 16 measuring points).
+TACTILE_GRID = (4, 4)
+
+# --- cameras ------------------------------------------------------------------------------------------------------
+DETECTION_CAMERA = "detection_camera"
+TRACKING_CAMERA = "tracking_camera"
+
+# --- humans -------------------------------------------------------------------------------------------------------
+LEADER = "leader_"
+HUMAN_FOLLOWER = "follower_"
+LEADER_MOUNT_SITE = "leader_mount"
+#: COCO-18 keypoints, in OpenPose order.
+COCO18_KEYPOINTS = ("nose", "neck", "r_shoulder", "r_elbow", "r_wrist", "l_shoulder", "l_elbow", "l_wrist", "r_hip",
+                    "r_knee", "r_ankle", "l_hip", "l_knee", "l_ankle", "r_eye", "l_eye", "r_ear", "l_ear")
+HUMAN_ARM_JOINTS = {side: tuple(f"{side}_{j}" for j in ("shoulder_flex", "shoulder_abd", "shoulder_rot", "elbow",
+                                                         "pronation", "wrist_flex", "wrist_dev"))
+                    for side in ("r", "l")}
+HUMAN_LINK_BODIES = ("torso", "head", "r_upperarm", "r_forearm", "r_hand", "l_upperarm", "l_forearm", "l_hand")
+
+# --- scenes and objects -------------------------------------------------------------------------------------------
+SCENES = ("workcell", "bolt_nut", "marker_cap")
+LEADER_GRIP_WELD = "leader_grip"
+CAP_FIT_WELD = "cap_fit"
+CAP_RETENTION_NUMERIC = "cap_retention_force"
+THREAD_EQUALITY = "thread"
