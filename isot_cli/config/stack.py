@@ -1,0 +1,164 @@
+"""Schema of a stack file (``stacks/*.yaml``): prioritized levels of tasks, and constraints.
+
+Each task turns into rows ``J qdot = Omega e`` of a QP (paper Eq. 1-9); see ``docs/stacks.md``.
+"""
+
+from __future__ import annotations
+
+from typing import Annotated, Literal, Union
+
+from pydantic import Field, field_validator, model_validator
+
+from isot_cli.config.validation import FileModel, StrictModel
+
+Mask = Annotated[list[Literal[0, 1]], Field(min_length=3, max_length=3)]
+Gain = Annotated[float, Field(gt=0, description="Omega: task gain [1/s]; the error is driven as e(t) ~ exp(-gain t)")]
+Weight = Annotated[float, Field(gt=0, description="alpha: relative weight inside a level / of a soft task [-]")]
+Priority = Annotated[Literal["hard", "soft"] | None, Field(
+    description="weighted resolution only: 'hard' = equality constraint, 'soft' = weighted cost. "
+                "Default: hard in the first level, soft below.")]
+
+
+class TaskSpec(StrictModel):
+    name: str = Field(description="unique name; the state machine sets targets by this name")
+    gain: Gain = 1.0
+    weight: Weight = 1.0
+    priority: Priority = None
+
+
+class CartesianSpec(TaskSpec):
+    """Paper Eq. 6: position error plus the masked quaternion orientation error (Gamma selects components)."""
+
+    type: Literal["cartesian"]
+    frame: str = Field("tcp", description="robot frame (body or site) that is controlled")
+    position_mask: Mask = Field([1, 1, 1], description="which base-frame position components are controlled")
+    orientation_mask: Mask = Field([1, 1, 1], description="Gamma: which base-frame orientation-error components "
+                                                          "are controlled; [1, 1, 0] leaves the yaw free (5-D task)")
+    max_speed: float = Field(0.5, gt=0, description="cap on the commanded linear speed [m/s]")
+    max_angular_speed: float = Field(1.0, gt=0, description="cap on the commanded angular speed [rad/s]")
+
+
+class PositionSpec(TaskSpec):
+    type: Literal["position"]
+    frame: str = "tcp"
+    mask: Mask = [1, 1, 1]
+    max_speed: float = Field(0.5, gt=0, description="[m/s]")
+
+
+class OrientationSpec(TaskSpec):
+    type: Literal["orientation"]
+    frame: str = "tcp"
+    mask: Mask = [1, 1, 1]
+    max_angular_speed: float = Field(1.0, gt=0, description="[rad/s]")
+
+
+class PostureSpec(TaskSpec):
+    """Joint-space target; unlisted joints keep the configuration the stack started from."""
+
+    type: Literal["posture"]
+    target: dict[str, float] | Literal["home", "current"] = Field(
+        "current", description="joint -> angle [rad], 'home' (Franka ready pose) or 'current'")
+    max_speed: float = Field(1.0, gt=0, description="[rad/s]")
+
+
+class ManipulabilitySpec(TaskSpec):
+    """Manipulability measure. ``paper_eq7``: chi = 1/2 sum_{j=2}^{n-1} sin^2 q_j (Eq. 7, corrected gradient);
+    ``yoshikawa``: w = sqrt(det(J J^T)) of the controlled frame's geometric Jacobian."""
+
+    type: Literal["manipulability"]
+    form: Literal["paper_eq7", "yoshikawa"] = "paper_eq7"
+    frame: str = Field("tcp", description="frame whose Jacobian defines the yoshikawa measure")
+    target: float | None = Field(None, ge=0, description="chi_m^d; default: the measure's supremum for "
+                                                          "paper_eq7 ((n-2)/2), 0.2 for yoshikawa")
+
+
+class JointLimitAvoidanceSpec(TaskSpec):
+    """Paper Eq. 8: chi_l = 1/(2n) sum ((q_j - qbar_j) / (q_U - q_L))^2 driven to 0 (corrected gradient)."""
+
+    type: Literal["joint_limit_avoidance"]
+    joints: list[str] | None = Field(None, description="joints to centre; default: every arm joint")
+
+
+class RegularizationSpec(TaskSpec):
+    """Minimum joint velocity: qdot = 0 as a (normally low-weight) task."""
+
+    type: Literal["regularization"]
+
+
+AnyTask = Annotated[Union[CartesianSpec, PositionSpec, OrientationSpec, PostureSpec, ManipulabilitySpec,
+                          JointLimitAvoidanceSpec, RegularizationSpec], Field(discriminator="type")]
+
+
+class JointLimitsSpec(StrictModel):
+    """q_L + margin <= q + qdot dt_h <= q_U - margin with horizon dt_h = dt / gain."""
+
+    type: Literal["joint_limits"]
+    margin: float = Field(0.0, ge=0, description="kept away from each mechanical limit [rad]")
+    gain: float = Field(0.5, gt=0, le=1, description="fraction of the remaining range usable per tick [-]")
+
+
+class VelocityLimitsSpec(StrictModel):
+    type: Literal["velocity_limits"]
+    scale: float = Field(1.0, gt=0, le=1, description="fraction of Franka's qdot_max (2.175 / 2.61 rad/s) [-]")
+
+
+class SelfCollisionSpec(StrictModel):
+    """Velocity damper on every non-adjacent pair of robot collision geoms: d_dot >= -gain (d - margin) / dt."""
+
+    type: Literal["self_collision"]
+    margin: float = Field(0.005, ge=0, description="minimum distance kept [m]")
+    activation: float = Field(0.05, gt=0, description="pairs farther apart than this are ignored [m]")
+    gain: float = Field(0.05, gt=0, le=1, description="velocity damper gain [-]")
+
+
+class HumanDistanceSpec(StrictModel):
+    """Minimum distance between robot links and human links (spheres along the human's segments)."""
+
+    type: Literal["human_distance"]
+    min_distance: float = Field(0.10, ge=0, description="kept between robot and human surfaces [m]")
+    robot_links: list[str] | None = Field(None, description="robot bodies checked; default: link3..hand")
+    human_links: list[str] | None = Field(None, description="human bodies checked; default: arms, torso, head")
+    activation: float = Field(0.25, gt=0, description="pairs farther apart than this are ignored [m]")
+    gain: float = Field(0.05, gt=0, le=1, description="velocity damper gain [-]")
+
+
+AnyConstraint = Annotated[Union[JointLimitsSpec, VelocityLimitsSpec, SelfCollisionSpec, HumanDistanceSpec],
+                          Field(discriminator="type")]
+
+
+class LevelSpec(StrictModel):
+    tasks: list[AnyTask] = Field(min_length=1)
+
+
+class StackSpec(FileModel):
+    """A stack of tasks: the first level has the highest priority."""
+
+    name: str
+    description: str = ""
+    resolution: Literal["weighted", "lexicographic"] = Field(
+        "lexicographic", description="'lexicographic': Eq. 9 cascade of QPs, each level inside the solution set "
+                                     "of the levels above; 'weighted': one QP with hard/soft priorities (Eq. 4-5)")
+    levels: list[LevelSpec] = Field(min_length=1)
+    constraints: list[AnyConstraint] = []
+    blend_time: float = Field(0.0, ge=0, description="switching into this stack cross-fades the commanded joint "
+                                                     "velocity from the previous stack over this time [s]")
+    regularization: float = Field(1e-6, ge=0, description="damping added to every QP (min-norm tie-break) [-]")
+
+    @model_validator(mode="after")
+    def _unique_names(self) -> "StackSpec":
+        names = [t.name for level in self.levels for t in level.tasks]
+        duplicates = sorted({n for n in names if names.count(n) > 1})
+        if duplicates:
+            raise ValueError(f"task names must be unique; repeated: {', '.join(duplicates)}")
+        kinds = [c.type for c in self.constraints]
+        repeated = sorted({k for k in kinds if kinds.count(k) > 1})
+        if repeated:
+            raise ValueError(f"each constraint type may appear once; repeated: {', '.join(repeated)}")
+        return self
+
+    @field_validator("name")
+    @classmethod
+    def _name_not_empty(cls, value: str) -> str:
+        if not value.strip():
+            raise ValueError("must not be empty")
+        return value

@@ -1,0 +1,196 @@
+"""Compile a validated :class:`~isot_cli.config.stack.StackSpec` against the robot, with static checks."""
+
+from __future__ import annotations
+
+from typing import NamedTuple
+
+import numpy as np
+
+from isot_cli import constants as C
+from isot_cli.config.source import did_you_mean
+from isot_cli.config.stack import StackSpec
+from isot_cli.control import qp
+from isot_cli.control.constraints import CONSTRAINT_TYPES, Constraint, HumanDistanceConstraint
+from isot_cli.control.kinematics import RobotKinematics, robot_mj_model
+from isot_cli.control.tasks import TASK_TYPES, RegularizationTask, Task
+from isot_cli.errors import CompileError, InfeasibleError, Problem
+
+RANK_TOLERANCE = 1e-6
+
+
+class StackSolution(NamedTuple):
+    qdot: np.ndarray  #: commanded joint velocity [rad/s]
+    errors: dict[str, float]  #: task name -> norm of its error e
+
+
+def robot_frames() -> tuple[str, ...]:
+    """Bodies and sites of the robot file: the frames a task may name."""
+    model = robot_mj_model()
+    return tuple(model.body(i).name for i in range(1, model.nbody)) + tuple(model.site(i).name
+                                                                            for i in range(model.nsite))
+
+
+class CompiledStack:
+    """A stack ready to solve: task objects per level, constraint objects, the resolution."""
+
+    def __init__(self, spec: StackSpec, levels: list[list[Task]], constraints: list[Constraint],
+                 warnings: list[Problem]):
+        self.spec = spec
+        self.name = spec.name
+        self.resolution = spec.resolution
+        self.levels = levels
+        self.constraints = constraints
+        self.warnings = warnings
+        self.tasks = {task.name: task for level in levels for task in level}
+
+    def task(self, name: str) -> Task:
+        try:
+            return self.tasks[name]
+        except KeyError:
+            raise KeyError(f"stack {self.name!r} has no task {name!r}{did_you_mean(name, self.tasks)}") from None
+
+    def constraint(self, kind: str) -> Constraint | None:
+        return next((c for c in self.constraints if c.name == kind), None)
+
+    def set_obstacles(self, capsules) -> None:
+        for constraint in self.constraints:
+            if isinstance(constraint, HumanDistanceConstraint):
+                constraint.set_obstacles(capsules)
+
+    def reset(self, robot: RobotKinematics, t: float) -> None:
+        for task in self.tasks.values():
+            task.reset(robot, t)
+
+    def is_hard(self, level_index: int, task: Task) -> bool:
+        return task.priority == "hard" or (task.priority is None and level_index == 0)
+
+    def solve(self, robot: RobotKinematics, t: float, dt: float) -> StackSolution:
+        """Solve the stack at the robot's current configuration (``robot.set_q`` first)."""
+        equalities, errors = [], {}
+        for level in self.levels:
+            rows = []
+            for task in level:
+                r = task.rows(robot, t)
+                errors[task.name] = float(np.linalg.norm(r.error))
+                rows.append(qp.Equality(task.name, r.jacobian, r.target, task.weight))
+            equalities.append(rows)
+        inequalities = [qp.Inequality(c.name, rows) for c in self.constraints
+                        if (rows := c.rows(robot, dt)) is not None]
+        reg = self.spec.regularization
+        n = robot.n
+        merged = qp.merge_boxes(inequalities)
+        if self.resolution == "lexicographic":
+            try:
+                qdot, _ = qp.solve_lexicographic(n, equalities, merged, reg)
+            except InfeasibleError:
+                raise InfeasibleError(f"stack {self.name!r}: QP infeasible",
+                                      qp.diagnose(n, [], inequalities, reg)) from None
+            return StackSolution(qdot, errors)
+        hard = [e for i, level in enumerate(equalities) for e, task in zip(level, self.levels[i])
+                if self.is_hard(i, task)]
+        soft = [e for i, level in enumerate(equalities) for e, task in zip(level, self.levels[i])
+                if not self.is_hard(i, task)]
+        try:
+            qdot = qp.solve(qp.build_weighted(n, hard, soft, merged, reg))
+        except InfeasibleError:
+            raise InfeasibleError(f"stack {self.name!r}: QP infeasible",
+                                  qp.diagnose(n, hard, inequalities, reg)) from None
+        return StackSolution(qdot, errors)
+
+
+def _check_names(spec: StackSpec, levels: list[list[Task]], constraints: list[Constraint]) -> list[Problem]:
+    source, frames = spec.source, robot_frames()
+    problems = []
+    for i, level in enumerate(levels):
+        for j, task in enumerate(level):
+            for frame in task.frames():
+                if frame not in frames:
+                    problems.append(source.problem(("levels", i, "tasks", j, "frame"),
+                                                   f"unknown frame {frame!r}{did_you_mean(frame, frames)} "
+                                                   f"(valid: {', '.join(frames)})"))
+            for joint in task.joints():
+                if joint not in C.ARM_JOINTS:
+                    key = "target" if task.spec.type == "posture" else "joints"
+                    problems.append(source.problem(("levels", i, "tasks", j, key),
+                                                   f"unknown joint {joint!r}{did_you_mean(joint, C.ARM_JOINTS)} "
+                                                   f"(valid: {', '.join(C.ARM_JOINTS)})"))
+    for k, constraint in enumerate(constraints):
+        if isinstance(constraint, HumanDistanceConstraint):
+            for body in constraint.robot_links:
+                if body not in frames:
+                    problems.append(source.problem(("constraints", k, "robot_links"),
+                                                   f"unknown robot link {body!r}{did_you_mean(body, C.ROBOT_BODIES)}"
+                                                   f" (valid: {', '.join(C.ROBOT_BODIES)})"))
+            for body in constraint.human_links:
+                if body not in C.HUMAN_LINK_BODIES:
+                    problems.append(source.problem(
+                        ("constraints", k, "human_links"),
+                        f"unknown human link {body!r}{did_you_mean(body, C.HUMAN_LINK_BODIES)} "
+                        f"(valid: {', '.join(C.HUMAN_LINK_BODIES)})"))
+    return problems
+
+
+def _check_dimensions(spec: StackSpec, levels: list[list[Task]], n: int) -> tuple[list[Problem], list[Problem]]:
+    """The paper's n - pi_0 >= pi_1, generalised to every level; regularization rows are a tie-break and exempt."""
+    source, errors, warnings = spec.source, [], []
+    dims = [sum(t.dim for t in level if not isinstance(t, RegularizationTask)) for level in levels]
+    if spec.resolution == "weighted":
+        stack = CompiledStack(spec, levels, [], [])
+        hard = sum(t.dim for i, level in enumerate(levels) for t in level if stack.is_hard(i, t))
+        if hard > n:
+            errors.append(source.problem(("levels",), f"hard tasks need {hard} rows but the arm has n = {n} joints"))
+        return errors, warnings
+    used = 0
+    for k, dim in enumerate(dims):
+        remaining = n - used
+        if k > 0 and dim > 0 and remaining <= 0:
+            errors.append(source.problem(("levels", k), f"level {k} has no freedom left: the levels above use "
+                                                        f"{used} of the n = {n} joint directions"))
+        elif k > 0 and dim > remaining:
+            warnings.append(source.problem(("levels", k), f"n - (dims above) = {remaining} < {dim} = this level's "
+                                                          f"dimension: it can only be met in part"))
+        used += dim
+    return errors, warnings
+
+
+def _check_rank(spec: StackSpec, stack: CompiledStack, robot: RobotKinematics) -> tuple[list[Problem], list[Problem]]:
+    """Rank of each level's stacked Jacobian (projected into the null space above) at the start configuration."""
+    source, errors, warnings = spec.source, [], []
+    basis = np.eye(robot.n)
+    for k, level in enumerate(stack.levels):
+        tasks = [t for t in level if not isinstance(t, RegularizationTask)]
+        if not tasks or basis.shape[1] == 0:
+            continue
+        J = np.vstack([t.rows(robot, 0.0).jacobian for t in tasks])
+        projected = J @ basis
+        rank = int(np.linalg.matrix_rank(projected, tol=RANK_TOLERANCE)) if projected.size else 0
+        expected = min(J.shape[0], basis.shape[1])
+        if rank < expected:
+            message = (f"stacked Jacobian of level {k} ({', '.join(t.name for t in tasks)}) is rank deficient at "
+                       f"the start configuration: rank {rank} < {expected}")
+            (errors if k == 0 else warnings).append(source.problem(("levels", k), message))
+        basis = basis @ qp.null_space(projected)
+    return errors, warnings
+
+
+def compile_stack(spec: StackSpec, robot: RobotKinematics, q_start: np.ndarray | None = None) -> CompiledStack:
+    """Build task and constraint objects and run the static checks at ``q_start`` (default: the home pose).
+
+    Raises :class:`CompileError` with every problem found; warnings are kept on the result.
+    """
+    levels = [[TASK_TYPES[t.type](t, robot) for t in level.tasks] for level in spec.levels]
+    constraints = [CONSTRAINT_TYPES[c.type](c, robot) for c in spec.constraints]
+    problems = _check_names(spec, levels, constraints)
+    if problems:
+        raise CompileError(problems)
+    dim_errors, warnings = _check_dimensions(spec, levels, robot.n)
+    q_saved = robot.q.copy()
+    robot.set_q(C.HOME_Q if q_start is None else q_start)
+    stack = CompiledStack(spec, levels, constraints, [])
+    stack.reset(robot, 0.0)
+    rank_errors, rank_warnings = _check_rank(spec, stack, robot)
+    robot.set_q(q_saved)
+    if dim_errors or rank_errors:
+        raise CompileError(dim_errors + rank_errors)
+    stack.warnings = warnings + rank_warnings
+    return stack

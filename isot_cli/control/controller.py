@@ -1,0 +1,47 @@
+"""The stack controller: solves the active stack each tick and switches stacks without a jump."""
+
+from __future__ import annotations
+
+import numpy as np
+
+from isot_cli.control.compiler import CompiledStack, StackSolution
+from isot_cli.control.kinematics import RobotKinematics
+from isot_cli.control.tasks.cartesian import minimum_jerk
+
+
+class StackController:
+    r"""Holds the active :class:`CompiledStack`. On a switch the new stack's references start from the current
+    state; with the new stack's ``blend_time`` T > 0 the command cross-fades over T:
+    :math:`\dot q = (1 - s)\,\dot q_{old} + s\,\dot q_{new}`, :math:`s` the minimum-jerk ramp from 0 to 1."""
+
+    def __init__(self, robot: RobotKinematics, dt: float):
+        self.robot = robot
+        self.dt = dt
+        self.active: CompiledStack | None = None
+        self.previous: CompiledStack | None = None
+        self.switch_time = 0.0
+        self.last: StackSolution | None = None
+
+    def activate(self, stack: CompiledStack, t: float) -> None:
+        """Make ``stack`` the active one at time ``t`` [s] (robot kinematics must hold the current q)."""
+        blending = self.active is not None and stack.spec.blend_time > 0.0 and stack is not self.active
+        self.previous = self.active if blending else None
+        self.switch_time = t
+        stack.reset(self.robot, t)
+        self.active = stack
+
+    def command(self, q: np.ndarray, t: float) -> StackSolution:
+        """Joint velocity command [rad/s] at configuration ``q`` [rad] and time ``t`` [s]."""
+        if self.active is None:
+            raise RuntimeError("no stack is active")
+        self.robot.set_q(q)
+        solution = self.active.solve(self.robot, t, self.dt)
+        if self.previous is not None:
+            s = minimum_jerk((t - self.switch_time) / self.active.spec.blend_time)
+            if s >= 1.0:
+                self.previous = None
+            else:
+                old = self.previous.solve(self.robot, t, self.dt)
+                solution = StackSolution((1.0 - s) * old.qdot + s * solution.qdot, solution.errors)
+        self.last = solution
+        return solution

@@ -1,0 +1,181 @@
+"""The robot model the controller sees: PlaCo's ``RobotWrapper`` on the same MJCF file MuJoCo simulates."""
+
+from __future__ import annotations
+
+import contextlib
+import ctypes
+import functools
+import itertools
+import json
+import os
+import sys
+import tempfile
+from pathlib import Path
+from typing import NamedTuple
+
+import mujoco
+import numpy as np
+import placo
+
+from isot_cli import constants as C
+
+
+class Pose(NamedTuple):
+    position: np.ndarray  #: [m], base frame
+    rotation: np.ndarray  #: 3x3 rotation matrix, base frame
+
+
+class JointLimits(NamedTuple):
+    lower: np.ndarray  #: q_L [rad]
+    upper: np.ndarray  #: q_U [rad]
+    velocity: np.ndarray  #: qdot_max [rad/s]
+    acceleration: np.ndarray  #: qddot_max [rad/s^2]
+    torque: np.ndarray  #: tau_max [N m]
+
+
+#: Self-collision pairs never closer than this over :data:`PAIR_SAMPLES` random configurations are dropped (as
+#: MoveIt's setup assistant drops "never in collision" pairs) [m].
+PAIR_PRUNE_DISTANCE = 0.10
+PAIR_SAMPLES = 1000
+
+_libc = ctypes.CDLL(None)
+
+
+@contextlib.contextmanager
+def _quiet_output():
+    """PlaCo prints model-loading chatter (and a self-collision report for the all-zero pose) on the C++ stdout
+    and stderr; keep the CLI's output clean. Errors still arrive as exceptions."""
+    sys.stdout.flush()
+    sys.stderr.flush()
+    saved = [os.dup(1), os.dup(2)]
+    with open(os.devnull, "w") as devnull:
+        os.dup2(devnull.fileno(), 1)
+        os.dup2(devnull.fileno(), 2)
+    try:
+        yield
+    finally:
+        _libc.fflush(None)
+        for fd, copy in zip((1, 2), saved):
+            os.dup2(copy, fd)
+            os.close(copy)
+
+
+@functools.lru_cache(maxsize=4)
+def robot_mj_model(path: str = str(C.PANDA_XML)) -> mujoco.MjModel:
+    """The robot file alone, compiled by MuJoCo: the source of limits and collision filters for the controller."""
+    return mujoco.MjModel.from_xml_path(path)
+
+
+def joint_limits(path: str = str(C.PANDA_XML)) -> JointLimits:
+    model = robot_mj_model(path)
+    ids = [model.joint(j).id for j in C.ARM_JOINTS]
+    actuators = [model.actuator(a).id for a in C.ARM_ACTUATORS]
+    return JointLimits(model.jnt_range[ids, 0].copy(), model.jnt_range[ids, 1].copy(),
+                       model.numeric(C.VELOCITY_LIMIT_NUMERIC).data.copy(),
+                       model.numeric(C.ACCELERATION_LIMIT_NUMERIC).data.copy(),
+                       model.actuator_forcerange[actuators, 1].copy())
+
+
+def collision_body_pairs(path: str = str(C.PANDA_XML)) -> list[tuple[str, str]]:
+    """Robot body pairs MuJoCo would collide: geoms on both, not parent and child, not excluded, not the fingers."""
+    model = robot_mj_model(path)
+    excluded = {int(s) for s in model.exclude_signature}
+    with_geoms = sorted({int(model.geom_bodyid[g]) for g in range(model.ngeom) if model.geom_contype[g]})
+    pairs = []
+    for a, b in itertools.combinations(with_geoms, 2):
+        if model.body_parentid[b] == a or model.body_parentid[a] == b or ((a << 16) + b) in excluded:
+            continue
+        names = (model.body(a).name, model.body(b).name)
+        if set(names) <= {"hand", *C.FINGER_BODIES}:
+            continue
+        pairs.append(names)
+    return pairs
+
+
+class RobotKinematics:
+    """Forward kinematics and Jacobians of the arm, in the robot base frame (= MuJoCo world frame).
+
+    Only the 7 arm joints are decision variables (n = 7); the fingers are set but never moved by the stack.
+    """
+
+    def __init__(self, path: str | Path = C.PANDA_XML):
+        self.path = str(path)
+        with _quiet_output():
+            self.wrapper = placo.RobotWrapper(self.path, placo.Flags.mjcf)
+            self._load_collision_pairs()
+        self.joints = C.ARM_JOINTS
+        self.n = len(self.joints)
+        self.q_index = np.array([self.wrapper.get_joint_offset(j) for j in self.joints])
+        self.v_index = np.array([self.wrapper.get_joint_v_offset(j) for j in self.joints])
+        self.limits = joint_limits(self.path)
+        self.frames = tuple(str(f) for f in self.wrapper.frame_names())
+        self._geometry_frames = {i: self.wrapper.model.frames[g.parentFrame].name
+                                 for i, g in enumerate(self.wrapper.collision_model.geometryObjects)}
+        self._poses: dict[str, Pose] = {}
+        self._jacobians: dict[str, np.ndarray] = {}
+        self.q = np.zeros(self.n)
+        self.set_q(C.HOME_Q)
+
+    def _load_pairs(self, pairs: list[tuple[str, str]]) -> None:
+        with tempfile.NamedTemporaryFile("w", suffix=".json", delete=False) as handle:
+            json.dump(pairs, handle)
+        try:
+            self.wrapper.load_collision_pairs(handle.name)
+        finally:
+            os.unlink(handle.name)
+
+    def _load_collision_pairs(self) -> None:
+        """Enable the pairs MuJoCo collides, less those that random sampling never brings close."""
+        self._load_pairs(collision_body_pairs(self.path))
+        limits = joint_limits(self.path)
+        rng = np.random.default_rng(0)
+        q_index = [self.wrapper.get_joint_offset(j) for j in C.ARM_JOINTS]
+        closest: dict[tuple[str, str], float] = {}
+        for _ in range(PAIR_SAMPLES):
+            self.wrapper.state.q[q_index] = rng.uniform(limits.lower, limits.upper)
+            self.wrapper.update_kinematics()
+            for d in self.wrapper.distances():
+                frames = self.wrapper.model.frames
+                geometries = self.wrapper.collision_model.geometryObjects
+                key = (frames[geometries[d.objA].parentFrame].name, frames[geometries[d.objB].parentFrame].name)
+                closest[key] = min(closest.get(key, np.inf), d.min_distance)
+        self._load_pairs(sorted(key for key, distance in closest.items() if distance < PAIR_PRUNE_DISTANCE))
+
+    def set_q(self, q: np.ndarray) -> None:
+        """Set the arm configuration [rad] and update the kinematics."""
+        self.q = np.array(q, dtype=float)
+        self.wrapper.state.q[self.q_index] = self.q
+        self.wrapper.update_kinematics()
+        self._poses.clear()
+        self._jacobians.clear()
+
+    def pose(self, frame: str) -> Pose:
+        """Pose of ``frame`` in the base frame (cached until the next :meth:`set_q`)."""
+        pose = self._poses.get(frame)
+        if pose is None:
+            T = self.wrapper.get_T_world_frame(frame)
+            pose = self._poses[frame] = Pose(T[:3, 3].copy(), T[:3, :3].copy())
+        return pose
+
+    def jacobian(self, frame: str) -> np.ndarray:
+        """Geometric Jacobian (6 x n) of ``frame``: rows [v; omega] of its origin, base-frame axes (cached)."""
+        J = self._jacobians.get(frame)
+        if J is None:
+            J = self._jacobians[frame] = self.wrapper.frame_jacobian(frame, "local_world_aligned")[:, self.v_index]
+        return J
+
+    def point_jacobian(self, frame: str, point: np.ndarray) -> np.ndarray:
+        """Linear-velocity Jacobian (3 x n) of a world ``point`` rigidly attached to ``frame``."""
+        J = self.jacobian(frame)
+        rx, ry, rz = np.asarray(point) - self.pose(frame).position
+        w = J[3:]
+        # v + omega x r, column by column
+        return J[:3] + np.array([w[1] * rz - w[2] * ry, w[2] * rx - w[0] * rz, w[0] * ry - w[1] * rx])
+
+    def distances(self):
+        """Closest points of the enabled self-collision pairs (PlaCo/coal)."""
+        return self.wrapper.distances()
+
+    def geometry_frame(self, geometry_index: int) -> str:
+        """Name of the body frame a collision geometry is attached to."""
+        return self._geometry_frames[geometry_index]

@@ -1,0 +1,47 @@
+"""The 1 kHz control tick on the MuJoCo simulation: read state, solve, write actuators, step."""
+
+from __future__ import annotations
+
+import mujoco
+import numpy as np
+
+from isot_cli import constants as C
+from isot_cli.control.compiler import StackSolution
+from isot_cli.control.controller import StackController
+
+
+class ArmIO:
+    """Addresses of the arm's joints and actuators in a compiled scene."""
+
+    def __init__(self, model: mujoco.MjModel):
+        joints = [model.joint(j).id for j in C.ARM_JOINTS]
+        self.qpos = np.array([model.jnt_qposadr[j] for j in joints])
+        self.qvel = np.array([model.jnt_dofadr[j] for j in joints])
+        self.ctrl = np.array([model.actuator(a).id for a in C.ARM_ACTUATORS])
+        self.gripper = model.actuator(C.GRIPPER_ACTUATOR).id
+
+
+class ControlLoop:
+    r"""One tick: :math:`\dot q` from the stack, :math:`q_d = q + \dot q\,\Delta t` to the position actuators
+    (paper, end of III-A), then ``mj_step``. :math:`\Delta t` is the model's timestep (1 ms)."""
+
+    def __init__(self, model: mujoco.MjModel, data: mujoco.MjData, controller: StackController):
+        self.model, self.data, self.controller = model, data, controller
+        self.io = ArmIO(model)
+        self.dt = model.opt.timestep
+        self.qdot_command = np.zeros(len(C.ARM_JOINTS))
+
+    @property
+    def q(self) -> np.ndarray:
+        return self.data.qpos[self.io.qpos]
+
+    @property
+    def qdot(self) -> np.ndarray:
+        return self.data.qvel[self.io.qvel]
+
+    def tick(self) -> StackSolution:
+        solution = self.controller.command(self.q, self.data.time)
+        self.qdot_command = solution.qdot
+        self.data.ctrl[self.io.ctrl] = self.q + solution.qdot * self.dt
+        mujoco.mj_step(self.model, self.data)
+        return solution

@@ -1,0 +1,48 @@
+"""Joint-space posture task."""
+
+from __future__ import annotations
+
+import numpy as np
+
+from isot_cli import constants as C
+from isot_cli.config.stack import PostureSpec
+from isot_cli.control.kinematics import RobotKinematics
+from isot_cli.control.tasks.base import Task, TaskRows, cap_norm
+
+
+class PostureTask(Task):
+    r""":math:`S\dot q = \Omega\,S(q^d - q)` for the selected joints :math:`S`, rate capped at ``max_speed``
+    [rad/s]. Joints not named in ``target`` are held at the configuration the stack started from."""
+
+    def __init__(self, spec: PostureSpec, robot: RobotKinematics):
+        super().__init__(spec, robot)
+        self.max_speed = spec.max_speed
+        self.named = dict(spec.target) if isinstance(spec.target, dict) else {}
+        self.mode = spec.target if isinstance(spec.target, str) else "joints"
+        self.q_target = C.HOME_Q.copy() if self.mode == "home" else robot.q.copy()
+        self._apply_named()
+
+    @property
+    def dim(self) -> int:
+        return self.n
+
+    def joints(self) -> tuple[str, ...]:
+        return tuple(self.named)
+
+    def _apply_named(self) -> None:
+        for joint, value in self.named.items():
+            if joint in C.ARM_JOINTS:
+                self.q_target[C.ARM_JOINTS.index(joint)] = value
+
+    def reset(self, robot: RobotKinematics, t: float) -> None:
+        if self.mode != "home":
+            self.q_target = robot.q.copy()
+            self._apply_named()
+
+    def set_target(self, q_target: np.ndarray) -> None:
+        """Joint target [rad] for all arm joints."""
+        self.q_target = np.asarray(q_target, dtype=float).copy()
+
+    def rows(self, robot: RobotKinematics, t: float) -> TaskRows:
+        error = self.q_target - robot.q
+        return TaskRows(np.eye(self.n), cap_norm(self.gain * error, self.max_speed), error)
