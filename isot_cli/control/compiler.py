@@ -165,10 +165,14 @@ def _check_rank(spec: StackSpec, stack: CompiledStack, robot: RobotKinematics) -
         projected = J @ basis
         rank = int(np.linalg.matrix_rank(projected, tol=RANK_TOLERANCE)) if projected.size else 0
         expected = min(J.shape[0], basis.shape[1])
-        if rank < expected:
-            message = (f"stacked Jacobian of level {k} ({', '.join(t.name for t in tasks)}) is rank deficient at "
-                       f"the start configuration: rank {rank} < {expected}")
-            (errors if k == 0 else warnings).append(source.problem(("levels", k), message))
+        names = ", ".join(t.name for t in tasks)
+        if k == 0 and rank < expected:
+            errors.append(source.problem(("levels", 0), f"stacked Jacobian of level 0 ({names}) is rank deficient "
+                                                        f"at the start configuration: rank {rank} < {expected}"))
+        elif rank == 0:
+            warnings.append(source.problem(("levels", k), f"level {k} ({names}) cannot act at the start "
+                                                          f"configuration: its Jacobian vanishes in the null space "
+                                                          f"of the levels above"))
         basis = basis @ qp.null_space(projected)
     return errors, warnings
 

@@ -79,7 +79,7 @@ class _Reference:
         return position, rotation.reshape(3, 3) @ self.start_rotation
 
 
-class _PoseTask(Task):
+class PoseTask(Task):
     """Shared machinery of the position, orientation and Cartesian tasks."""
 
     position_mask: np.ndarray
@@ -127,7 +127,7 @@ class _PoseTask(Task):
         return TaskRows(jacobian, np.concatenate([v, w]), np.concatenate([e_p, e_o]))
 
 
-class CartesianTask(_PoseTask):
+class CartesianTask(PoseTask):
     r"""Paper Eq. 6: :math:`\chi_0 = [P^d - P;\ \Gamma e_o]`, task Jacobian :math:`J_0 = [J_p;\ \Gamma J_o]`.
 
     With ``orientation_mask: [1, 1, 0]`` (the paper's :math:`\Gamma`) the task is 5-D and the rotation about the
@@ -142,7 +142,7 @@ class CartesianTask(_PoseTask):
         self.max_speed, self.max_angular_speed = spec.max_speed, spec.max_angular_speed
 
 
-class PositionTask(_PoseTask):
+class PositionTask(PoseTask):
     """Position of a frame [m] (masked components), rate capped at ``max_speed`` [m/s]."""
 
     def __init__(self, spec: PositionSpec, robot: RobotKinematics):
@@ -152,7 +152,7 @@ class PositionTask(_PoseTask):
         self.max_speed = spec.max_speed
 
 
-class OrientationTask(_PoseTask):
+class OrientationTask(PoseTask):
     """Orientation of a frame (masked components of :func:`orientation_error`), capped at [rad/s]."""
 
     def __init__(self, spec: OrientationSpec, robot: RobotKinematics):

@@ -1,0 +1,36 @@
+"""The ``isot`` Typer application."""
+
+from __future__ import annotations
+
+from typing import Annotated
+
+import typer
+
+from isot_cli import __version__
+from isot_cli.cli.reach import reach
+from isot_cli.cli.schema import schema
+from isot_cli.cli.validate import validate
+
+app = typer.Typer(name="isot", no_args_is_help=True, add_completion=False, pretty_exceptions_enable=False,
+                  help="Intuitive stack-of-tasks experiment runner: YAML stacks -> PlaCo controller -> MuJoCo trials.")
+
+
+def _version(value: bool) -> None:
+    if value:
+        typer.echo(f"isot {__version__}")
+        raise typer.Exit()
+
+
+@app.callback()
+def root(version: Annotated[bool, typer.Option("--version", callback=_version, is_eager=True,
+                                               help="print the version and exit")] = False) -> None:
+    """isot: visuo-tactile human-robot collaboration experiments (iSoT)."""
+
+
+app.command()(validate)
+app.command()(schema)
+app.command()(reach)
+
+
+def main() -> None:
+    app()

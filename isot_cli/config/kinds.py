@@ -1,0 +1,36 @@
+"""The kinds of YAML file isot reads and how to recognise each (schema-level only: no MuJoCo, no PlaCo)."""
+
+from __future__ import annotations
+
+from typing import Callable, NamedTuple
+
+from isot_cli.config.source import Source
+from isot_cli.config.stack import StackSpec
+from isot_cli.config.validation import FileModel, validate
+from isot_cli.errors import InputError, Problem
+
+
+class FileKind(NamedTuple):
+    name: str
+    model: type[FileModel]
+    recognise: Callable[[dict], bool]
+    description: str
+
+
+KINDS: dict[str, FileKind] = {
+    "stack": FileKind("stack", StackSpec, lambda data: "levels" in data, "a stack of tasks (has 'levels')"),
+}
+
+
+def kind_of(source: Source) -> FileKind:
+    if isinstance(source.data, dict):
+        for kind in KINDS.values():
+            if kind.recognise(source.data):
+                return kind
+    expected = "; ".join(k.description for k in KINDS.values())
+    raise InputError([Problem(source.path, 1, "", f"cannot tell what kind of file this is (expected {expected})")])
+
+
+def validate_any(source: Source) -> tuple[FileKind, FileModel]:
+    kind = kind_of(source)
+    return kind, validate(kind.model, source)

@@ -1,0 +1,1 @@
+"""Simulation runs: the reach trial (and, later, the collaborative trials)."""

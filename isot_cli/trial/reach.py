@@ -1,0 +1,87 @@
+"""The reach trial: drive the stack's primary Cartesian task to a target and check every limit on the way."""
+
+from __future__ import annotations
+
+from typing import NamedTuple
+
+import mujoco
+import numpy as np
+
+from isot_cli.config.stack import StackSpec
+from isot_cli.control.compiler import compile_stack
+from isot_cli.control.controller import StackController
+from isot_cli.control.kinematics import RobotKinematics
+from isot_cli.control.loop import ControlLoop
+from isot_cli.control.tasks.cartesian import PoseTask, orientation_error
+from isot_cli.errors import CompileError, Problem
+from isot_cli.models.scene import load_scene, reset_home
+
+#: Default reach target [m]: above the table between robot and leader, the hand pointing down as at home.
+DEFAULT_TARGET = (0.45, 0.25, 0.35)
+
+
+class ReachResult(NamedTuple):
+    stack: str
+    target: tuple[float, float, float]
+    duration_s: float
+    position_error_mm: float  #: final masked position error
+    orientation_error_rad: float  #: final masked orientation error, as an angle 2 asin(|Gamma e_o|)
+    max_velocity_ratio: float  #: max over the run of |qdot_j| / qdot_max_j (measured, not commanded)
+    min_limit_margin_rad: float  #: min over the run of the distance to a joint position limit (< 0: violated)
+    ticks: int
+
+    @property
+    def converged(self) -> bool:
+        return self.position_error_mm < 1.0 and self.orientation_error_rad < 0.01
+
+    @property
+    def within_limits(self) -> bool:
+        return self.max_velocity_ratio <= 1.0 and self.min_limit_margin_rad >= 0.0
+
+
+def primary_task(stack) -> PoseTask:
+    task = next((t for t in stack.levels[0] if isinstance(t, PoseTask)), None)
+    if task is None:
+        raise CompileError([stack.spec.source.problem(("levels", 0, "tasks"), "the reach trial needs a cartesian, "
+                                                                              "position or orientation task in "
+                                                                              "the first level")])
+    return task
+
+
+def run_reach(spec: StackSpec, target=DEFAULT_TARGET, duration: float = 4.0,
+              robot: RobotKinematics | None = None) -> ReachResult:
+    """Reach ``target`` [m] (hand orientation kept as at home) from the home pose in the work-cell scene."""
+    robot = robot or RobotKinematics()
+    stack = compile_stack(spec, robot)
+    task = primary_task(stack)
+    model = load_scene("workcell").model
+    data = mujoco.MjData(model)
+    reset_home(model, data)
+    controller = StackController(robot, model.opt.timestep)
+    loop = ControlLoop(model, data, controller)
+    robot.set_q(loop.q)
+    controller.activate(stack, data.time)
+    rotation = robot.pose(task.frame).rotation
+    task.set_target(robot, data.time, position=np.asarray(target, dtype=float), rotation=rotation)
+    ticks = int(round(duration / model.opt.timestep))
+    max_ratio, min_margin = 0.0, np.inf
+    for _ in range(ticks):
+        loop.tick()
+        max_ratio = max(max_ratio, float(np.max(np.abs(loop.qdot) / robot.limits.velocity)))
+        min_margin = min(min_margin, float(np.min(np.minimum(loop.q - robot.limits.lower,
+                                                             robot.limits.upper - loop.q))))
+    robot.set_q(loop.q)
+    pose = robot.pose(task.frame)
+    goal_position, goal_rotation = task.target
+    e_p = (goal_position - pose.position)[task.position_mask]
+    e_o = orientation_error(pose.rotation, goal_rotation)[task.orientation_mask]
+    return ReachResult(spec.name, tuple(float(x) for x in target), duration, 1000.0 * float(np.linalg.norm(e_p)),
+                       float(2.0 * np.arcsin(min(np.linalg.norm(e_o), 1.0))), max_ratio, min_margin, ticks)
+
+
+def check_target(target) -> list[Problem]:
+    r = float(np.linalg.norm(np.asarray(target[:2])))
+    if not (0.0 < np.linalg.norm(np.asarray(target) - [0, 0, 0.333]) <= 0.855):
+        return [Problem("--target", None, "target", f"{tuple(target)} is out of the Panda's reach (0.855 m from "
+                                                    f"the shoulder at z = 0.333 m); r = {r:.3f} m")]
+    return []
