@@ -108,10 +108,10 @@ def _check_names(spec: StackSpec, levels: list[list[Task]], constraints: list[Co
                     problems.append(source.problem(("levels", i, "tasks", j, "frame"),
                                                    f"unknown frame {frame!r}{did_you_mean(frame, frames)} "
                                                    f"(valid: {', '.join(frames)})"))
-            for joint in task.joints():
+            for index, joint in enumerate(task.joints()):
                 if joint not in C.ARM_JOINTS:
-                    key = "target" if task.spec.type == "posture" else "joints"
-                    problems.append(source.problem(("levels", i, "tasks", j, key),
+                    key = ("target", joint) if task.spec.type == "posture" else ("joints", index)
+                    problems.append(source.problem(("levels", i, "tasks", j) + key,
                                                    f"unknown joint {joint!r}{did_you_mean(joint, C.ARM_JOINTS)} "
                                                    f"(valid: {', '.join(C.ARM_JOINTS)})"))
     for k, constraint in enumerate(constraints):

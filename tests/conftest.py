@@ -1,0 +1,34 @@
+from __future__ import annotations
+
+import mujoco
+import numpy as np
+import pytest
+
+from isot_cli.control.kinematics import RobotKinematics
+
+
+@pytest.fixture(scope="session")
+def robot() -> RobotKinematics:
+    return RobotKinematics()
+
+
+@pytest.fixture
+def rng() -> np.random.Generator:
+    return np.random.default_rng(1234)
+
+
+def random_q(robot: RobotKinematics, rng: np.random.Generator, shrink: float = 0.9) -> np.ndarray:
+    middle = 0.5 * (robot.limits.lower + robot.limits.upper)
+    half = 0.5 * shrink * (robot.limits.upper - robot.limits.lower)
+    return rng.uniform(middle - half, middle + half)
+
+
+def warnings_of(data: mujoco.MjData) -> dict[str, int]:
+    return {mujoco.mjtWarning(i).name: int(data.warning[i].number) for i in range(len(data.warning))
+            if data.warning[i].number}
+
+
+def write(tmp_path, name: str, text: str):
+    path = tmp_path / name
+    path.write_text(text)
+    return path

@@ -1,0 +1,78 @@
+import numpy as np
+import pytest
+
+from conftest import write
+from isot_cli import constants as C
+from isot_cli.config.stack import StackSpec
+from isot_cli.config.validation import load
+from isot_cli.control.compiler import compile_stack
+from isot_cli.errors import CompileError, InfeasibleError
+
+
+def stack(tmp_path, text):
+    return load(StackSpec, write(tmp_path, "s.yaml", text))
+
+
+def compile_problems(tmp_path, text, robot, q_start=None):
+    with pytest.raises(CompileError) as info:
+        compile_stack(stack(tmp_path, text), robot, q_start)
+    return [str(p) for p in info.value.problems]
+
+
+def test_bundled_pregrasp_compiles(robot):
+    compiled = compile_stack(load(StackSpec, C.STACKS_DIR / "pregrasp.yaml"), robot)
+    assert compiled.task("ee").dim == 5 and compiled.resolution == "lexicographic"
+    with pytest.raises(KeyError, match="did you mean 'ee'"):
+        compiled.task("eee")
+
+
+def test_unknown_frame_lists_valid_names(tmp_path, robot):
+    (line,) = compile_problems(tmp_path, "name: s\nlevels:\n  - tasks:\n      - {name: ee, type: position, "
+                                         "frame: tpc}\n", robot)
+    assert line.startswith(f"{tmp_path / 's.yaml'}:4: levels[0].tasks[0].frame: unknown frame 'tpc'; "
+                           f"did you mean 'tcp'? (valid: link0, ")
+
+
+def test_unknown_joint(tmp_path, robot):
+    (line,) = compile_problems(tmp_path, "name: s\nlevels:\n  - tasks:\n      - name: p\n        type: posture\n"
+                                         "        target: {joint8: 0.1}\n", robot)
+    assert ":6: levels[0].tasks[0].target.joint8: unknown joint 'joint8'; did you mean 'joint7'?" in line
+
+
+def test_dimension_feasibility(tmp_path, robot):
+    text = ("name: s\nresolution: weighted\nlevels:\n  - tasks:\n      - {name: a, type: cartesian}\n"
+            "      - {name: b, type: position, frame: link5}\n")
+    (line,) = compile_problems(tmp_path, text, robot)
+    assert line.endswith("levels: hard tasks need 9 rows but the arm has n = 7 joints")
+    text = ("name: s\nlevels:\n  - tasks: [{name: a, type: posture}]\n"
+            "  - tasks: [{name: b, type: manipulability}]\n")
+    (line,) = compile_problems(tmp_path, text, robot)
+    assert ":4: levels[1]: level 1 has no freedom left: the levels above use 7 of the n = 7" in line
+
+
+def test_partial_dimension_is_a_warning(tmp_path, robot):
+    text = ("name: s\nlevels:\n  - tasks: [{name: a, type: cartesian}]\n"
+            "  - tasks: [{name: b, type: position, frame: link4}]\n")
+    compiled = compile_stack(stack(tmp_path, text), robot)
+    assert any("n - (dims above) = 1 < 3" in str(w) for w in compiled.warnings)
+
+
+def test_rank_deficiency_at_start(tmp_path, robot):
+    # q = 0 is the Panda's stretched-out singularity: joints 1, 3, 5 share an axis.
+    text = "name: s\nlevels:\n  - tasks: [{name: a, type: cartesian}]\n"
+    (line,) = compile_problems(tmp_path, text, robot, q_start=np.zeros(7))
+    assert "rank deficient at the start configuration: rank 5 < 6" in line
+    compile_stack(stack(tmp_path, text), robot)  # fine at home
+
+
+def test_infeasible_qp_names_the_hard_task(tmp_path, robot):
+    text = ("name: s\nresolution: weighted\nlevels:\n  - tasks:\n"
+            "      - {name: rush, type: position, gain: 50, max_speed: 5.0}\n"
+            "constraints:\n  - {type: velocity_limits, scale: 0.05}\n")
+    compiled = compile_stack(stack(tmp_path, text), robot)
+    robot.set_q(C.HOME_Q)
+    compiled.reset(robot, 0.0)
+    compiled.task("rush").set_target(robot, 0.0, position=robot.pose("tcp").position + [0.3, 0, 0])
+    with pytest.raises(InfeasibleError) as info:
+        compiled.solve(robot, 0.0, 0.001)
+    assert info.value.culprit == "hard task 'rush'"

@@ -1,0 +1,90 @@
+import numpy as np
+import pytest
+
+from isot_cli.control.constraints import InequalityRows
+from isot_cli.control.qp import (Equality, Inequality, build_weighted, diagnose, merge_boxes, null_space, solve,
+                                 solve_lexicographic)
+from isot_cli.errors import InfeasibleError
+
+N = 7
+
+
+def box(bound, name="box"):
+    return Inequality(name, InequalityRows(np.eye(N), -bound * np.ones(N), bound * np.ones(N), box=True))
+
+
+def test_lexicographic_equals_null_space_projection(rng):
+    # Two equality levels, inequalities inactive: the cascade equals the task-priority solution
+    # qdot = J0+ v0 + (J1 N0)+ (v1 - J1 J0+ v0)   (Siciliano & Slotine 1991; the exact form behind Eq. 3).
+    for _ in range(20):
+        J0, v0 = rng.normal(size=(5, N)), rng.normal(size=5)
+        J1, v1 = rng.normal(size=(2, N)), rng.normal(size=2)
+        qdot, freedom = solve_lexicographic(N, [[Equality("t0", J0, v0, 1.0)], [Equality("t1", J1, v1, 1.0)]],
+                                            [box(1e3)], 1e-12)
+        P0 = np.linalg.pinv(J0)
+        N0 = np.eye(N) - P0 @ J0
+        expected = P0 @ v0 + np.linalg.pinv(J1 @ N0) @ (v1 - J1 @ P0 @ v0)
+        np.testing.assert_allclose(qdot, expected, atol=1e-6)
+        assert freedom == [7, 2]
+
+
+def test_lexicographic_equals_paper_eq3_for_decoupled_tasks(rng):
+    # When J1 J0+ = 0 (the tasks act on orthogonal joint subspaces), Eq. 3 as printed is exact.
+    Q, _ = np.linalg.qr(rng.normal(size=(N, N)))
+    J0 = rng.normal(size=(5, 5)) @ Q[:, :5].T
+    J1 = rng.normal(size=(2, 2)) @ Q[:, 5:].T
+    v0, v1 = rng.normal(size=5), rng.normal(size=2)
+    qdot, _ = solve_lexicographic(N, [[Equality("t0", J0, v0, 1.0)], [Equality("t1", J1, v1, 1.0)]], [], 1e-12)
+    P0 = np.linalg.pinv(J0)
+    eq3 = P0 @ v0 + (np.eye(N) - P0 @ J0) @ np.linalg.pinv(J1) @ v1
+    np.testing.assert_allclose(qdot, eq3, atol=1e-6)
+
+
+def test_lower_level_never_increases_higher_level_error(rng):
+    for _ in range(30):
+        J0, v0 = rng.normal(size=(4, N)), 3 * rng.normal(size=4)
+        J1, v1 = rng.normal(size=(3, N)), 3 * rng.normal(size=3)
+        constraints = [box(0.8)]  # active: the top level cannot be met exactly
+        top_only, _ = solve_lexicographic(N, [[Equality("t0", J0, v0, 1.0)]], constraints, 1e-9)
+        both, _ = solve_lexicographic(N, [[Equality("t0", J0, v0, 1.0)], [Equality("t1", J1, v1, 1.0)]],
+                                      constraints, 1e-9)
+        assert np.linalg.norm(J0 @ both - v0) <= np.linalg.norm(J0 @ top_only - v0) + 1e-6
+        assert np.all(np.abs(both) <= 0.8 + 1e-9)
+
+
+def test_weighted_hard_equality_is_met_and_soft_is_traded(rng):
+    J0, v0 = rng.normal(size=(3, N)), rng.normal(size=3)
+    J1, v1 = rng.normal(size=(6, N)), rng.normal(size=6)
+    qdot = solve(build_weighted(N, [Equality("hard", J0, v0, 1.0)], [Equality("soft", J1, v1, 0.5)], [], 1e-9))
+    np.testing.assert_allclose(J0 @ qdot, v0, atol=1e-8)
+    # optimality of the soft part inside the hard constraint's solution set
+    P0 = np.linalg.pinv(J0)
+    N0 = np.eye(N) - P0 @ J0
+    expected = P0 @ v0 + np.linalg.pinv(J1 @ N0) @ (v1 - J1 @ P0 @ v0)
+    np.testing.assert_allclose(qdot, expected, atol=1e-5)
+
+
+def test_infeasible_hard_task_is_named():
+    J = np.eye(N)[:1]
+    hard = [Equality("reach_far", J, np.array([5.0]), 1.0)]
+    with pytest.raises(InfeasibleError):
+        solve(build_weighted(N, hard, [], [box(1.0, "velocity_limits")], 1e-9))
+    assert diagnose(N, hard, [box(1.0, "velocity_limits")], 1e-9) == "hard task 'reach_far'"
+
+
+def test_merge_boxes_intersects_bounds():
+    a = Inequality("a", InequalityRows(np.eye(N), -np.ones(N), 2 * np.ones(N), box=True))
+    b = Inequality("b", InequalityRows(np.eye(N), -3 * np.ones(N), np.ones(N), box=True))
+    c = Inequality("c", InequalityRows(np.ones((1, N)), np.array([-1.0]), np.array([np.inf])))
+    merged = merge_boxes([a, c, b])
+    assert [m.name for m in merged] == ["a+b", "c"]
+    np.testing.assert_array_equal(merged[0].rows.lower, -np.ones(N))
+    np.testing.assert_array_equal(merged[0].rows.upper, np.ones(N))
+
+
+def test_null_space_basis(rng):
+    A = rng.normal(size=(3, N))
+    Z = null_space(A)
+    assert Z.shape == (N, 4)
+    np.testing.assert_allclose(A @ Z, 0, atol=1e-12)
+    np.testing.assert_allclose(Z.T @ Z, np.eye(4), atol=1e-12)

@@ -1,0 +1,170 @@
+import numpy as np
+import pytest
+
+from conftest import random_q
+from isot_cli import constants as C
+from isot_cli.config.stack import (CartesianSpec, JointLimitAvoidanceSpec, ManipulabilitySpec, OrientationSpec,
+                                   PositionSpec, PostureSpec, RegularizationSpec)
+from isot_cli.control.tasks import (CartesianTask, JointLimitAvoidanceTask, ManipulabilityTask, OrientationTask,
+                                    PositionTask, PostureTask, RegularizationTask)
+from isot_cli.control.tasks.cartesian import minimum_jerk, orientation_error, quaternion
+from isot_cli.control.tasks.manipulability import jacobian_derivatives
+
+
+def rotation_about(axis, angle):
+    axis = np.asarray(axis, float) / np.linalg.norm(axis)
+    K = np.array([[0, -axis[2], axis[1]], [axis[2], 0, -axis[0]], [-axis[1], axis[0], 0]])
+    return np.eye(3) + np.sin(angle) * K + (1 - np.cos(angle)) * K @ K
+
+
+def error_fd_jacobian(task, robot, q, eps=1e-6):
+    """d(error)/dq by central differences, holding the reference fixed."""
+    cols = []
+    for k in range(7):
+        dq = np.zeros(7)
+        dq[k] = eps
+        robot.set_q(q + dq)
+        plus = task.rows(robot, 1e9).error
+        robot.set_q(q - dq)
+        minus = task.rows(robot, 1e9).error
+        cols.append((plus - minus) / (2 * eps))
+    robot.set_q(q)
+    return np.array(cols).T
+
+
+@pytest.mark.parametrize("cls,spec", [
+    (PositionTask, PositionSpec(name="p", type="position", mask=[1, 0, 1])),
+    (CartesianTask, CartesianSpec(name="c", type="cartesian", orientation_mask=[1, 1, 0])),
+])
+def test_position_rows_jacobian_matches_finite_differences(robot, rng, cls, spec):
+    q = random_q(robot, rng)
+    robot.set_q(q)
+    task = cls(spec, robot)
+    task.set_target(robot, 0.0, position=robot.pose("tcp").position + [0.05, -0.02, 0.03])
+    rows = task.rows(robot, 1e9)
+    n_pos = int(task.position_mask.sum())
+    numeric = error_fd_jacobian(task, robot, q)
+    # e_p = p_d - p, so de_p/dq = -J_p
+    np.testing.assert_allclose(rows.jacobian[:n_pos], -numeric[:n_pos], atol=1e-6)
+
+
+@pytest.mark.parametrize("cls,spec", [
+    (OrientationTask, OrientationSpec(name="o", type="orientation")),
+    (CartesianTask, CartesianSpec(name="c", type="cartesian")),
+])
+def test_orientation_rows_jacobian_matches_finite_differences_at_the_target(robot, rng, cls, spec):
+    # At e_o = 0 the quaternion error's derivative is -1/2 J_o (|e_o| = sin(theta/2)).
+    q = random_q(robot, rng)
+    robot.set_q(q)
+    task = cls(spec, robot)
+    task.reset(robot, 0.0)
+    rows = task.rows(robot, 1e9)
+    n_pos = int(task.position_mask.sum())
+    numeric = error_fd_jacobian(task, robot, q)
+    np.testing.assert_allclose(rows.jacobian[n_pos:], -2.0 * numeric[n_pos:], atol=1e-5)
+
+
+def test_orientation_error_is_eq6_and_points_to_the_target():
+    R = rotation_about([0.3, -0.2, 0.9], 0.7)
+    assert np.allclose(orientation_error(R, R), 0.0)
+    axis = np.array([0.0, 1.0, 0.0])
+    for angle in (0.2, 1.0, 2.5):
+        e = orientation_error(np.eye(3), rotation_about(axis, angle))
+        np.testing.assert_allclose(e, np.sin(angle / 2) * axis, atol=1e-12)
+    # hand-computed: eta eps_d - eta_d eps - S(eps_d) eps
+    R1, R2 = rotation_about([1, 0, 0], 0.4), rotation_about([0, 0, 1], 0.9)
+    q1, q2 = quaternion(R1), quaternion(R2)
+    eps, eps_d = q1[1:], q2[1:]
+    expected = q1[0] * eps_d - q2[0] * eps - np.cross(eps_d, eps)
+    np.testing.assert_allclose(orientation_error(R1, R2), expected, atol=1e-12)
+
+
+@pytest.mark.parametrize("spec", [
+    ManipulabilitySpec(name="m", type="manipulability", form="paper_eq7"),
+    ManipulabilitySpec(name="m", type="manipulability", form="yoshikawa"),
+    JointLimitAvoidanceSpec(name="j", type="joint_limit_avoidance"),
+    JointLimitAvoidanceSpec(name="j", type="joint_limit_avoidance", joints=["joint2", "joint4"]),
+])
+def test_scalar_task_gradient_matches_finite_differences(robot, rng, spec):
+    cls = ManipulabilityTask if spec.type == "manipulability" else JointLimitAvoidanceTask
+    for _ in range(5):
+        q = random_q(robot, rng)
+        robot.set_q(q)
+        task = cls(spec, robot)
+        value, gradient = task.value_and_gradient(robot)
+        numeric = np.zeros(7)
+        for k in range(7):
+            dq = np.zeros(7)
+            dq[k] = 1e-6
+            robot.set_q(q + dq)
+            plus = task.value_and_gradient(robot)[0]
+            robot.set_q(q - dq)
+            minus = task.value_and_gradient(robot)[0]
+            numeric[k] = (plus - minus) / 2e-6
+        robot.set_q(q)
+        np.testing.assert_allclose(gradient, numeric, atol=1e-7, rtol=1e-5)
+
+
+def test_paper_eq7_gradient_is_zero_on_first_and_last_joint(robot):
+    task = ManipulabilityTask(ManipulabilitySpec(name="m", type="manipulability"), robot)
+    robot.set_q(np.full(7, 0.4) * [1, 1, 1, -1, 1, 1, 1])
+    value, gradient = task.value_and_gradient(robot)
+    assert gradient[0] == 0.0 and gradient[-1] == 0.0
+    q = robot.q
+    assert value == pytest.approx(0.5 * np.sum(np.sin(q[1:6]) ** 2))
+    assert task.desired == pytest.approx(2.5)
+    robot.set_q(C.HOME_Q)
+
+
+def test_joint_limit_avoidance_value_hand_computed(robot):
+    task = JointLimitAvoidanceTask(JointLimitAvoidanceSpec(name="j", type="joint_limit_avoidance"), robot)
+    middle = 0.5 * (robot.limits.upper + robot.limits.lower)
+    span = robot.limits.upper - robot.limits.lower
+    q = middle.copy()
+    q[3] += 0.25 * span[3]
+    robot.set_q(q)
+    value, gradient = task.value_and_gradient(robot)
+    assert value == pytest.approx(0.25 ** 2 / 14)
+    assert gradient[3] == pytest.approx(0.25 / (7 * span[3]))
+    robot.set_q(C.HOME_Q)
+
+
+def test_jacobian_derivatives_match_finite_differences(robot, rng):
+    q = random_q(robot, rng)
+    robot.set_q(q)
+    dJ = jacobian_derivatives(robot.jacobian("tcp"))
+    for k in range(7):
+        dq = np.zeros(7)
+        dq[k] = 1e-6
+        robot.set_q(q + dq)
+        plus = robot.jacobian("tcp").copy()
+        robot.set_q(q - dq)
+        minus = robot.jacobian("tcp").copy()
+        np.testing.assert_allclose(dJ[k], (plus - minus) / 2e-6, atol=1e-6)
+    robot.set_q(q)
+
+
+def test_posture_and_regularization_rows(robot):
+    robot.set_q(C.HOME_Q)
+    posture = PostureTask(PostureSpec(name="p", type="posture", target={"joint4": -1.5}, gain=2.0, max_speed=10.0),
+                          robot)
+    rows = posture.rows(robot, 0.0)
+    np.testing.assert_allclose(rows.jacobian, np.eye(7))
+    expected = np.zeros(7)
+    expected[3] = -1.5 - C.HOME_Q[3]
+    np.testing.assert_allclose(rows.error, expected, atol=1e-12)
+    np.testing.assert_allclose(rows.target, 2.0 * expected, atol=1e-12)
+    reg = RegularizationTask(RegularizationSpec(name="r", type="regularization"), robot).rows(robot, 0.0)
+    assert np.all(reg.target == 0) and reg.jacobian.shape == (7, 7)
+
+
+def test_cartesian_rate_is_capped_and_reference_is_minimum_jerk(robot):
+    robot.set_q(C.HOME_Q)
+    task = CartesianTask(CartesianSpec(name="c", type="cartesian", gain=10.0, max_speed=0.1), robot)
+    start = robot.pose("tcp").position
+    task.set_target(robot, 0.0, position=start + [0.3, 0.0, 0.0], duration=2.0)
+    assert np.linalg.norm(task.rows(robot, 10.0).target[:3]) == pytest.approx(0.1)
+    position_mid, _ = task.reference.at(1.0)
+    np.testing.assert_allclose(position_mid, start + [0.15, 0.0, 0.0], atol=1e-12)
+    assert minimum_jerk(0.0) == 0.0 and minimum_jerk(1.0) == 1.0 and minimum_jerk(0.25) == pytest.approx(
+        0.25 ** 3 * (10 - 15 * 0.25 + 6 * 0.25 ** 2))
