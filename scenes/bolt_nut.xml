@@ -19,7 +19,7 @@
       <geom name="bolt_shank" class="steel" type="cylinder" size="0.008 0.04" pos="0 0 0.05" mass="0.118"/>
       <site name="bolt_base" pos="0 0 0.005" size="0.004" group="4"/>
       <body name="nut" pos="0 0 0.0775">
-        <joint name="nut_spin" type="hinge" axis="0 0 1" damping="0.002"/>
+        <!-- thread friction: self-locking (0.02 N m running torque) and viscous --><joint name="nut_spin" type="hinge" axis="0 0 1" damping="0.002" frictionloss="0.02"/>
         <joint name="nut_travel" type="slide" axis="0 0 1" range="-0.0665 0.0" damping="0.5"/>
         <geom name="nut" class="steel" type="cylinder" size="0.0132 0.0065" mass="0.033" rgba="0.75 0.7 0.5 1"/>
         <site name="nut_center" size="0.004" group="4"/>

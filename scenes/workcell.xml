@@ -6,7 +6,7 @@
 -->
 <mujoco model="isot_workcell">
   <compiler angle="radian" autolimits="true"/>
-  <option timestep="0.001" integrator="implicitfast" cone="elliptic" impratio="10"/>
+  <option timestep="0.001" integrator="implicitfast" cone="elliptic" impratio="10" noslip_iterations="3"/>
   <size memory="20M"/>
   <visual>
     <global offwidth="640" offheight="480"/>
