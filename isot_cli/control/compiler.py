@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import math
 from typing import NamedTuple
 
 import numpy as np
@@ -42,6 +43,8 @@ class CompiledStack:
         self.constraints = constraints
         self.warnings = warnings
         self.tasks = {task.name: task for level in levels for task in level}
+        self.workspace = qp.Workspace()
+        self._partition()
 
     def task(self, name: str) -> Task:
         try:
@@ -64,34 +67,40 @@ class CompiledStack:
     def is_hard(self, level_index: int, task: Task) -> bool:
         return task.priority == "hard" or (task.priority is None and level_index == 0)
 
+    def _partition(self) -> None:
+        """Weighted resolution: which tasks are hard equalities and which are soft costs (fixed per stack)."""
+        flat = [(i, task) for i, level in enumerate(self.levels) for task in level]
+        self._hard = [task for i, task in flat if self.is_hard(i, task)]
+        self._soft = [task for i, task in flat if not self.is_hard(i, task)]
+
+    def _rows(self, tasks: list[Task], robot: RobotKinematics, t: float, errors: dict[str, float]
+              ) -> list[qp.Equality]:
+        out = []
+        for task in tasks:
+            r = task.rows(robot, t)
+            errors[task.name] = math.sqrt(float(r.error @ r.error))
+            out.append(qp.Equality(task.name, r.jacobian, r.target, task.weight))
+        return out
+
     def solve(self, robot: RobotKinematics, t: float, dt: float) -> StackSolution:
         """Solve the stack at the robot's current configuration (``robot.set_q`` first)."""
-        equalities, errors = [], {}
-        for level in self.levels:
-            rows = []
-            for task in level:
-                r = task.rows(robot, t)
-                errors[task.name] = float(np.linalg.norm(r.error))
-                rows.append(qp.Equality(task.name, r.jacobian, r.target, task.weight))
-            equalities.append(rows)
+        errors: dict[str, float] = {}
         inequalities = [qp.Inequality(c.name, rows) for c in self.constraints
                         if (rows := c.rows(robot, dt)) is not None]
-        reg = self.spec.regularization
-        n = robot.n
         merged = qp.merge_boxes(inequalities)
+        reg, n = self.spec.regularization, robot.n
         if self.resolution == "lexicographic":
+            levels = [self._rows(level, robot, t, errors) for level in self.levels]
             try:
-                qdot, _ = qp.solve_lexicographic(n, equalities, merged, reg)
+                qdot, _ = qp.solve_lexicographic(n, levels, merged, reg, self.workspace)
             except InfeasibleError:
                 raise InfeasibleError(f"stack {self.name!r}: QP infeasible",
                                       qp.diagnose(n, [], inequalities, reg)) from None
             return StackSolution(qdot, errors)
-        hard = [e for i, level in enumerate(equalities) for e, task in zip(level, self.levels[i])
-                if self.is_hard(i, task)]
-        soft = [e for i, level in enumerate(equalities) for e, task in zip(level, self.levels[i])
-                if not self.is_hard(i, task)]
+        hard = self._rows(self._hard, robot, t, errors)
+        soft = self._rows(self._soft, robot, t, errors)
         try:
-            qdot = qp.solve(qp.build_weighted(n, hard, soft, merged, reg))
+            qdot = qp.solve(qp.build_weighted(n, hard, soft, merged, reg, self.workspace))
         except InfeasibleError:
             raise InfeasibleError(f"stack {self.name!r}: QP infeasible",
                                   qp.diagnose(n, hard, inequalities, reg)) from None

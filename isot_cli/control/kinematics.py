@@ -20,6 +20,13 @@ import placo
 from isot_cli import constants as C
 
 
+def cross(a: np.ndarray, b: np.ndarray) -> np.ndarray:
+    """Cross product over the last axis of stacked vectors (numpy 2's ``np.cross`` is several times slower)."""
+    a1, a2, a3 = a[..., 0], a[..., 1], a[..., 2]
+    b1, b2, b3 = b[..., 0], b[..., 1], b[..., 2]
+    return np.stack([a2 * b3 - a3 * b2, a3 * b1 - a1 * b3, a1 * b2 - a2 * b1], axis=-1)
+
+
 class Pose(NamedTuple):
     position: np.ndarray  #: [m], base frame
     rotation: np.ndarray  #: 3x3 rotation matrix, base frame
@@ -153,8 +160,8 @@ class RobotKinematics:
         """Pose of ``frame`` in the base frame (cached until the next :meth:`set_q`)."""
         pose = self._poses.get(frame)
         if pose is None:
-            T = self.wrapper.get_T_world_frame(frame)
-            pose = self._poses[frame] = Pose(T[:3, 3].copy(), T[:3, :3].copy())
+            T = self.wrapper.get_T_world_frame(frame)  # a fresh array: views are safe
+            pose = self._poses[frame] = Pose(T[:3, 3], T[:3, :3])
         return pose
 
     def jacobian(self, frame: str) -> np.ndarray:
@@ -167,10 +174,8 @@ class RobotKinematics:
     def point_jacobian(self, frame: str, point: np.ndarray) -> np.ndarray:
         """Linear-velocity Jacobian (3 x n) of a world ``point`` rigidly attached to ``frame``."""
         J = self.jacobian(frame)
-        rx, ry, rz = np.asarray(point) - self.pose(frame).position
-        w = J[3:]
-        # v + omega x r, column by column
-        return J[:3] + np.array([w[1] * rz - w[2] * ry, w[2] * rx - w[0] * rz, w[0] * ry - w[1] * rx])
+        r = np.asarray(point) - self.pose(frame).position
+        return J[:3] + cross(J[3:].T, r).T  # v + omega x r, column by column
 
     def distances(self):
         """Closest points of the enabled self-collision pairs (PlaCo/coal)."""

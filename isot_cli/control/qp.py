@@ -12,6 +12,7 @@ Building (:func:`build_weighted`, :func:`build_level`) is kept apart from solvin
 
 from __future__ import annotations
 
+import math
 from typing import NamedTuple, Sequence
 
 import numpy as np
@@ -39,6 +40,30 @@ class BuiltQP(NamedTuple):
     names: tuple[str, ...]  #: hard items (for infeasibility diagnosis)
 
 
+class Workspace:
+    """Allocation kept across ticks: PlaCo problems (one per variable count) and the buffers the task rows are
+    stacked into, so that a tick only re-fills numbers."""
+
+    def __init__(self) -> None:
+        self._problems: dict[int, tuple[placo.Problem, placo.Variable]] = {}
+        self._buffers: dict[tuple[str, int, int], tuple[np.ndarray, np.ndarray]] = {}
+
+    def problem(self, size: int) -> tuple[placo.Problem, placo.Variable]:
+        entry = self._problems.get(size)
+        if entry is None:
+            problem = placo.Problem()
+            entry = self._problems[size] = (problem, problem.add_variable(size))
+        else:
+            entry[0].clear_constraints()
+        return entry
+
+    def buffers(self, key: str, rows: int, cols: int) -> tuple[np.ndarray, np.ndarray]:
+        entry = self._buffers.get((key, rows, cols))
+        if entry is None:
+            entry = self._buffers[(key, rows, cols)] = (np.empty((rows, cols)), np.empty(rows))
+        return entry
+
+
 def _expression(matrix: np.ndarray, offset: np.ndarray) -> placo.Expression:
     expression = placo.Expression()
     expression.A = matrix
@@ -46,40 +71,70 @@ def _expression(matrix: np.ndarray, offset: np.ndarray) -> placo.Expression:
     return expression
 
 
-def _add_inequality(problem: placo.Problem, matrix: np.ndarray, lower: np.ndarray, upper: np.ndarray) -> None:
-    finite_upper, finite_lower = np.isfinite(upper), np.isfinite(lower)
-    if finite_upper.any():
-        problem.add_constraint(_expression(matrix[finite_upper], -upper[finite_upper]) <= 0)
-    if finite_lower.any():
-        problem.add_constraint(_expression(matrix[finite_lower], -lower[finite_lower]) >= 0)
+def _stack(workspace: Workspace, key: str, items: Sequence[Equality], weighted: bool
+           ) -> tuple[np.ndarray, np.ndarray]:
+    r"""Stack equality rows into one block :math:`J x = v`. With ``weighted``, rows are scaled by
+    :math:`\sqrt{\alpha_i}`, so that :math:`\|J x - v\|^2 = \sum_i \alpha_i\|J_i x - v_i\|^2`."""
+    rows = sum(len(item.target) for item in items)
+    J, v = workspace.buffers(key, rows, items[0].matrix.shape[1])
+    r = 0
+    for item in items:
+        k = len(item.target)
+        if weighted:
+            scale = math.sqrt(item.weight)
+            np.multiply(item.matrix, scale, out=J[r:r + k])
+            np.multiply(item.target, scale, out=v[r:r + k])
+        else:
+            J[r:r + k] = item.matrix
+            v[r:r + k] = item.target
+        r += k
+    return J, v
+
+
+def _add_inequalities(problem: placo.Problem, inequalities: Sequence[Inequality], basis: np.ndarray | None,
+                      base: np.ndarray | None) -> None:
+    """All inequalities as one block :math:`[A; -A]\,x \le [u; -l]` (infinite bounds dropped)."""
+    blocks, bounds = [], []
+    for item in inequalities:
+        A, lower, upper = item.rows.matrix, item.rows.lower, item.rows.upper
+        if basis is not None:
+            offset = A @ base
+            A, lower, upper = A @ basis, lower - offset, upper - offset
+        if item.rows.box and basis is None:  # finite by construction
+            blocks += [A, -A]
+            bounds += [upper, -lower]
+            continue
+        finite_upper, finite_lower = np.isfinite(upper), np.isfinite(lower)
+        blocks += [A[finite_upper], -A[finite_lower]]
+        bounds += [upper[finite_upper], -lower[finite_lower]]
+    if blocks:
+        problem.add_constraint(_expression(np.vstack(blocks), -np.concatenate(bounds)) <= 0)
 
 
 def build_weighted(n: int, hard: Sequence[Equality], soft: Sequence[Equality], inequalities: Sequence[Inequality],
-                   regularization: float) -> BuiltQP:
+                   regularization: float, workspace: Workspace | None = None) -> BuiltQP:
     """One QP: ``hard`` as equalities, ``soft`` as weighted least squares, ``inequalities`` as constraints."""
-    problem = placo.Problem()
-    variable = problem.add_variable(n)
-    for item in hard:
-        problem.add_constraint(_expression(item.matrix, -item.target) == 0).configure("hard", 1.0)
-    for item in soft:
-        problem.add_constraint(_expression(item.matrix, -item.target) == 0).configure("soft", item.weight)
-    for item in inequalities:
-        _add_inequality(problem, item.rows.matrix, item.rows.lower, item.rows.upper)
+    workspace = workspace or Workspace()
+    problem, variable = workspace.problem(n)
+    if hard:
+        J, v = _stack(workspace, "hard", hard, weighted=False)
+        problem.add_constraint(_expression(J, -v) == 0).configure("hard", 1.0)
+    if soft:
+        J, v = _stack(workspace, "soft", soft, weighted=True)
+        problem.add_constraint(_expression(J, -v) == 0).configure("soft", 1.0)
+    _add_inequalities(problem, inequalities, None, None)
     problem.regularization = regularization
     return BuiltQP(problem, variable, tuple(i.name for i in hard) + tuple(i.name for i in inequalities))
 
 
 def build_level(base: np.ndarray, basis: np.ndarray, level: Sequence[Equality], inequalities: Sequence[Inequality],
-                regularization: float) -> BuiltQP:
+                regularization: float, workspace: Workspace | None = None) -> BuiltQP:
     r"""QP of one lexicographic level in the reduced variable z: :math:`\dot q = \dot q_{base} + Z z`."""
-    problem = placo.Problem()
-    variable = problem.add_variable(basis.shape[1])
-    for item in level:
-        problem.add_constraint(_expression(item.matrix @ basis, item.matrix @ base - item.target) == 0).configure(
-            "soft", item.weight)
-    for item in inequalities:
-        offset = item.rows.matrix @ base
-        _add_inequality(problem, item.rows.matrix @ basis, item.rows.lower - offset, item.rows.upper - offset)
+    workspace = workspace or Workspace()
+    problem, variable = workspace.problem(basis.shape[1])
+    J, v = _stack(workspace, "level", level, weighted=True)
+    problem.add_constraint(_expression(J @ basis, J @ base - v) == 0).configure("soft", 1.0)
+    _add_inequalities(problem, inequalities, basis, base)
     problem.regularization = regularization
     return BuiltQP(problem, variable, tuple(i.name for i in inequalities))
 
@@ -101,8 +156,9 @@ def merge_boxes(inequalities: Sequence[Inequality]) -> list[Inequality]:
     boxes = [item for item in inequalities if item.rows.box]
     if len(boxes) < 2:
         return list(inequalities)
-    lower = np.max([b.rows.lower for b in boxes], axis=0)
-    upper = np.min([b.rows.upper for b in boxes], axis=0)
+    lower, upper = boxes[0].rows.lower, boxes[0].rows.upper
+    for item in boxes[1:]:
+        lower, upper = np.maximum(lower, item.rows.lower), np.minimum(upper, item.rows.upper)
     merged = Inequality("+".join(b.name for b in boxes),
                         InequalityRows(boxes[0].rows.matrix, np.minimum(lower, upper), upper, box=True))
     return [merged] + [item for item in inequalities if not item.rows.box]
@@ -118,7 +174,7 @@ def null_space(matrix: np.ndarray, tolerance: float = 1e-9) -> np.ndarray:
 
 
 def solve_lexicographic(n: int, levels: Sequence[Sequence[Equality]], inequalities: Sequence[Inequality],
-                        regularization: float) -> tuple[np.ndarray, list[int]]:
+                        regularization: float, workspace: Workspace | None = None) -> tuple[np.ndarray, list[int]]:
     """Cascade of Eq. 9. Returns qdot and, per level, the number of free directions it was solved in."""
     qdot = np.zeros(n)
     basis = np.eye(n)
@@ -127,7 +183,7 @@ def solve_lexicographic(n: int, levels: Sequence[Sequence[Equality]], inequaliti
         freedom.append(basis.shape[1])
         if basis.shape[1] == 0:
             continue
-        z = solve(build_level(qdot, basis, level, inequalities, regularization))
+        z = solve(build_level(qdot, basis, level, inequalities, regularization, workspace))
         qdot = qdot + basis @ z
         stacked = np.vstack([item.matrix for item in level]) @ basis
         basis = basis @ null_space(stacked)

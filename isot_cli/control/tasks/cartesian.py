@@ -2,12 +2,14 @@
 
 from __future__ import annotations
 
+import math
+
 import mujoco
 import numpy as np
 
 from isot_cli.config.stack import CartesianSpec, OrientationSpec, PositionSpec
 from isot_cli.control.kinematics import RobotKinematics
-from isot_cli.control.tasks.base import Task, TaskRows, cap_norm
+from isot_cli.control.tasks.base import Task, TaskRows
 
 
 def quaternion(rotation: np.ndarray) -> np.ndarray:
@@ -17,12 +19,19 @@ def quaternion(rotation: np.ndarray) -> np.ndarray:
     return quat
 
 
-def skew(v: np.ndarray) -> np.ndarray:
-    return np.array([[0.0, -v[2], v[1]], [v[2], 0.0, -v[0]], [-v[1], v[0], 0.0]])
+def quaternion_error(current: np.ndarray, target: np.ndarray) -> np.ndarray:
+    r""":func:`orientation_error` from unit quaternions (w, x, y, z): the vector part of
+    :math:`\zeta_d \otimes \zeta^{-1}`, which expands to Eq. 6's :math:`\eta\epsilon_d - \eta_d\epsilon -
+    S(\epsilon_d)\epsilon`; the sign is taken on the short way round."""
+    inverse = np.empty(4)
+    mujoco.mju_negQuat(inverse, current)
+    product = np.empty(4)
+    mujoco.mju_mulQuat(product, target, inverse)
+    return product[1:] if product[0] >= 0.0 else -product[1:]
 
 
 def orientation_error(rotation: np.ndarray, desired: np.ndarray) -> np.ndarray:
-    r"""Quaternion orientation error of Eq. 6 (Siciliano et al. 2009, Eq. 3.91), base-frame axes [rad-ish]:
+    r"""Quaternion orientation error of Eq. 6 (Siciliano et al. 2009, Eq. 3.91), base-frame axes:
 
     .. math:: e_o = \eta\,\epsilon_d - \eta_d\,\epsilon - S(\epsilon_d)\,\epsilon
 
@@ -30,12 +39,7 @@ def orientation_error(rotation: np.ndarray, desired: np.ndarray) -> np.ndarray:
     desired quaternion's sign is chosen on the current one's hemisphere, so the error is the short way round;
     :math:`\|e_o\| = \sin(\theta/2)` for an error angle :math:`\theta`.
     """
-    current, target = quaternion(rotation), quaternion(desired)
-    if current @ target < 0.0:
-        target = -target
-    eta, eps = current[0], current[1:]
-    eta_d, eps_d = target[0], target[1:]
-    return eta * eps_d - eta_d * eps - skew(eps_d) @ eps
+    return quaternion_error(quaternion(rotation), quaternion(desired))
 
 
 def minimum_jerk(s: float) -> float:
@@ -45,38 +49,42 @@ def minimum_jerk(s: float) -> float:
 
 
 class _Reference:
-    """A pose reference that starts at the current state and moves to the target along a minimum-jerk path."""
+    """A pose reference that starts at the current state and moves to the target along a minimum-jerk path
+    (straight line for the position, constant-axis rotation for the orientation)."""
 
     def __init__(self) -> None:
         self.start_position = self.goal_position = np.zeros(3)
-        self.start_rotation = self.goal_rotation = np.eye(3)
+        self.start_quat = self.goal_quat = np.array([1.0, 0.0, 0.0, 0.0])
         self.t0, self.duration = 0.0, 0.0
+
+    @property
+    def goal_rotation(self) -> np.ndarray:
+        rotation = np.empty(9)
+        mujoco.mju_quat2Mat(rotation, self.goal_quat)
+        return rotation.reshape(3, 3)
 
     def hold(self, position: np.ndarray, rotation: np.ndarray, t: float) -> None:
         self.start_position = self.goal_position = np.array(position)
-        self.start_rotation = self.goal_rotation = np.array(rotation)
+        self.start_quat = self.goal_quat = quaternion(rotation)
         self.t0, self.duration = t, 0.0
 
     def move(self, current: tuple[np.ndarray, np.ndarray], position, rotation, t: float, duration: float) -> None:
-        self.start_position, self.start_rotation = np.array(current[0]), np.array(current[1])
+        self.start_position, self.start_quat = np.array(current[0]), quaternion(current[1])
         self.goal_position = self.start_position if position is None else np.asarray(position, dtype=float)
-        self.goal_rotation = self.start_rotation if rotation is None else np.asarray(rotation, dtype=float)
+        self.goal_quat = self.start_quat if rotation is None else quaternion(rotation)
         self.t0, self.duration = t, max(duration, 0.0)
 
     def at(self, t: float) -> tuple[np.ndarray, np.ndarray]:
+        """Reference position [m] and unit quaternion at time ``t`` [s]."""
         if self.duration <= 0.0 or t >= self.t0 + self.duration:
-            return self.goal_position, self.goal_rotation
+            return self.goal_position, self.goal_quat
         s = minimum_jerk((t - self.t0) / self.duration)
         position = self.start_position + s * (self.goal_position - self.start_position)
-        delta = self.goal_rotation @ self.start_rotation.T
-        axis_angle = np.empty(3)
-        mujoco.mju_quat2Vel(axis_angle, quaternion(delta), 1.0)
-        step = np.empty(4)
-        mujoco.mju_axisAngle2Quat(step, axis_angle / max(np.linalg.norm(axis_angle), 1e-12),
-                                  s * np.linalg.norm(axis_angle))
-        rotation = np.empty(9)
-        mujoco.mju_quat2Mat(rotation, step)
-        return position, rotation.reshape(3, 3) @ self.start_rotation
+        delta = np.empty(4)
+        mujoco.mju_subQuat(delta[:3], self.goal_quat, self.start_quat)  # axis * angle, in the start frame
+        quat = self.start_quat.copy()
+        mujoco.mju_quatIntegrate(quat, delta[:3], s)
+        return position, quat
 
 
 class PoseTask(Task):
@@ -94,6 +102,11 @@ class PoseTask(Task):
         if self.frame in robot.frames:
             pose = robot.pose(self.frame)
             self.reference.hold(pose.position, pose.rotation, 0.0)
+
+    def _select(self) -> None:
+        """Row selection among [position; orientation], from the masks set by the subclass."""
+        self._rows = np.flatnonzero(np.concatenate([self.position_mask, self.orientation_mask]))
+        self._n_position = int(self.position_mask.sum())
 
     @property
     def dim(self) -> int:
@@ -113,18 +126,24 @@ class PoseTask(Task):
 
     @property
     def target(self) -> tuple[np.ndarray, np.ndarray]:
+        """Goal position [m] and rotation matrix."""
         return self.reference.goal_position, self.reference.goal_rotation
 
     def rows(self, robot: RobotKinematics, t: float) -> TaskRows:
         pose = robot.pose(self.frame)
-        J = robot.jacobian(self.frame)
-        position_d, rotation_d = self.reference.at(t)
-        e_p = (position_d - pose.position)[self.position_mask]
-        e_o = orientation_error(pose.rotation, rotation_d)[self.orientation_mask]
-        v = cap_norm(self.gain * e_p, self.max_speed)
-        w = cap_norm(self.gain * e_o, self.max_angular_speed)
-        jacobian = np.vstack([J[:3][self.position_mask], J[3:][self.orientation_mask]])
-        return TaskRows(jacobian, np.concatenate([v, w]), np.concatenate([e_p, e_o]))
+        position_d, quat_d = self.reference.at(t)
+        full = np.empty(6)
+        full[:3] = position_d - pose.position
+        full[3:] = quaternion_error(quaternion(pose.rotation), quat_d)
+        error = full[self._rows]
+        rate = self.gain * error
+        k = self._n_position
+        linear, angular = rate[:k], rate[k:]
+        for part, limit in ((linear, self.max_speed), (angular, self.max_angular_speed)):
+            norm = math.sqrt(float(part @ part))
+            if norm > limit:
+                part *= limit / norm
+        return TaskRows(robot.jacobian(self.frame)[self._rows], rate, error)
 
 
 class CartesianTask(PoseTask):
@@ -140,6 +159,7 @@ class CartesianTask(PoseTask):
         self.position_mask = np.array(spec.position_mask, dtype=bool)
         self.orientation_mask = np.array(spec.orientation_mask, dtype=bool)
         self.max_speed, self.max_angular_speed = spec.max_speed, spec.max_angular_speed
+        self._select()
 
 
 class PositionTask(PoseTask):
@@ -150,6 +170,7 @@ class PositionTask(PoseTask):
         self.position_mask = np.array(spec.mask, dtype=bool)
         self.orientation_mask = np.zeros(3, dtype=bool)
         self.max_speed = spec.max_speed
+        self._select()
 
 
 class OrientationTask(PoseTask):
@@ -160,3 +181,4 @@ class OrientationTask(PoseTask):
         self.position_mask = np.zeros(3, dtype=bool)
         self.orientation_mask = np.array(spec.mask, dtype=bool)
         self.max_angular_speed = spec.max_angular_speed
+        self._select()

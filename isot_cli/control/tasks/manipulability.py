@@ -5,7 +5,7 @@ from __future__ import annotations
 import numpy as np
 
 from isot_cli.config.stack import ManipulabilitySpec
-from isot_cli.control.kinematics import RobotKinematics
+from isot_cli.control.kinematics import RobotKinematics, cross
 from isot_cli.control.tasks.base import ScalarTask
 
 #: Default target of the Yoshikawa form: above the Panda's largest value at the TCP, so the task always ascends.
@@ -21,16 +21,12 @@ def jacobian_derivatives(J: np.ndarray) -> np.ndarray:
               [\omega_i \times v_k;\ 0] & k > i \end{cases}
     """
     n = J.shape[1]
-    v, w = J[:3].T, J[3:].T
-    dJ = np.zeros((n, 6, n))
-    for k in range(n):
-        for i in range(n):
-            if k <= i:
-                dJ[k, :3, i] = np.cross(w[k], v[i])
-                dJ[k, 3:, i] = np.cross(w[k], w[i])
-            else:
-                dJ[k, :3, i] = np.cross(w[i], v[k])
-    return dJ
+    v, w = J[:3].T, J[3:].T  # (n, 3)
+    k, i = np.meshgrid(np.arange(n), np.arange(n), indexing="ij")
+    before = (k <= i)[..., None]
+    dv = np.where(before, cross(w[k], v[i]), cross(w[i], v[k]))  # (k, i, 3)
+    dw = np.where(before, cross(w[k], w[i]), 0.0)
+    return np.concatenate([dv, dw], axis=2).transpose(0, 2, 1)
 
 
 class ManipulabilityTask(ScalarTask):
