@@ -8,5 +8,6 @@ levels:
 constraints:
   - {type: joint_limits, margin: 0.02}
   - {type: velocity_limits, scale: 0.8}
+  - {type: acceleration_limits}
   - {type: human_distance, min_distance: 0.10}
 blend_time: 0.2

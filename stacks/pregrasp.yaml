@@ -15,5 +15,6 @@ levels:
 constraints:
   - {type: joint_limits, margin: 0.02}
   - {type: velocity_limits, scale: 0.8}
+  - {type: acceleration_limits}
   - {type: self_collision, margin: 0.005}
 blend_time: 0.2

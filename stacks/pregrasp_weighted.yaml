@@ -13,4 +13,5 @@ levels:
 constraints:
   - {type: joint_limits, margin: 0.02}
   - {type: velocity_limits, scale: 0.8}
+  - {type: acceleration_limits}
 blend_time: 0.2

@@ -49,7 +49,7 @@ def test_lower_level_never_increases_higher_level_error(rng):
         both, _ = solve_lexicographic(N, [[Equality("t0", J0, v0, 1.0)], [Equality("t1", J1, v1, 1.0)]],
                                       constraints, 1e-9)
         assert np.linalg.norm(J0 @ both - v0) <= np.linalg.norm(J0 @ top_only - v0) + 1e-6
-        assert np.all(np.abs(both) <= 0.8 + 1e-9)
+        assert np.all(np.abs(both) <= 0.8 + 1e-5)  # lower levels get FEASIBILITY_TOLERANCE per depth
 
 
 def test_weighted_hard_equality_is_met_and_soft_is_traded(rng):

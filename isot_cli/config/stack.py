@@ -90,11 +90,12 @@ AnyTask = Annotated[Union[CartesianSpec, PositionSpec, OrientationSpec, PostureS
 
 
 class JointLimitsSpec(StrictModel):
-    """q_L + margin <= q + qdot dt_h <= q_U - margin with horizon dt_h = dt / gain."""
+    """gain (q_L + margin - q) <= qdot <= gain (q_U - margin - q): a limit is approached at most exponentially."""
 
     type: Literal["joint_limits"]
     margin: float = Field(0.0, ge=0, description="kept away from each mechanical limit [rad]")
-    gain: float = Field(0.5, gt=0, le=1, description="fraction of the remaining range usable per tick [-]")
+    gain: float = Field(5.0, gt=0, description="approach rate towards a limit [1/s]; Franka's deceleration "
+                                                "(7.5-20 rad/s^2) allows about 5")
 
 
 class VelocityLimitsSpec(StrictModel):
@@ -102,28 +103,37 @@ class VelocityLimitsSpec(StrictModel):
     scale: float = Field(1.0, gt=0, le=1, description="fraction of Franka's qdot_max (2.175 / 2.61 rad/s) [-]")
 
 
+class AccelerationLimitsSpec(StrictModel):
+    """The command may grow by at most scale * qddot_max * dt per tick (Franka's 15, 7.5, 10, 12.5, 15, 20, 20
+    rad/s^2); it may always drop towards 0, so the QP stays feasible."""
+
+    type: Literal["acceleration_limits"]
+    scale: float = Field(1.0, gt=0, description="fraction of Franka's qddot_max [-]")
+
+
 class SelfCollisionSpec(StrictModel):
-    """Velocity damper on every non-adjacent pair of robot collision geoms: d_dot >= -gain (d - margin) / dt."""
+    """Velocity damper on every non-adjacent pair of robot collision geoms: d_dot >= -gain (d - margin)."""
 
     type: Literal["self_collision"]
     margin: float = Field(0.005, ge=0, description="minimum distance kept [m]")
     activation: float = Field(0.05, gt=0, description="pairs farther apart than this are ignored [m]")
-    gain: float = Field(0.05, gt=0, le=1, description="velocity damper gain [-]")
+    gain: float = Field(5.0, gt=0, description="velocity damper gain: allowed approach speed per metre of "
+                                                "clearance [1/s]")
 
 
 class HumanDistanceSpec(StrictModel):
-    """Minimum distance between robot links and human links (spheres along the human's segments)."""
+    """Minimum distance between robot links and human links, both as capsules: d_dot >= -gain (d - min)."""
 
     type: Literal["human_distance"]
     min_distance: float = Field(0.10, ge=0, description="kept between robot and human surfaces [m]")
     robot_links: list[str] | None = Field(None, description="robot bodies checked; default: link3..hand")
     human_links: list[str] | None = Field(None, description="human bodies checked; default: arms, torso, head")
     activation: float = Field(0.25, gt=0, description="pairs farther apart than this are ignored [m]")
-    gain: float = Field(0.05, gt=0, le=1, description="velocity damper gain [-]")
+    gain: float = Field(5.0, gt=0, description="velocity damper gain [1/s]")
 
 
-AnyConstraint = Annotated[Union[JointLimitsSpec, VelocityLimitsSpec, SelfCollisionSpec, HumanDistanceSpec],
-                          Field(discriminator="type")]
+AnyConstraint = Annotated[Union[JointLimitsSpec, VelocityLimitsSpec, AccelerationLimitsSpec, SelfCollisionSpec,
+                                HumanDistanceSpec], Field(discriminator="type")]
 
 
 class LevelSpec(StrictModel):

@@ -15,6 +15,7 @@ from isot_cli.control.constraints import CONSTRAINT_TYPES, Constraint, HumanDist
 from isot_cli.control.kinematics import RobotKinematics, robot_mj_model
 from isot_cli.control.tasks import TASK_TYPES, RegularizationTask, Task
 from isot_cli.errors import CompileError, InfeasibleError, Problem
+from isot_cli.geometry import Capsule
 
 RANK_TOLERANCE = 1e-6
 
@@ -44,6 +45,7 @@ class CompiledStack:
         self.warnings = warnings
         self.tasks = {task.name: task for level in levels for task in level}
         self.workspace = qp.Workspace()
+        self.needs_obstacles = any(isinstance(c, HumanDistanceConstraint) for c in constraints)
         self._partition()
 
     def task(self, name: str) -> Task:
@@ -55,14 +57,17 @@ class CompiledStack:
     def constraint(self, kind: str) -> Constraint | None:
         return next((c for c in self.constraints if c.name == kind), None)
 
-    def set_obstacles(self, capsules) -> None:
+    def set_obstacles(self, capsules: list[Capsule]) -> None:
         for constraint in self.constraints:
             if isinstance(constraint, HumanDistanceConstraint):
                 constraint.set_obstacles(capsules)
 
-    def reset(self, robot: RobotKinematics, t: float) -> None:
+    def reset(self, robot: RobotKinematics, t: float, qdot: np.ndarray | None = None) -> None:
+        """References restart from the current state; ``qdot`` is the command in force [rad/s]."""
         for task in self.tasks.values():
             task.reset(robot, t)
+        for constraint in self.constraints:
+            constraint.reset(np.zeros(robot.n) if qdot is None else qdot)
 
     def is_hard(self, level_index: int, task: Task) -> bool:
         return task.priority == "hard" or (task.priority is None and level_index == 0)
@@ -96,7 +101,7 @@ class CompiledStack:
             except InfeasibleError:
                 raise InfeasibleError(f"stack {self.name!r}: QP infeasible",
                                       qp.diagnose(n, [], inequalities, reg)) from None
-            return StackSolution(qdot, errors)
+            return self._commit(qdot, errors)
         hard = self._rows(self._hard, robot, t, errors)
         soft = self._rows(self._soft, robot, t, errors)
         try:
@@ -104,6 +109,11 @@ class CompiledStack:
         except InfeasibleError:
             raise InfeasibleError(f"stack {self.name!r}: QP infeasible",
                                   qp.diagnose(n, hard, inequalities, reg)) from None
+        return self._commit(qdot, errors)
+
+    def _commit(self, qdot: np.ndarray, errors: dict[str, float]) -> StackSolution:
+        for constraint in self.constraints:
+            constraint.commit(qdot)
         return StackSolution(qdot, errors)
 
 
@@ -145,7 +155,8 @@ def _check_dimensions(spec: StackSpec, levels: list[list[Task]], n: int) -> tupl
     dims = [sum(t.dim for t in level if not isinstance(t, RegularizationTask)) for level in levels]
     if spec.resolution == "weighted":
         stack = CompiledStack(spec, levels, [], [])
-        hard = sum(t.dim for i, level in enumerate(levels) for t in level if stack.is_hard(i, t))
+        hard = sum(t.dim for i, level in enumerate(levels) for t in level
+                   if stack.is_hard(i, t) and not isinstance(t, RegularizationTask))
         if hard > n:
             errors.append(source.problem(("levels",), f"hard tasks need {hard} rows but the arm has n = {n} joints"))
         return errors, warnings

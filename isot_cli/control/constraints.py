@@ -5,12 +5,13 @@ from __future__ import annotations
 import abc
 from typing import NamedTuple
 
-import mujoco
 import numpy as np
 
 from isot_cli import constants as C
-from isot_cli.config.stack import HumanDistanceSpec, JointLimitsSpec, SelfCollisionSpec, VelocityLimitsSpec
+from isot_cli.config.stack import (AccelerationLimitsSpec, HumanDistanceSpec, JointLimitsSpec, SelfCollisionSpec,
+                                   VelocityLimitsSpec)
 from isot_cli.control.kinematics import RobotKinematics, robot_mj_model
+from isot_cli.geometry import Capsule, geom_capsule, segment_closest_points
 
 
 class InequalityRows(NamedTuple):
@@ -18,14 +19,6 @@ class InequalityRows(NamedTuple):
     lower: np.ndarray  #: l (k,) [rad/s] or [m/s]
     upper: np.ndarray  #: u (k,)
     box: bool = False  #: True when ``matrix`` is the identity (bounds on qdot itself)
-
-
-class Capsule(NamedTuple):
-    """A segment with a radius, in the base frame [m]."""
-
-    start: np.ndarray
-    end: np.ndarray
-    radius: float
 
 
 class Constraint(abc.ABC):
@@ -38,10 +31,16 @@ class Constraint(abc.ABC):
     def frames(self) -> tuple[str, ...]:
         return ()
 
+    def reset(self, qdot: np.ndarray) -> None:
+        """The stack became active while the arm was commanded ``qdot`` [rad/s]."""
+
+    def commit(self, qdot: np.ndarray) -> None:
+        """The stack commanded ``qdot`` [rad/s] this tick."""
+
 
 class JointLimitsConstraint(Constraint):
-    r""":math:`\gamma (q_L + m - q)/\Delta t \le \dot q \le \gamma (q_U - m - q)/\Delta t`: the next position stays
-    inside the range, approaching a limit at most geometrically (gain :math:`\gamma`)."""
+    r""":math:`\gamma (q_L + m - q) \le \dot q \le \gamma (q_U - m - q)`: a limit is approached at most
+    exponentially, at rate :math:`\gamma` [1/s]; beyond the margin the bound is 0 (no motion further out)."""
 
     name = "joint_limits"
 
@@ -50,8 +49,8 @@ class JointLimitsConstraint(Constraint):
         self.eye = np.eye(robot.n)
 
     def rows(self, robot: RobotKinematics, dt: float) -> InequalityRows:
-        lower = self.gain * (robot.limits.lower + self.margin - robot.q) / dt
-        upper = self.gain * (robot.limits.upper - self.margin - robot.q) / dt
+        lower = self.gain * (robot.limits.lower + self.margin - robot.q)
+        upper = self.gain * (robot.limits.upper - self.margin - robot.q)
         return InequalityRows(self.eye, np.minimum(lower, 0.0), np.maximum(upper, 0.0), box=True)
 
 
@@ -68,9 +67,36 @@ class VelocityLimitsConstraint(Constraint):
         return InequalityRows(self.eye, -self.bound, self.bound, box=True)
 
 
+class AccelerationLimitsConstraint(Constraint):
+    r""":math:`\min(\dot q_{prev} - s\ddot q_{max}\Delta t, 0) \le \dot q \le \max(\dot q_{prev} + s\ddot q_{max}\Delta t,
+    0)`: the command ramps up at Franka's acceleration limits and never flips from one bound to the other in a
+    tick; stopping stays allowed, so the QP stays feasible."""
+
+    name = "acceleration_limits"
+
+    def __init__(self, spec: AccelerationLimitsSpec, robot: RobotKinematics):
+        self.eye = np.eye(robot.n)
+        self.step = spec.scale * robot.limits.acceleration
+        self.previous = np.zeros(robot.n)
+
+    def reset(self, qdot: np.ndarray) -> None:
+        self.previous = np.array(qdot, dtype=float)
+
+    def commit(self, qdot: np.ndarray) -> None:
+        self.previous = qdot
+
+    def rows(self, robot: RobotKinematics, dt: float) -> InequalityRows:
+        return InequalityRows(self.eye, np.minimum(self.previous - self.step * dt, 0.0),
+                              np.maximum(self.previous + self.step * dt, 0.0), box=True)
+
+
 def _damper(robot: RobotKinematics, frame_a: str, point_a, frame_b: str | None, point_b, distance: float,
-            margin: float, gain: float, dt: float) -> tuple[np.ndarray, float]:
-    r"""Velocity damper on a distance: :math:`\dot d = n^T (J_b - J_a)\dot q \ge -\gamma (d - m)/\Delta t`."""
+            margin: float, gain: float) -> tuple[np.ndarray, float]:
+    r"""Velocity damper on a distance: :math:`\dot d = n^T (J_b - J_a)\dot q \ge \min(-\gamma (d - m), 0)` with
+    :math:`\gamma` [1/s] (Faverjon & Tournassoud 1987).
+
+    Inside the margin the bound is 0: the pair may not get closer, but no escape speed is demanded, so that
+    :math:`\dot q = 0` stays feasible and the QP never becomes infeasible because of a distance."""
     direction = np.asarray(point_b) - np.asarray(point_a)
     norm = np.linalg.norm(direction)
     normal = direction / norm if norm > 1e-9 else np.array([0.0, 0.0, 1.0])
@@ -79,7 +105,7 @@ def _damper(robot: RobotKinematics, frame_a: str, point_a, frame_b: str | None, 
     row = -normal @ robot.point_jacobian(frame_a, point_a)
     if frame_b is not None:
         row = row + normal @ robot.point_jacobian(frame_b, point_b)
-    return row, -gain * (distance - margin) / dt
+    return row, min(-gain * (distance - margin), 0.0)
 
 
 class SelfCollisionConstraint(Constraint):
@@ -96,7 +122,7 @@ class SelfCollisionConstraint(Constraint):
             if d.min_distance > self.activation:
                 continue
             row, bound = _damper(robot, robot.geometry_frame(d.objA), d.pointA, robot.geometry_frame(d.objB),
-                                 d.pointB, d.min_distance, self.margin, self.gain, dt)
+                                 d.pointB, d.min_distance, self.margin, self.gain)
             rows.append(row)
             bounds.append(bound)
         if not rows:
@@ -104,55 +130,11 @@ class SelfCollisionConstraint(Constraint):
         return InequalityRows(np.array(rows), np.array(bounds), np.full(len(rows), np.inf))
 
 
-def segment_closest_points(p1, q1, p2, q2) -> tuple[np.ndarray, np.ndarray]:
-    """Closest points between segments [p1, q1] and [p2, q2] (Ericson, Real-Time Collision Detection, 5.1.9)."""
-    d1, d2, r = q1 - p1, q2 - p2, p1 - p2
-    a, e, f = d1 @ d1, d2 @ d2, d2 @ r
-    if a <= 1e-12 and e <= 1e-12:
-        return p1, p2
-    if a <= 1e-12:
-        s, t = 0.0, np.clip(f / e, 0.0, 1.0)
-    else:
-        c = d1 @ r
-        if e <= 1e-12:
-            s, t = np.clip(-c / a, 0.0, 1.0), 0.0
-        else:
-            b = d1 @ d2
-            denom = a * e - b * b
-            s = np.clip((b * f - c * e) / denom, 0.0, 1.0) if denom > 1e-12 else 0.0
-            t = (b * s + f) / e
-            if t < 0.0:
-                s, t = np.clip(-c / a, 0.0, 1.0), 0.0
-            elif t > 1.0:
-                s, t = np.clip((b - c) / a, 0.0, 1.0), 1.0
-    return p1 + s * d1, p2 + t * d2
-
-
 def robot_capsules(bodies: tuple[str, ...]) -> list[tuple[str, np.ndarray, np.ndarray, float]]:
-    """(body, local start, local end, radius) of the collision capsules of ``bodies``; boxes become the capsule
-    along their longest axis with the radius of their largest cross-section half-size."""
+    """(body, local start, local end, radius) of the collision geoms of ``bodies`` (see :func:`geom_capsule`)."""
     model = robot_mj_model()
-    out = []
-    for g in range(model.ngeom):
-        body = model.body(model.geom_bodyid[g]).name
-        if body not in bodies or not model.geom_contype[g]:
-            continue
-        rot = np.empty(9)
-        mujoco.mju_quat2Mat(rot, model.geom_quat[g])
-        rot = rot.reshape(3, 3)
-        size = model.geom_size[g]
-        if model.geom_type[g] == mujoco.mjtGeom.mjGEOM_CAPSULE:
-            axis, half, radius = rot[:, 2], size[1], size[0]
-        elif model.geom_type[g] == mujoco.mjtGeom.mjGEOM_BOX:
-            k = int(np.argmax(size))
-            axis, half = rot[:, k], size[k]
-            radius = float(np.max(np.delete(size, k)))
-            half = max(half - radius, 0.0)
-        else:
-            axis, half, radius = rot[:, 2], 0.0, float(size[0])
-        centre = model.geom_pos[g]
-        out.append((body, centre - half * axis, centre + half * axis, float(radius)))
-    return out
+    return [(model.body(model.geom_bodyid[g]).name, *geom_capsule(model, g)) for g in range(model.ngeom)
+            if model.geom_contype[g] and model.body(model.geom_bodyid[g]).name in bodies]
 
 
 class HumanDistanceConstraint(Constraint):
@@ -177,7 +159,8 @@ class HumanDistanceConstraint(Constraint):
         return self.robot_links
 
     def set_obstacles(self, obstacles: list[Capsule]) -> None:
-        self.obstacles = list(obstacles)
+        """The human's capsules now (base frame); those of bodies not in ``human_links`` are ignored."""
+        self.obstacles = [o for o in obstacles if o.body in self.human_links]
 
     def closest(self, robot: RobotKinematics):
         """Yield (robot body, robot point, obstacle point, surface distance [m]) per robot capsule and obstacle."""
@@ -193,7 +176,7 @@ class HumanDistanceConstraint(Constraint):
         for body, pa, pb, distance in self.closest(robot):
             if distance > self.activation:
                 continue
-            row, bound = _damper(robot, body, pa, None, pb, distance, self.min_distance, self.gain, dt)
+            row, bound = _damper(robot, body, pa, None, pb, distance, self.min_distance, self.gain)
             rows.append(row)
             bounds.append(bound)
         if not rows:
@@ -204,6 +187,7 @@ class HumanDistanceConstraint(Constraint):
 CONSTRAINT_TYPES: dict[str, type[Constraint]] = {
     "joint_limits": JointLimitsConstraint,
     "velocity_limits": VelocityLimitsConstraint,
+    "acceleration_limits": AccelerationLimitsConstraint,
     "self_collision": SelfCollisionConstraint,
     "human_distance": HumanDistanceConstraint,
 }

@@ -27,7 +27,7 @@ class StackController:
         blending = self.active is not None and stack.spec.blend_time > 0.0 and stack is not self.active
         self.previous = self.active if blending else None
         self.switch_time = t
-        stack.reset(self.robot, t)
+        stack.reset(self.robot, t, None if self.last is None else self.last.qdot)
         self.active = stack
 
     def command(self, q: np.ndarray, t: float) -> StackSolution:

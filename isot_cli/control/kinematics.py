@@ -83,8 +83,12 @@ def joint_limits(path: str = str(C.PANDA_XML)) -> JointLimits:
                        model.actuator_forcerange[actuators, 1].copy())
 
 
+_RIGID_WITH_FLANGE = {"link7", "hand", *C.FINGER_BODIES}
+
+
 def collision_body_pairs(path: str = str(C.PANDA_XML)) -> list[tuple[str, str]]:
-    """Robot body pairs MuJoCo would collide: geoms on both, not parent and child, not excluded, not the fingers."""
+    """Robot body pairs MuJoCo would collide (geoms on both, not parent and child, not excluded), less the pairs
+    that no arm joint moves relative to each other (link7, hand, fingers)."""
     model = robot_mj_model(path)
     excluded = {int(s) for s in model.exclude_signature}
     with_geoms = sorted({int(model.geom_bodyid[g]) for g in range(model.ngeom) if model.geom_contype[g]})
@@ -93,7 +97,7 @@ def collision_body_pairs(path: str = str(C.PANDA_XML)) -> list[tuple[str, str]]:
         if model.body_parentid[b] == a or model.body_parentid[a] == b or ((a << 16) + b) in excluded:
             continue
         names = (model.body(a).name, model.body(b).name)
-        if set(names) <= {"hand", *C.FINGER_BODIES}:
+        if set(names) <= _RIGID_WITH_FLANGE:  # no arm joint moves them relative to each other
             continue
         pairs.append(names)
     return pairs

@@ -2,12 +2,15 @@
 
 from __future__ import annotations
 
+from typing import Callable
+
 import mujoco
 import numpy as np
 
 from isot_cli import constants as C
 from isot_cli.control.compiler import StackSolution
 from isot_cli.control.controller import StackController
+from isot_cli.geometry import Capsule
 
 
 class ArmIO:
@@ -25,8 +28,10 @@ class ControlLoop:
     r"""One tick: :math:`\dot q` from the stack, :math:`q_d = q + \dot q\,\Delta t` to the position actuators
     (paper, end of III-A), then ``mj_step``. :math:`\Delta t` is the model's timestep (1 ms)."""
 
-    def __init__(self, model: mujoco.MjModel, data: mujoco.MjData, controller: StackController):
+    def __init__(self, model: mujoco.MjModel, data: mujoco.MjData, controller: StackController,
+                 obstacles: Callable[[mujoco.MjData], list[Capsule]] | None = None):
         self.model, self.data, self.controller = model, data, controller
+        self.obstacles = obstacles
         self.io = ArmIO(model)
         self.dt = model.opt.timestep
         self.qdot_command = np.zeros(len(C.ARM_JOINTS))
@@ -40,6 +45,10 @@ class ControlLoop:
         return self.data.qvel[self.io.qvel]
 
     def tick(self) -> StackSolution:
+        """One control period: obstacles for the distance constraints, solve, command, step."""
+        stack = self.controller.active
+        if self.obstacles is not None and stack is not None and stack.needs_obstacles:
+            stack.set_obstacles(self.obstacles(self.data))
         solution = self.controller.command(self.q, self.data.time)
         self.qdot_command = solution.qdot
         self.data.ctrl[self.io.ctrl] = self.q + solution.qdot * self.dt

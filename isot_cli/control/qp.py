@@ -3,7 +3,7 @@ r"""Building and solving the stack's quadratic programs with PlaCo's ``Problem``
 Building (:func:`build_weighted`, :func:`build_level`) is kept apart from solving (:func:`solve`).
 
 * **weighted** (paper Eq. 4-5): one QP over :math:`\dot q`; hard tasks are equality constraints, soft tasks add
-  :math:`\alpha\|J\dot q - \Omega e\|^2` to the cost.
+  :math:`\alpha^2\|J\dot q - \Omega e\|^2` to the cost (rows scaled by :math:`\alpha`, Eq. 5).
 * **lexicographic** (paper Eq. 9): one QP per level. Level k is solved inside the solution set of the levels above
   by the parametrisation :math:`\dot q = \dot q_{k-1} + Z_{k-1} z`, where :math:`Z_{k-1}` is an orthonormal basis of
   the null space of the stacked Jacobians above; the task residual is the slack. Every inequality constraint is
@@ -12,7 +12,6 @@ Building (:func:`build_weighted`, :func:`build_level`) is kept apart from solvin
 
 from __future__ import annotations
 
-import math
 from typing import NamedTuple, Sequence
 
 import numpy as np
@@ -20,6 +19,11 @@ import placo
 
 from isot_cli.control.constraints import InequalityRows
 from isot_cli.errors import InfeasibleError
+
+
+#: Round-off allowed on inequalities re-expressed in a lower level's null-space coordinates [rad/s, m/s]
+#: (eiquadprog returns solutions that sit up to ~1e-9 outside active constraints).
+FEASIBILITY_TOLERANCE = 1e-6
 
 
 class Equality(NamedTuple):
@@ -73,17 +77,16 @@ def _expression(matrix: np.ndarray, offset: np.ndarray) -> placo.Expression:
 
 def _stack(workspace: Workspace, key: str, items: Sequence[Equality], weighted: bool
            ) -> tuple[np.ndarray, np.ndarray]:
-    r"""Stack equality rows into one block :math:`J x = v`. With ``weighted``, rows are scaled by
-    :math:`\sqrt{\alpha_i}`, so that :math:`\|J x - v\|^2 = \sum_i \alpha_i\|J_i x - v_i\|^2`."""
+    r"""Stack equality rows into one block :math:`J x = v`. With ``weighted``, task i's rows are scaled by its
+    :math:`\alpha_i`, as in the augmented Jacobian of Eq. 5: :math:`\|J x - v\|^2 = \sum_i \alpha_i^2\|J_i x - v_i\|^2`."""
     rows = sum(len(item.target) for item in items)
     J, v = workspace.buffers(key, rows, items[0].matrix.shape[1])
     r = 0
     for item in items:
         k = len(item.target)
         if weighted:
-            scale = math.sqrt(item.weight)
-            np.multiply(item.matrix, scale, out=J[r:r + k])
-            np.multiply(item.target, scale, out=v[r:r + k])
+            np.multiply(item.matrix, item.weight, out=J[r:r + k])
+            np.multiply(item.target, item.weight, out=v[r:r + k])
         else:
             J[r:r + k] = item.matrix
             v[r:r + k] = item.target
@@ -92,15 +95,22 @@ def _stack(workspace: Workspace, key: str, items: Sequence[Equality], weighted: 
 
 
 def _add_inequalities(problem: placo.Problem, inequalities: Sequence[Inequality], basis: np.ndarray | None,
-                      base: np.ndarray | None) -> None:
-    """All inequalities as one block :math:`[A; -A]\,x \le [u; -l]` (infinite bounds dropped)."""
+                      base: np.ndarray | None, tolerance: float = 0.0) -> None:
+    r"""All inequalities as one block :math:`[A; -A]\,x \le [u; -l]` (infinite bounds dropped).
+
+    With a ``basis`` (a lower lexicographic level), rows are re-expressed in z; rows the levels above already
+    decided (:math:`A Z = 0`) are dropped, and the others are relaxed by ``tolerance``, so that z = 0 (the levels
+    above's solution, which eiquadprog returns up to ~1e-9 outside its active constraints) stays feasible.
+    """
     blocks, bounds = [], []
     for item in inequalities:
         A, lower, upper = item.rows.matrix, item.rows.lower, item.rows.upper
         if basis is not None:
             offset = A @ base
-            A, lower, upper = A @ basis, lower - offset, upper - offset
-        if item.rows.box and basis is None:  # finite by construction
+            A = A @ basis
+            active = np.abs(A).max(axis=1) > FEASIBILITY_TOLERANCE if A.shape[1] else np.zeros(len(A), bool)
+            A, lower, upper = A[active], (lower - offset)[active] - tolerance, (upper - offset)[active] + tolerance
+        elif item.rows.box:  # finite by construction
             blocks += [A, -A]
             bounds += [upper, -lower]
             continue
@@ -128,13 +138,17 @@ def build_weighted(n: int, hard: Sequence[Equality], soft: Sequence[Equality], i
 
 
 def build_level(base: np.ndarray, basis: np.ndarray, level: Sequence[Equality], inequalities: Sequence[Inequality],
-                regularization: float, workspace: Workspace | None = None) -> BuiltQP:
-    r"""QP of one lexicographic level in the reduced variable z: :math:`\dot q = \dot q_{base} + Z z`."""
+                regularization: float, workspace: Workspace | None = None, depth: int = 0) -> BuiltQP:
+    r"""QP of the ``depth``-th lexicographic level in the reduced variable z: :math:`\dot q = \dot q_{base} + Z z`.
+    The first level (depth 0) is solved in qdot itself, with the exact bounds."""
     workspace = workspace or Workspace()
     problem, variable = workspace.problem(basis.shape[1])
     J, v = _stack(workspace, "level", level, weighted=True)
     problem.add_constraint(_expression(J @ basis, J @ base - v) == 0).configure("soft", 1.0)
-    _add_inequalities(problem, inequalities, basis, base)
+    if depth == 0:
+        _add_inequalities(problem, inequalities, None, None)
+    else:
+        _add_inequalities(problem, inequalities, basis, base, depth * FEASIBILITY_TOLERANCE)
     problem.regularization = regularization
     return BuiltQP(problem, variable, tuple(i.name for i in inequalities))
 
@@ -179,11 +193,11 @@ def solve_lexicographic(n: int, levels: Sequence[Sequence[Equality]], inequaliti
     qdot = np.zeros(n)
     basis = np.eye(n)
     freedom = []
-    for level in levels:
+    for depth, level in enumerate(levels):
         freedom.append(basis.shape[1])
         if basis.shape[1] == 0:
             continue
-        z = solve(build_level(qdot, basis, level, inequalities, regularization, workspace))
+        z = solve(build_level(qdot, basis, level, inequalities, regularization, workspace, depth))
         qdot = qdot + basis @ z
         stacked = np.vstack([item.matrix for item in level]) @ basis
         basis = basis @ null_space(stacked)

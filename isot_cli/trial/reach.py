@@ -14,6 +14,7 @@ from isot_cli.control.kinematics import RobotKinematics
 from isot_cli.control.loop import ControlLoop
 from isot_cli.control.tasks.cartesian import PoseTask, orientation_error
 from isot_cli.errors import CompileError, Problem
+from isot_cli.models.humans import HumanCapsules
 from isot_cli.models.scene import load_scene, reset_home
 
 #: Default reach target [m]: above the table between robot and leader, the hand pointing down as at home.
@@ -58,7 +59,7 @@ def run_reach(spec: StackSpec, target=DEFAULT_TARGET, duration: float = 4.0,
     data = mujoco.MjData(model)
     reset_home(model, data)
     controller = StackController(robot, model.opt.timestep)
-    loop = ControlLoop(model, data, controller)
+    loop = ControlLoop(model, data, controller, HumanCapsules(model))
     robot.set_q(loop.q)
     controller.activate(stack, data.time)
     rotation = robot.pose(task.frame).rotation

@@ -25,9 +25,9 @@
       <joint axis="0 0 1" armature="0.1" damping="0.5" actuatorgravcomp="true"/>
       <geom group="3" rgba="0.95 0.95 0.95 1" condim="3" friction="0.6 0.005 0.0001"/>
       <!-- q_d = q + qdot_cmd dt with dt = 1 ms: kp (q_d - q) - kv qdot = kv (qdot_cmd - qdot) when kp = kv / dt. -->
-      <position kp="150000" kv="150" forcerange="-87 87"/>
+      <position kp="600000" kv="600" forcerange="-87 87"/>
       <default class="wrist">
-        <position kp="40000" kv="40" forcerange="-12 12"/>
+        <position kp="100000" kv="100" forcerange="-12 12"/>
       </default>
       <default class="finger">
         <joint type="slide" axis="0 1 0" range="0 0.04" armature="0.0" damping="2" actuatorgravcomp="false"/>

@@ -1,0 +1,102 @@
+import mujoco
+import numpy as np
+import pytest
+
+from conftest import write
+from isot_cli import constants as C
+from isot_cli.config.stack import JointLimitsSpec, StackSpec
+from isot_cli.config.validation import load
+from isot_cli.control.compiler import compile_stack
+from isot_cli.control.constraints import HumanDistanceConstraint, JointLimitsConstraint
+from isot_cli.control.controller import StackController
+from isot_cli.control.loop import ControlLoop
+from isot_cli.geometry import segment_closest_points
+from isot_cli.models.humans import HumanCapsules
+from isot_cli.models.scene import load_scene, reset_home
+
+
+def test_segment_closest_points_hand_computed():
+    a, b = segment_closest_points(np.array([0.0, 0, 0]), np.array([1.0, 0, 0]),
+                                  np.array([0.5, 1.0, -1.0]), np.array([0.5, 1.0, 1.0]))
+    np.testing.assert_allclose(a, [0.5, 0, 0])
+    np.testing.assert_allclose(b, [0.5, 1.0, 0])
+    a, b = segment_closest_points(np.array([0.0, 0, 0]), np.array([1.0, 0, 0]),
+                                  np.array([2.0, 1.0, 0]), np.array([3.0, 1.0, 0]))
+    np.testing.assert_allclose(a, [1.0, 0, 0])
+    np.testing.assert_allclose(b, [2.0, 1.0, 0])
+
+
+def test_joint_limit_rows_keep_the_next_position_inside(robot):
+    constraint = JointLimitsConstraint(JointLimitsSpec(type="joint_limits", margin=0.01, gain=5.0), robot)
+    q = robot.limits.upper - 0.005  # already inside the margin: may not go further, may come back
+    robot.set_q(q)
+    rows = constraint.rows(robot, 0.001)
+    assert np.all(rows.upper == 0.0) and np.all(rows.lower < 0.0)
+    robot.set_q(C.HOME_Q)
+    rows = constraint.rows(robot, 0.001)
+    np.testing.assert_allclose(rows.upper, 5.0 * (robot.limits.upper - 0.01 - C.HOME_Q))
+
+
+REACH_INTO_HUMAN = """\
+name: into_human
+levels:
+  - tasks: [{name: ee, type: position, gain: 2.0, max_speed: 0.3}]
+  - tasks: [{name: rest, type: regularization}]
+constraints:
+  - {type: velocity_limits, scale: 0.8}
+"""
+
+
+def closest_human_distance(tmp_path, robot, guard: bool) -> float:
+    text = REACH_INTO_HUMAN + ("  - {type: human_distance, min_distance: 0.10}\n" if guard else "")
+    stack = compile_stack(load(StackSpec, write(tmp_path, "s.yaml", text)), robot)
+    model = load_scene("workcell").model
+    data = mujoco.MjData(model)
+    reset_home(model, data)
+    humans = HumanCapsules(model)
+    controller = StackController(robot, model.opt.timestep)
+    loop = ControlLoop(model, data, controller, humans)
+    robot.set_q(loop.q)
+    controller.activate(stack, 0.0)
+    mujoco.mj_forward(model, data)
+    elbow = data.site_xpos[model.site(C.LEADER + "r_elbow").id]
+    stack.task("ee").set_target(robot, 0.0, position=elbow.copy())
+    probe = HumanDistanceConstraint(stack.spec.constraints[-1] if guard else
+                                    load(StackSpec, write(tmp_path, "p.yaml", REACH_INTO_HUMAN + (
+                                        "  - {type: human_distance}\n"))).constraints[-1], robot)
+    closest = np.inf
+    for _ in range(3000):
+        loop.tick()
+        robot.set_q(loop.q)
+        probe.set_obstacles(humans(data))
+        closest = min(closest, min(d for *_, d in probe.closest(robot)))
+    return closest
+
+
+def test_human_distance_keeps_the_robot_away(tmp_path, robot):
+    guarded = closest_human_distance(tmp_path, robot, guard=True)
+    unguarded = closest_human_distance(tmp_path, robot, guard=False)
+    assert unguarded < 0.02  # the target is the leader's elbow: without the constraint the hand gets there
+    assert guarded == pytest.approx(0.10, abs=0.01)
+
+
+def test_self_collision_constraint_keeps_margin(tmp_path, robot):
+    text = ("name: s\nlevels:\n  - tasks: [{name: ee, type: position, gain: 2.0, max_speed: 0.3}]\n"
+            "  - tasks: [{name: rest, type: regularization}]\nconstraints:\n"
+            "  - {type: velocity_limits, scale: 0.8}\n  - {type: acceleration_limits}\n"
+            "  - {type: self_collision, margin: 0.01}\n")
+    stack = compile_stack(load(StackSpec, write(tmp_path, "s.yaml", text)), robot)
+    model = load_scene("workcell").model
+    data = mujoco.MjData(model)
+    reset_home(model, data)
+    controller = StackController(robot, model.opt.timestep)
+    loop = ControlLoop(model, data, controller)
+    robot.set_q(loop.q)
+    controller.activate(stack, 0.0)
+    stack.task("ee").set_target(robot, 0.0, position=np.array([0.0, 0.0, 0.2]))  # into the robot's own base
+    closest = np.inf
+    for _ in range(3000):
+        loop.tick()
+        robot.set_q(loop.q)
+        closest = min(closest, min(d.min_distance for d in robot.distances()))
+    assert closest > 0.0095
