@@ -33,6 +33,7 @@ CENTRE = np.array([0.45, 0.1, 0.35])
 
 
 def circle(t: float) -> np.ndarray:
+    """The moving TCP target [m]: a 12 cm circle at 0.8 rad/s (about 0.1 m/s)."""
     return CENTRE + 0.12 * np.array([np.cos(0.8 * t), np.sin(0.8 * t), 0.0])
 
 
@@ -104,8 +105,10 @@ def bench_isot(ticks: int, resolution: str) -> np.ndarray:
     task = stack.task("ee")
     rotation = robot.pose(C.TCP_SITE).rotation
 
+    task.set_target(robot, 0.0, position=circle(2.0), rotation=rotation, duration=2.0)
+
     def step(i: int) -> None:
-        if i % 10 == 0:  # a moving target, updated at 100 Hz as a perception-driven reference would be
+        if i >= 2000:  # then track the moving target
             task.set_target(robot, data.time, position=circle(data.time), rotation=rotation)
         loop.tick()
 

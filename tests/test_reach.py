@@ -10,6 +10,7 @@ from isot_cli.trial.reach import check_target, run_reach
 @pytest.mark.parametrize("target", [(0.45, 0.25, 0.35), (0.55, -0.2, 0.25)])
 def test_reach_converges_within_limits(robot, stack, target):
     result = run_reach(load(StackSpec, C.STACKS_DIR / stack), target, duration=4.0, robot=robot)
+    assert result.ticks == 4000
     assert result.position_error_mm < 1.0
     assert result.orientation_error_rad < 0.01
     assert result.max_velocity_ratio <= 1.0

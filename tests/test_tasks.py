@@ -164,7 +164,29 @@ def test_cartesian_rate_is_capped_and_reference_is_minimum_jerk(robot):
     start = robot.pose("tcp").position
     task.set_target(robot, 0.0, position=start + [0.3, 0.0, 0.0], duration=2.0)
     assert np.linalg.norm(task.rows(robot, 10.0).target[:3]) == pytest.approx(0.1)
-    position_mid, _ = task.reference.at(1.0)
+    position_mid, _, twist = task.reference.at(1.0)
     np.testing.assert_allclose(position_mid, start + [0.15, 0.0, 0.0], atol=1e-12)
+    np.testing.assert_allclose(twist, [30 * 0.5 ** 4 / 2.0 * 0.3, 0, 0, 0, 0, 0], atol=1e-12)  # min-jerk speed
     assert minimum_jerk(0.0) == 0.0 and minimum_jerk(1.0) == 1.0 and minimum_jerk(0.25) == pytest.approx(
         0.25 ** 3 * (10 - 15 * 0.25 + 6 * 0.25 ** 2))
+
+
+def test_reference_twist_is_the_derivative_of_the_reference(robot):
+    robot.set_q(C.HOME_Q)
+    task = CartesianTask(CartesianSpec(name="c", type="cartesian"), robot)
+    start = robot.pose("tcp")
+    goal = rotation_about([0.2, 0.9, -0.3], 0.8) @ start.rotation
+    task.set_target(robot, 0.0, position=start.position + [0.1, -0.2, 0.05], rotation=goal, duration=1.5)
+    for t in (0.2, 0.75, 1.3):
+        p0, q0, twist = task.reference.at(t)
+        p1, q1, _ = task.reference.at(t + 1e-6)
+        np.testing.assert_allclose(twist[:3], (p1 - p0) / 1e-6, atol=1e-5)
+        omega = np.empty(3)
+        import mujoco
+        mujoco.mju_subQuat(omega, q1, q0)  # body-frame rotation vector over dt
+        world = np.empty(3)
+        mujoco.mju_rotVecQuat(world, omega / 1e-6, q0)
+        np.testing.assert_allclose(twist[3:], world, atol=1e-5)
+    p_end, q_end, twist_end = task.reference.at(2.0)
+    assert np.all(twist_end == 0.0)
+    np.testing.assert_allclose(orientation_error(goal, task.reference.goal_rotation), 0.0, atol=1e-12)

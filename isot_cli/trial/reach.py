@@ -49,9 +49,10 @@ def primary_task(stack) -> PoseTask:
     return task
 
 
-def run_reach(spec: StackSpec, target=DEFAULT_TARGET, duration: float = 4.0,
+def run_reach(spec: StackSpec, target=DEFAULT_TARGET, duration: float = 4.0, approach_time: float = 2.0,
               robot: RobotKinematics | None = None) -> ReachResult:
-    """Reach ``target`` [m] (hand orientation kept as at home) from the home pose in the work-cell scene."""
+    """Reach ``target`` [m] (hand orientation kept as at home) from the home pose in the work-cell scene: the
+    reference moves there along a minimum-jerk path in ``approach_time`` [s], the run lasts ``duration`` [s]."""
     robot = robot or RobotKinematics()
     stack = compile_stack(spec, robot)
     task = primary_task(stack)
@@ -63,7 +64,8 @@ def run_reach(spec: StackSpec, target=DEFAULT_TARGET, duration: float = 4.0,
     robot.set_q(loop.q)
     controller.activate(stack, data.time)
     rotation = robot.pose(task.frame).rotation
-    task.set_target(robot, data.time, position=np.asarray(target, dtype=float), rotation=rotation)
+    task.set_target(robot, data.time, position=np.asarray(target, dtype=float), rotation=rotation,
+                    duration=min(approach_time, duration))
     ticks = int(round(duration / model.opt.timestep))
     max_ratio, min_margin = 0.0, np.inf
     for _ in range(ticks):

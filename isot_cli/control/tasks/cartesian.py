@@ -50,7 +50,7 @@ def minimum_jerk(s: float) -> float:
 
 class _Reference:
     """A pose reference that starts at the current state and moves to the target along a minimum-jerk path
-    (straight line for the position, constant-axis rotation for the orientation)."""
+    (straight line for the position, constant-axis rotation for the orientation); its twist is fed forward."""
 
     def __init__(self) -> None:
         self.start_position = self.goal_position = np.zeros(3)
@@ -74,17 +74,24 @@ class _Reference:
         self.goal_quat = self.start_quat if rotation is None else quaternion(rotation)
         self.t0, self.duration = t, max(duration, 0.0)
 
-    def at(self, t: float) -> tuple[np.ndarray, np.ndarray]:
-        """Reference position [m] and unit quaternion at time ``t`` [s]."""
+    def at(self, t: float) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        """Reference position [m], unit quaternion and base-frame twist [v; omega] ([m/s], [rad/s]) at ``t``."""
         if self.duration <= 0.0 or t >= self.t0 + self.duration:
-            return self.goal_position, self.goal_quat
-        s = minimum_jerk((t - self.t0) / self.duration)
+            return self.goal_position, self.goal_quat, _ZERO_TWIST
+        u = (t - self.t0) / self.duration
+        s = minimum_jerk(u)
+        s_dot = 30.0 * u ** 2 * (1.0 - u) ** 2 / self.duration
         position = self.start_position + s * (self.goal_position - self.start_position)
-        delta = np.empty(4)
-        mujoco.mju_subQuat(delta[:3], self.goal_quat, self.start_quat)  # axis * angle, in the start frame
+        delta = np.empty(3)
+        mujoco.mju_subQuat(delta, self.goal_quat, self.start_quat)  # axis * angle, in the start frame
         quat = self.start_quat.copy()
-        mujoco.mju_quatIntegrate(quat, delta[:3], s)
-        return position, quat
+        mujoco.mju_quatIntegrate(quat, delta, s)
+        omega = np.empty(3)
+        mujoco.mju_rotVecQuat(omega, delta, self.start_quat)  # the rotation axis is fixed: world = start frame
+        return position, quat, np.concatenate([s_dot * (self.goal_position - self.start_position), s_dot * omega])
+
+
+_ZERO_TWIST = np.zeros(6)
 
 
 class PoseTask(Task):
@@ -131,12 +138,12 @@ class PoseTask(Task):
 
     def rows(self, robot: RobotKinematics, t: float) -> TaskRows:
         pose = robot.pose(self.frame)
-        position_d, quat_d = self.reference.at(t)
+        position_d, quat_d, twist_d = self.reference.at(t)
         full = np.empty(6)
         full[:3] = position_d - pose.position
         full[3:] = quaternion_error(quaternion(pose.rotation), quat_d)
         error = full[self._rows]
-        rate = self.gain * error
+        rate = twist_d[self._rows] + self.gain * error  # feed-forward of the reference plus feedback
         k = self._n_position
         linear, angular = rate[:k], rate[k:]
         for part, limit in ((linear, self.max_speed), (angular, self.max_angular_speed)):
