@@ -30,6 +30,6 @@
     <!-- right-hand thread, pitch 2 mm: 3.1831e-4 m/rad -->
     <joint name="thread" joint1="nut_travel" joint2="nut_spin" polycoef="0 3.1831e-4 0 0 0"
            solref="0.002 1" solimp="0.99 0.999 0.0001"/>
-    <weld name="leader_grip" body1="leader_r_hand" body2="bolt" active="false"/>
+    <weld name="leader_grip" body1="leader_r_grip" solref="0.02 1" body2="bolt" active="false"/>
   </equality>
 </mujoco>

@@ -32,6 +32,6 @@
   </contact>
   <equality>
     <weld name="cap_fit" body1="marker" body2="cap" solref="0.004 1"/>
-    <weld name="leader_grip" body1="leader_r_hand" body2="marker" active="false"/>
+    <weld name="leader_grip" body1="leader_r_grip" solref="0.02 1" body2="marker" active="false"/>
   </equality>
 </mujoco>

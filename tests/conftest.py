@@ -1,4 +1,7 @@
 from __future__ import annotations
+import os
+
+os.environ.setdefault("MUJOCO_GL", "egl")  # headless rendering, before mujoco is imported
 
 import mujoco
 import numpy as np

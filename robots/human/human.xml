@@ -77,7 +77,14 @@
               <site name="r_wrist" pos="0 0 0"/>
               <geom name="r_palm" type="box" size="0.012 0.04 0.05" pos="0 0 -0.06"/>
               <geom name="r_fingers" type="box" size="0.01 0.038 0.035" pos="0.005 0 -0.14"/>
-              <site name="r_grip" pos="0.03 0 -0.09" size="0.006"/>
+              <!-- the fingers' grip: a point that can twist the held object about the hand's y axis
+                   (fingers rolling a bolt); held objects are welded to this body -->
+              <body name="r_grip" pos="0.03 0 -0.09">
+                <inertial mass="0.01" pos="0 0 0" diaginertia="1e-6 1e-6 1e-6"/>
+                <joint name="r_grip_twist" class="human_distal" axis="0 1 0" damping="0.01" armature="0.001"
+                       actuatorgravcomp="false"/>
+                <site name="r_grip" size="0.006"/>
+              </body>
             </body>
           </body>
         </body>
@@ -102,7 +109,14 @@
               <site name="l_wrist" pos="0 0 0"/>
               <geom name="l_palm" type="box" size="0.012 0.04 0.05" pos="0 0 -0.06"/>
               <geom name="l_fingers" type="box" size="0.01 0.038 0.035" pos="0.005 0 -0.14"/>
-              <site name="l_grip" pos="0.03 0 -0.09" size="0.006"/>
+              <!-- the fingers' grip: a point that can twist the held object about the hand's y axis
+                   (fingers rolling a bolt); held objects are welded to this body -->
+              <body name="l_grip" pos="0.03 0 -0.09">
+                <inertial mass="0.01" pos="0 0 0" diaginertia="1e-6 1e-6 1e-6"/>
+                <joint name="l_grip_twist" class="human_distal" axis="0 1 0" damping="0.01" armature="0.001"
+                       actuatorgravcomp="false"/>
+                <site name="l_grip" size="0.006"/>
+              </body>
             </body>
           </body>
         </body>
@@ -118,6 +132,8 @@
     <position name="r_pronation" class="human_distal" joint="r_pronation" ctrlrange="-1.6 1.6"/>
     <position name="r_wrist_flex" class="human_distal" joint="r_wrist_flex" ctrlrange="-1.2 1.2"/>
     <position name="r_wrist_dev" class="human_distal" joint="r_wrist_dev" ctrlrange="-0.5 0.6"/>
+    <!-- finger twist: a velocity servo whose torque limit is the task file's declared twisting torque -->
+    <velocity name="r_grip_twist" joint="r_grip_twist" kv="0.2" forcerange="-0.3 0.3"/>
     <position name="l_shoulder_flex" class="human" joint="l_shoulder_flex" ctrlrange="-0.8 3.0"/>
     <position name="l_shoulder_abd" class="human" joint="l_shoulder_abd" ctrlrange="-0.4 2.6"/>
     <position name="l_shoulder_rot" class="human" joint="l_shoulder_rot" ctrlrange="-1.6 1.6"/>
@@ -125,5 +141,6 @@
     <position name="l_pronation" class="human_distal" joint="l_pronation" ctrlrange="-1.6 1.6"/>
     <position name="l_wrist_flex" class="human_distal" joint="l_wrist_flex" ctrlrange="-1.2 1.2"/>
     <position name="l_wrist_dev" class="human_distal" joint="l_wrist_dev" ctrlrange="-0.5 0.6"/>
+    <velocity name="l_grip_twist" joint="l_grip_twist" kv="0.2" forcerange="-0.3 0.3"/>
   </actuator>
 </mujoco>

@@ -1,0 +1,167 @@
+"""Schemas of the experiment files: a task file (``tasks/<task>.yaml``: objects, leader script, switching states and
+guarded transitions) and a protocol (``tasks/protocol.yaml``: tasks x conditions x trials, seeds)."""
+
+from __future__ import annotations
+
+from typing import Annotated, Literal, Union
+
+from pydantic import Field, model_validator
+
+from isot_cli.config.source import did_you_mean
+from isot_cli.config.validation import FileModel, StrictModel
+from isot_cli.signals import SIGNALS
+
+StateKind = Literal["home", "pregrasp", "grasp", "manipulate", "release"]
+
+
+class PoseVariation(StrictModel):
+    """Per-trial uniform variation of the object's start pose around the scene's."""
+
+    x: float = Field(0.03, ge=0, description="half-range along base x [m]")
+    y: float = Field(0.03, ge=0, description="half-range along base y [m]")
+    yaw: float = Field(0.3, ge=0, description="half-range of the rotation about the vertical [rad]")
+
+
+class ObjectSpec(StrictModel):
+    body: str = Field(description="free body the leader holds (scene name)")
+    grasp_body: str = Field(description="body the follower grips")
+    grasp_site: str = Field(description="site at the follower's grasp point")
+    base_site: str = Field(description="site where the leader grips")
+    width: float = Field(gt=0, le=0.08, description="object width across the follower's fingers [m]")
+    pose_variation: PoseVariation = PoseVariation()
+
+
+class ScrewAction(StrictModel):
+    """Turn the held object about its axis (finger twist) against the follower's grip."""
+
+    type: Literal["screw"]
+    turns: float = Field(2.0, gt=0, description="turns to drive [rev]")
+    speed: float = Field(6.0, gt=0, description="finger twist speed [rad/s] (about one turn per second)")
+    torque: float = Field(0.3, gt=0, description="maximum twisting torque of the fingers [N m]")
+
+
+class PullAction(StrictModel):
+    """Pull the held object away from the part the follower grips, along the object's axis."""
+
+    type: Literal["pull"]
+    distance: float = Field(0.05, gt=0, description="hand travel [m]")
+    duration: float = Field(1.0, gt=0, description="minimum-jerk duration of the pull [s]")
+
+
+class Variability(StrictModel):
+    """Trial-to-trial variability of the leader (same draw for trial k of every condition)."""
+
+    timing_sd: float = Field(0.1, ge=0, description="SD of every phase duration [s]")
+    position_sd: float = Field(0.01, ge=0, description="SD of the hold-up hand position [m]")
+
+
+class LeaderSpec(StrictModel):
+    """The leader's script (paper Section V): grip at the base, hold up, wait for the follower's grasp, act, show
+    an open palm, return home. Every motion is minimum-jerk (Flash & Hogan 1985)."""
+
+    arm: Literal["right", "left"] = "right"
+    start_delay: float = Field(0.5, ge=0, description="[s]")
+    reach_time: float = Field(1.2, gt=0, description="reach to the object's base [s]")
+    lift_time: float = Field(1.0, gt=0, description="lift it to the hold-up pose [s]")
+    hold_height: float = Field(0.12, gt=0, description="object base above the table while held up [m]")
+    hold_offset: tuple[float, float] = Field((-0.05, 0.0), description="hold-up position relative to the object's "
+                                                                       "start, towards the leader (x, y) [m]")
+    action: Annotated[Union[ScrewAction, PullAction], Field(discriminator="type")]
+    action_delay: float = Field(0.5, ge=0, description="pause after the follower's lift before acting [s]")
+    palm_time: float = Field(1.0, gt=0, description="duration of the open-palm gesture [s]")
+    home_time: float = Field(1.2, gt=0, description="return to the initial posture [s]")
+    variability: Variability = Variability()
+
+
+class StateSpec(StrictModel):
+    """A switching state: its role in Algorithm 1 and the stack it runs."""
+
+    kind: StateKind
+    stack: str = Field(description="stack file name in stacks/ (without .yaml)")
+    height_factor: float = Field(4.0, gt=0, description="pregrasp: hand above the leader's wrist at factor x |Z_w|")
+    lift_factor: float = Field(2.0, gt=0, description="manipulate: lift the object to factor x |Z_w|")
+    approach_height: float = Field(0.06, gt=0, description="grasp: descend from this height above the grasp [m]")
+    squeeze: float = Field(0.004, ge=0, description="grasp: commanded finger opening below the object's half "
+                                                    "width, sets the grip force with the gripper's stiffness [m]")
+    move_time: float = Field(1.5, gt=0, description="minimum-jerk duration of the state's hand motion [s]")
+
+
+class Guard(StrictModel):
+    signal: str
+    above: float | None = None
+    below: float | None = None
+    for_: float = Field(0.0, alias="for", ge=0, description="dwell time the condition must hold [s]")
+
+    model_config = StrictModel.model_config | {"populate_by_name": True}
+
+    @model_validator(mode="after")
+    def _check(self) -> "Guard":
+        if self.signal not in SIGNALS:
+            raise ValueError(f"unknown signal {self.signal!r}{did_you_mean(self.signal, SIGNALS)} "
+                             f"(valid: {', '.join(SIGNALS)})")
+        if (self.above is None) == (self.below is None):
+            raise ValueError("give exactly one of 'above' and 'below'")
+        return self
+
+
+class TransitionSpec(StrictModel):
+    from_: str = Field(alias="from")
+    to: str
+    when: list[Guard] = Field(min_length=1, description="all guards must hold")
+    cause: str = Field("", description="label recorded with the transition")
+
+    model_config = StrictModel.model_config | {"populate_by_name": True}
+
+
+class TaskFile(FileModel):
+    name: str
+    label: str = ""
+    scene: str
+    perception: Literal["ground_truth"] = Field("ground_truth", description="where the guard signals come from")
+    friction_coefficient: float = Field(0.75, gt=0, description="mu of the friction-cone criterion (paper: 0.75)")
+    object: ObjectSpec
+    leader: LeaderSpec
+    states: dict[str, StateSpec]
+    initial: str = "home"
+    transitions: list[TransitionSpec] = Field(min_length=1)
+    timeout: float = Field(40.0, gt=0, description="a trial fails when it has not ended by then [s]")
+
+    @model_validator(mode="after")
+    def _check_machine(self) -> "TaskFile":
+        names = list(self.states)
+        problems = []
+        if self.initial not in self.states:
+            problems.append(f"initial state {self.initial!r} is not declared{did_you_mean(self.initial, names)}")
+        for i, t in enumerate(self.transitions):
+            for end in (t.from_, t.to):
+                if end not in self.states:
+                    problems.append(f"transitions[{i}]: unknown state {end!r}{did_you_mean(end, names)} "
+                                    f"(valid: {', '.join(names)})")
+        if problems:
+            raise ValueError("; ".join(problems))
+        reachable, frontier = {self.initial}, [self.initial]
+        while frontier:
+            state = frontier.pop()
+            for t in self.transitions:
+                if t.from_ == state and t.to not in reachable:
+                    reachable.add(t.to)
+                    frontier.append(t.to)
+        unreachable = [s for s in names if s not in reachable]
+        stuck = [s for s in names if not any(t.from_ == s for t in self.transitions)]
+        if unreachable:
+            problems.append(f"unreachable from {self.initial!r}: {', '.join(unreachable)}")
+        if stuck:
+            problems.append(f"no transition out of: {', '.join(stuck)}")
+        if problems:
+            raise ValueError("; ".join(problems))
+        return self
+
+
+class ProtocolSpec(FileModel):
+    """The comparative experiment (paper Section V): every task under every condition, paired trials."""
+
+    name: str
+    tasks: list[str] = Field(min_length=1, description="task files in tasks/ (without .yaml)")
+    conditions: list[Literal["HHC", "HRC"]] = Field(["HHC", "HRC"], min_length=1)
+    trials: int = Field(5, ge=1, description="trials per task and condition")
+    seed: int = Field(0, ge=0, description="trial k of task t uses seed (seed, t, k) in every condition")
