@@ -17,4 +17,5 @@ constraints:
   - {type: velocity_limits, scale: 0.8}
   - {type: acceleration_limits}
   - {type: self_collision, margin: 0.005}
+  - {type: human_distance, min_distance: 0.10}
 blend_time: 0.2

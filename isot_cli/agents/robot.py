@@ -1,0 +1,150 @@
+"""The HRC follower: the Panda under the compiled stacks, one per switching state (Algorithm 1)."""
+
+from __future__ import annotations
+
+import mujoco
+import numpy as np
+
+from isot_cli import constants as C
+from isot_cli.config.experiment import StateSpec, TaskFile
+from isot_cli.control.compiler import CompiledStack
+from isot_cli.control.controller import StackController
+from isot_cli.control.kinematics import RobotKinematics
+from isot_cli.control.loop import ControlLoop
+from isot_cli.control.tasks.cartesian import PoseTask
+from isot_cli.control.tasks.posture import PostureTask
+from isot_cli.models.humans import HumanCapsules
+
+#: The hand counts as at its target within these [m], and the posture within [rad].
+POSITION_TOLERANCE = 0.01
+POSTURE_TOLERANCE = 0.05
+#: Time allowed for the fingers to close on the object before the grasp counts as failed [s].
+CLOSE_TIME = 1.0
+#: Contact recovery opens the fingers for this long before closing them again [s].
+REOPEN_TIME = 0.3
+#: Lowest lift: the object is raised at least this much above its grasp height [m].
+MIN_LIFT = 0.03
+
+
+class RobotFollower:
+    """Enters states (activates their stack, sets the hand's target and the gripper), ticks the control loop, and
+    reports the follower-side signals (``at_target``, ``grasp_failed``)."""
+
+    def __init__(self, model: mujoco.MjModel, data: mujoco.MjData, task: TaskFile,
+                 stacks: dict[str, CompiledStack], robot: RobotKinematics):
+        self.model, self.data, self.task, self.stacks, self.robot = model, data, task, stacks, robot
+        self.controller = StackController(robot, model.opt.timestep)
+        self.loop = ControlLoop(model, data, self.controller, HumanCapsules(model))
+        self.gripper = model.actuator(C.GRIPPER_ACTUATOR).id
+        self.finger = model.jnt_qposadr[model.joint(C.FINGER_JOINTS[0]).id]
+        self.hand = model.body(C.HAND_BODY).id
+        self.spec: StateSpec | None = None
+        self.goal: np.ndarray | None = None
+        self.phase = ""
+        self.phase_time = 0.0
+        self.wrist_height = None  # Z_w when the pregrasp started
+        self.grasp_point = None
+
+    # -- follower-side signals -------------------------------------------------------------------------------------
+    @property
+    def wrist(self) -> np.ndarray:
+        """The follower's wrist: the hand (flange) frame origin [m]."""
+        return self.data.xpos[self.hand].copy()
+
+    def at_target(self) -> bool:
+        stack = self.controller.active
+        t = self.data.time
+        if self.spec is None or stack is None:
+            return False
+        if self.spec.kind == "home":
+            task = next(iter(stack.tasks.values()))
+            return isinstance(task, PostureTask) and float(np.abs(self.loop.q - task.q_target).max()) < POSTURE_TOLERANCE
+        task = stack.task("ee")
+        reference_done = t >= task.reference.t0 + task.reference.duration
+        self.robot.set_q(self.loop.q)
+        close = float(np.linalg.norm(self.robot.pose(task.frame).position - self.goal)) < POSITION_TOLERANCE
+        return reference_done and close and self.spec.kind != "grasp"
+
+    def grasp_failed(self) -> bool:
+        if self.spec is None or self.spec.kind != "grasp" or self.phase != "closing":
+            return False
+        closed_on_nothing = self.data.qpos[self.finger] < 0.5 * self.task.object.width - 0.006
+        return self.data.time - self.phase_time > CLOSE_TIME and closed_on_nothing
+
+    # -- states ----------------------------------------------------------------------------------------------------
+    def enter(self, name: str, signals: dict[str, float]) -> None:
+        spec = self.task.states[name]
+        self.spec, self.phase, self.phase_time = spec, "", self.data.time
+        stack = self.stacks[spec.stack]
+        self.robot.set_q(self.loop.q)
+        self.controller.activate(stack, self.data.time)
+        ee = stack.tasks.get("ee")
+        rotation = self.robot.pose(C.TCP_SITE).rotation
+        if spec.kind == "home":
+            self._grip(C.GRIPPER_OPEN)
+            self.goal = None
+        elif spec.kind == "pregrasp":
+            self._grip(C.GRIPPER_OPEN)
+            self.wrist_height = abs(signals["leader_wrist_z"])
+            self.goal = np.array([signals["leader_wrist_x"], signals["leader_wrist_y"],
+                                  spec.height_factor * self.wrist_height])
+            self._move(ee, self.goal, rotation, spec.move_time)
+        elif spec.kind == "grasp":
+            self._grip(0.5 * self.task.object.width + 0.012)
+            seen = np.array([signals["object_x"], signals["object_y"], signals["object_z"]])
+            if np.all(np.isfinite(seen)):  # approach the localized object from above
+                self.grasp_point = seen
+                self.goal = self.grasp_point + [0.0, 0.0, spec.approach_height]
+                self._move(ee, self.goal, _down(rotation), spec.move_time)
+                self.phase = "approach"
+            else:  # contact recovery: the object is in the hand, too close to see - open and close again in place
+                self.goal = self.robot.pose(C.TCP_SITE).position.copy()
+                self.phase = "reopen"
+        elif spec.kind == "manipulate":
+            lift = max(spec.lift_factor * (self.wrist_height or 0.0), self.robot.pose(C.TCP_SITE).position[2]
+                       + MIN_LIFT)
+            self.goal = np.array([*self.robot.pose(C.TCP_SITE).position[:2], lift])
+            self._move(ee, self.goal, rotation, spec.move_time)
+        elif spec.kind == "release":
+            self._grip(C.GRIPPER_OPEN)
+            self.goal = self.robot.pose(C.TCP_SITE).position.copy()
+
+    def update(self, signals: dict[str, float]) -> None:
+        """Per-tick state logic before the control tick (grasp: approach, descend, close)."""
+        if self.spec is None or self.spec.kind != "grasp":
+            return
+        t, ee = self.data.time, self.controller.active.task("ee")
+        if self.phase == "reopen" and t - self.phase_time > REOPEN_TIME:
+            self._grip(max(0.5 * self.task.object.width - self.spec.squeeze, 0.0))
+            self.phase, self.phase_time = "closing", t
+        elif self.phase == "approach" and self._arrived(ee):
+            self.goal = self.grasp_point.copy()
+            self._move(ee, self.goal, None, 0.8 * self.spec.move_time)
+            self.phase, self.phase_time = "descend", t
+        elif self.phase == "descend" and self._arrived(ee):
+            self._grip(max(0.5 * self.task.object.width - self.spec.squeeze, 0.0))
+            self.phase, self.phase_time = "closing", t
+
+    def tick(self):
+        return self.loop.tick()
+
+    # -- helpers ---------------------------------------------------------------------------------------------------
+    def _grip(self, opening: float) -> None:
+        self.data.ctrl[self.gripper] = opening
+
+    def _move(self, task: PoseTask, position, rotation, duration: float) -> None:
+        self.robot.set_q(self.loop.q)
+        task.set_target(self.robot, self.data.time, position=position, rotation=rotation, duration=duration)
+
+    def _arrived(self, task: PoseTask) -> bool:
+        self.robot.set_q(self.loop.q)
+        done = self.data.time >= task.reference.t0 + task.reference.duration
+        return done and float(np.linalg.norm(self.robot.pose(task.frame).position - self.goal)) < POSITION_TOLERANCE
+
+
+def _down(rotation: np.ndarray) -> np.ndarray:
+    """Keep the hand's yaw, point its approach axis straight down."""
+    z = np.array([0.0, 0.0, -1.0])
+    x = rotation[:, 0] - (rotation[:, 0] @ z) * z
+    x /= np.linalg.norm(x)
+    return np.column_stack([x, np.cross(z, x), z])

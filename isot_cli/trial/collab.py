@@ -1,0 +1,220 @@
+"""One collaborative trial: leader, follower, switching state machine, perception, at 1 kHz in MuJoCo."""
+
+from __future__ import annotations
+
+import copy
+import math
+from typing import NamedTuple
+
+import mujoco
+import numpy as np
+
+from isot_cli import constants as C
+from isot_cli.agents.leader import Leader, draw_leader
+from isot_cli.agents.robot import RobotFollower
+from isot_cli.config.experiment import TaskFile
+from isot_cli.control.compiler import CompiledStack
+from isot_cli.control.kinematics import RobotKinematics
+from isot_cli.errors import InfeasibleError
+from isot_cli.fsm import StateMachine
+from isot_cli.models.couplings import PressFit
+from isot_cli.models.scene import load_scene, reset_home
+from isot_cli.perception.ground_truth import GroundTruthPerception
+
+#: Perception, state machine and log rate [Hz]; control and physics run at 1 kHz.
+SIGNAL_RATE = 100
+#: Signals kept in the trial log.
+LOGGED_SIGNALS = ("leader_holding_up", "leader_open_palm", "leader_at_home", "object_visible", "at_target",
+                  "grasp_established", "slip_ratio", "grip_force", "task_progress")
+#: The cues of the task coordination latency: (name, cue, response), each an event name.
+CUES = (("hold_up -> at_pregrasp", "leader_holds_up", "at_pregrasp"),
+        ("localized -> grasped", "object_localized", "grasp_established"),
+        ("grasped -> lifted", "grasp_established", "lift_done"),
+        ("open_palm -> released", "leader_open_palm", "released"),
+        ("leader_home -> follower_home", "leader_at_home", "follower_home"))
+
+
+class TrialSetup(NamedTuple):
+    """What trial k shares across conditions (paired design): the object's start pose and the leader's draw."""
+
+    index: int
+    seed: tuple[int, ...]
+    object_offset: np.ndarray  #: dx, dy [m], dyaw [rad]
+
+
+def trial_setup(task: TaskFile, index: int, seed: int, task_number: int = 0) -> TrialSetup:
+    rng = np.random.default_rng([seed, task_number, index])
+    v = task.object.pose_variation
+    return TrialSetup(index, (seed, task_number, index), rng.uniform([-v.x, -v.y, -v.yaw], [v.x, v.y, v.yaw]))
+
+
+class TrialResult(NamedTuple):
+    index: int
+    success: bool
+    failure: str | None
+    events: dict[str, float]  #: first time of each named event [s]
+    transitions: list[dict]  #: time, from, to, cause
+    log: dict[str, np.ndarray]  #: time series at SIGNAL_RATE
+    wall_time_s: float
+
+
+def place_objects(model: mujoco.MjModel, data: mujoco.MjData, task: TaskFile, offset: np.ndarray) -> None:
+    """Move every free body of the task (object and detachable parts) by (dx, dy) and a yaw about the object."""
+    centre = data.xpos[model.body(task.object.body).id].copy()
+    c, s = math.cos(offset[2]), math.sin(offset[2])
+    yaw = np.array([math.cos(offset[2] / 2), 0.0, 0.0, math.sin(offset[2] / 2)])
+    for joint in range(model.njnt):
+        if model.jnt_type[joint] != mujoco.mjtJoint.mjJNT_FREE:
+            continue
+        adr = model.jnt_qposadr[joint]
+        p = data.qpos[adr:adr + 3] - centre
+        data.qpos[adr:adr + 3] = centre + [c * p[0] - s * p[1] + offset[0], s * p[0] + c * p[1] + offset[1], p[2]]
+        quat = np.empty(4)
+        mujoco.mju_mulQuat(quat, yaw, data.qpos[adr + 3:adr + 7])
+        data.qpos[adr + 3:adr + 7] = quat
+    mujoco.mj_forward(model, data)
+
+
+def run_hrc_trial(task: TaskFile, setup: TrialSetup, stacks: dict[str, CompiledStack],
+                  robot: RobotKinematics) -> TrialResult:
+    """The human-robot trial: the Panda follows the leader through the task's state machine."""
+    import time as _time
+
+    wall = _time.perf_counter()
+    model = copy.deepcopy(load_scene(task.scene).model)  # the trial edits welds and actuator limits
+    data = mujoco.MjData(model)
+    reset_home(model, data)
+    place_objects(model, data, task, setup.object_offset)
+    leader = Leader(model, data, task.leader, task.object, draw_leader(task.leader, np.random.default_rng(
+        list(setup.seed) + [1])), task.scene)
+    perception = GroundTruthPerception(model, leader, task.object.grasp_body, task.object.grasp_site)
+    follower = RobotFollower(model, data, task, stacks, robot)
+    machine = StateMachine(task, data.time)
+    press_fit = PressFit.in_model(model)
+    recorder = Recorder(model, task, follower, perception)
+    events: dict[str, float] = {}
+    transitions: list[dict] = []
+    signals = perception.signals(data)
+    signals |= {"at_target": 0.0, "grasp_failed": 0.0}
+    follower.enter(machine.state, signals)
+    failure = None
+    period = int(round(1.0 / (SIGNAL_RATE * model.opt.timestep)))
+    ticks = int(round(task.timeout / model.opt.timestep))
+    released_once = False
+    for tick in range(ticks):
+        if tick % period == 0:
+            signals = perception.signals(data)
+            signals["at_target"] = float(follower.at_target())
+            signals["grasp_failed"] = float(follower.grasp_failed())
+            _note_events(events, machine.state, signals, data.time)
+            if leader.phase == "done" and released_once and machine.state == task.initial and signals["at_target"]:
+                events.setdefault("follower_home", data.time)
+                recorder.record(data, machine.state, signals, follower)
+                break
+            event = machine.update(data.time, signals)
+            if event is not None:
+                transitions.append({"time": event.time, "from": event.source, "to": event.target,
+                                    "cause": event.cause})
+                _note_transition(events, event)
+                follower.enter(event.target, signals)
+                released_once = released_once or event.target == "release"
+            recorder.record(data, machine.state, signals, follower)
+        leader.step(data, follower_grasping=bool(signals["grasp_established"]))
+        follower.update(signals)
+        try:
+            follower.tick()
+        except InfeasibleError as exc:
+            failure = f"infeasible QP in state {machine.state!r}: {exc}"
+            break
+        if press_fit is not None:
+            press_fit.update(data)
+        if not np.all(np.isfinite(data.qpos)) or data.warning[mujoco.mjtWarning.mjWARN_BADQACC].number:
+            failure = f"simulation diverged in state {machine.state!r} at t = {data.time:.3f} s"
+            break
+    else:
+        failure = f"timeout after {task.timeout:g} s in state {machine.state!r} (leader: {leader.phase})"
+    success = failure is None and events.get("follower_home") is not None and leader.progress(data) >= 1.0
+    if failure is None and not success:
+        failure = "the task was not completed"
+    return TrialResult(setup.index, success, failure, events, transitions, recorder.arrays(),
+                       _time.perf_counter() - wall)
+
+
+def _note_events(events: dict[str, float], state: str, signals: dict[str, float], t: float) -> None:
+    """First times of the cues and responses of the latency metric, seen at the signal rate."""
+    def first(name: str, condition: bool) -> None:
+        if condition and name not in events:
+            events[name] = t
+
+    first("leader_holds_up", signals["leader_holding_up"] > 0.5)
+    first("at_pregrasp", state == "pregrasp" and signals["at_target"] > 0.5)
+    first("object_localized", state == "pregrasp" and signals["object_visible"] > 0.5)
+    first("lift_done", state == "manipulate" and signals["at_target"] > 0.5)
+    first("leader_open_palm", signals["leader_open_palm"] > 0.5 and "grasp_established" in events)
+    first("released", state == "release" and signals["contact_left"] < 0.5 and signals["contact_right"] < 0.5)
+    first("leader_at_home", signals["leader_at_home"] > 0.5 and "leader_open_palm" in events)
+
+
+def _note_transition(events: dict[str, float], event) -> None:
+    if event.source == "home" and "left_home" not in events:
+        events["left_home"] = event.time
+    if event.target == "manipulate" and "grasp_established" not in events:
+        events["grasp_established"] = event.time
+    if event.source == "manipulate" and event.target != "grasp":
+        events["manipulation_end"] = event.time
+
+
+class Recorder:
+    """The trial's time series at the signal rate."""
+
+    def __init__(self, model: mujoco.MjModel, task: TaskFile, follower: RobotFollower, perception):
+        self.model, self.task, self.perception = model, task, perception
+        self.leader_wrist = model.site(C.LEADER + "r_wrist").id
+        self.rows: dict[str, list] = {k: [] for k in ("t", "state", "q", "qdot", "qdot_command", "tcp", "tcp_quat",
+                                                        "wrist", "leader_wrist", "object", "object_quat",
+                                                        "contact_centroid", "pad_normal", "pad_tangential",
+                                                        "taxels", "manipulability", "joint_deviation")}
+        for name in LOGGED_SIGNALS:
+            self.rows["signal_" + name] = []
+        self.states = list(task.states)
+        self.object = model.body(task.object.grasp_body).id
+        self.tcp = model.site(C.TCP_SITE).id
+        self.tactile = [(model.sensor_adr[model.sensor(s).id], 16) for s in C.TACTILE_SENSORS]
+        limits = follower.robot.limits
+        self.middle, self.span = 0.5 * (limits.upper + limits.lower), limits.upper - limits.lower
+
+    def record(self, data: mujoco.MjData, state: str, signals: dict[str, float], follower: RobotFollower) -> None:
+        r = self.rows
+        q = follower.loop.q.copy()
+        r["t"].append(data.time)
+        r["state"].append(self.states.index(state))
+        r["q"].append(q)
+        r["qdot"].append(follower.loop.qdot.copy())
+        r["qdot_command"].append(follower.loop.qdot_command.copy())
+        r["tcp"].append(data.site_xpos[self.tcp].copy())
+        quat = np.empty(4)
+        mujoco.mju_mat2Quat(quat, data.site_xmat[self.tcp])
+        r["tcp_quat"].append(quat)
+        r["wrist"].append(follower.wrist)
+        r["leader_wrist"].append(data.site_xpos[self.leader_wrist].copy())
+        r["object"].append(data.xpos[self.object].copy())
+        r["object_quat"].append(data.xquat[self.object].copy())
+        contacts = self.perception.last_contacts
+        points = [c.centroid for c in contacts if c.centroid is not None] if contacts else []
+        if points:
+            world = np.mean(points, axis=0)
+            local = data.xmat[self.object].reshape(3, 3).T @ (world - data.xpos[self.object])
+        else:
+            local = np.full(3, np.nan)
+        r["contact_centroid"].append(local)
+        r["pad_normal"].append(np.array([c.normal for c in contacts]) if contacts else np.zeros(2))
+        r["pad_tangential"].append(np.array([c.tangential for c in contacts]) if contacts else np.zeros((2, 3)))
+        r["taxels"].append(np.concatenate([data.sensordata[a:a + n] for a, n in self.tactile]))
+        inner = q[1:-1]
+        r["manipulability"].append(0.5 * float(np.sum(np.sin(inner) ** 2)))
+        r["joint_deviation"].append(float(np.linalg.norm((q - self.middle) / self.span)))
+        for name in LOGGED_SIGNALS:
+            r["signal_" + name].append(signals.get(name, np.nan))
+
+    def arrays(self) -> dict[str, np.ndarray]:
+        return {k: np.asarray(v, dtype=float) for k, v in self.rows.items()}

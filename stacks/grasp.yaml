@@ -1,0 +1,17 @@
+# Grasping (Algorithm 1, "Pre-grasp & O_c == candidate object"): descend onto the localized grasp point with the
+# hand pointing down, yaw free; the arm (not the hand) keeps its distance from the leader.
+name: grasp
+description: approach and close on the localized object
+resolution: lexicographic
+levels:
+  - tasks:
+      - {name: ee, type: cartesian, frame: tcp, orientation_mask: [1, 1, 0], gain: 4.0, max_speed: 0.2}
+  - tasks:
+      - {name: manipulability, type: manipulability, form: paper_eq7, gain: 1.0, weight: 0.1}
+      - {name: centering, type: joint_limit_avoidance, gain: 1.0, weight: 0.03}
+constraints:
+  - {type: joint_limits, margin: 0.02}
+  - {type: velocity_limits, scale: 0.5}
+  - {type: acceleration_limits}
+  - {type: human_distance, min_distance: 0.05, robot_links: [link3, link4, link5, link6]}
+blend_time: 0.2

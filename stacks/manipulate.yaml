@@ -1,0 +1,17 @@
+# Manipulation (Algorithm 1, "Manipulate & f_c >= threshold"): lift the grasped object to 2 x |Z_w| and hold it
+# stiffly while the leader screws or pulls.
+name: manipulate
+description: lift and hold the grasped object
+resolution: lexicographic
+levels:
+  - tasks:
+      - {name: ee, type: cartesian, frame: tcp, orientation_mask: [1, 1, 0], gain: 5.0, max_speed: 0.15}
+  - tasks:
+      - {name: manipulability, type: manipulability, form: paper_eq7, gain: 1.0, weight: 0.1}
+      - {name: centering, type: joint_limit_avoidance, gain: 1.0, weight: 0.03}
+constraints:
+  - {type: joint_limits, margin: 0.02}
+  - {type: velocity_limits, scale: 0.5}
+  - {type: acceleration_limits}
+  - {type: human_distance, min_distance: 0.05, robot_links: [link3, link4, link5, link6]}
+blend_time: 0.2

@@ -1,0 +1,47 @@
+# Task 1 (assembly): the leader holds an M16 bolt from its base, the follower grips the nut on its top and lifts
+# it, the leader screws the bolt into the nut, shows an open palm, both go home (paper Fig. 9).
+name: bolt_nut
+label: "Task 1: screw a bolt into a nut"
+scene: bolt_nut
+perception: ground_truth
+friction_coefficient: 0.75
+object:
+  body: bolt
+  grasp_body: nut
+  grasp_site: nut_center
+  base_site: bolt_base
+  width: 0.0264            # nut across the grasp (cylinder of 13.2 mm radius) [m]
+  pose_variation: {x: 0.03, y: 0.03, yaw: 0.3}
+leader:
+  arm: right
+  start_delay: 0.5
+  reach_time: 1.2
+  lift_time: 1.0
+  hold_height: 0.12
+  action: {type: screw, turns: 1.5, speed: 6.0, torque: 0.15}
+  action_delay: 0.5
+  palm_time: 1.0
+  home_time: 1.2
+  variability: {timing_sd: 0.08, position_sd: 0.008}
+states:
+  home: {kind: home, stack: home}
+  pregrasp: {kind: pregrasp, stack: pregrasp, height_factor: 4.0, move_time: 1.6}
+  grasp: {kind: grasp, stack: grasp, approach_height: 0.06, squeeze: 0.010, move_time: 1.2}
+  manipulate: {kind: manipulate, stack: manipulate, lift_factor: 2.0, move_time: 1.2}
+  release: {kind: release, stack: release}
+initial: home
+transitions:
+  - {from: home, to: pregrasp, cause: leader holds the object up,
+     when: [{signal: leader_holding_up, above: 0.5, for: 0.2}]}
+  - {from: pregrasp, to: home, cause: no candidate object found (withdraw),
+     when: [{signal: at_target, above: 0.5, for: 2.0}, {signal: object_visible, below: 0.5, for: 2.0}]}
+  - {from: pregrasp, to: grasp, cause: object localized,
+     when: [{signal: at_target, above: 0.5}, {signal: object_visible, above: 0.5, for: 0.2}]}
+  - {from: grasp, to: pregrasp, cause: grasp failure, when: [{signal: grasp_failed, above: 0.5}]}
+  - {from: grasp, to: manipulate, cause: friction-cone criterion holds,
+     when: [{signal: grasp_established, above: 0.5}, {signal: slip_ratio, below: 0.75, for: 0.1}]}
+  - {from: manipulate, to: grasp, cause: friction cone violated (contact recovery),
+     when: [{signal: slip_ratio, above: 0.75, for: 0.05}, {signal: task_progress, below: 0.999}]}
+  - {from: manipulate, to: release, cause: open palm, when: [{signal: leader_open_palm, above: 0.5, for: 0.2}]}
+  - {from: release, to: home, cause: leader back at home, when: [{signal: leader_at_home, above: 0.5, for: 0.3}]}
+timeout: 40.0
