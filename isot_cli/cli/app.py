@@ -8,6 +8,8 @@ import typer
 
 from isot_cli import __version__
 from isot_cli.cli.reach import reach
+from isot_cli.cli.report import report
+from isot_cli.cli.run import run
 from isot_cli.cli.schema import schema
 from isot_cli.cli.validate import validate
 
@@ -30,6 +32,8 @@ def root(version: Annotated[bool, typer.Option("--version", callback=_version, i
 app.command()(validate)
 app.command()(schema)
 app.command()(reach)
+app.command()(run)
+app.command()(report)
 
 
 def main() -> None:

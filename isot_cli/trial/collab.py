@@ -26,14 +26,6 @@ SIGNAL_RATE = 100
 #: Signals kept in the trial log.
 LOGGED_SIGNALS = ("leader_holding_up", "leader_open_palm", "leader_at_home", "object_visible", "at_target",
                   "grasp_established", "slip_ratio", "grip_force", "task_progress")
-#: The cues of the task coordination latency: (name, cue, response), each an event name.
-CUES = (("hold_up -> at_pregrasp", "leader_holds_up", "at_pregrasp"),
-        ("localized -> grasped", "object_localized", "grasp_established"),
-        ("grasped -> lifted", "grasp_established", "lift_done"),
-        ("open_palm -> released", "leader_open_palm", "released"),
-        ("leader_home -> follower_home", "leader_at_home", "follower_home"))
-
-
 class TrialSetup(NamedTuple):
     """What trial k shares across conditions (paired design): the object's start pose and the leader's draw."""
 

@@ -1,0 +1,47 @@
+# Task 2 (disassembly): the leader holds a whiteboard marker from its bottom, the follower grips the cap and lifts,
+# the leader pulls the marker down out of its cap (8 N press fit), shows an open palm, both go home (Fig. 10).
+name: marker_cap
+label: "Task 2: pull a marker off its cap"
+scene: marker_cap
+perception: ground_truth
+friction_coefficient: 0.75
+object:
+  body: marker
+  grasp_body: cap
+  grasp_site: cap_center
+  base_site: marker_base
+  width: 0.021             # cap diameter [m]
+  pose_variation: {x: 0.03, y: 0.03, yaw: 0.3}
+leader:
+  arm: right
+  start_delay: 0.5
+  reach_time: 1.2
+  lift_time: 1.0
+  hold_height: 0.12
+  action: {type: pull, distance: 0.05, duration: 1.0}
+  action_delay: 0.5
+  palm_time: 1.0
+  home_time: 1.2
+  variability: {timing_sd: 0.08, position_sd: 0.008}
+states:
+  home: {kind: home, stack: home}
+  pregrasp: {kind: pregrasp, stack: pregrasp, height_factor: 4.0, move_time: 1.6}
+  grasp: {kind: grasp, stack: grasp, approach_height: 0.06, squeeze: 0.010, move_time: 1.2}
+  manipulate: {kind: manipulate, stack: manipulate, lift_factor: 2.0, move_time: 1.2}
+  release: {kind: release, stack: release}
+initial: home
+transitions:
+  - {from: home, to: pregrasp, cause: leader holds the object up,
+     when: [{signal: leader_holding_up, above: 0.5, for: 0.2}]}
+  - {from: pregrasp, to: home, cause: no candidate object found (withdraw),
+     when: [{signal: at_target, above: 0.5, for: 2.0}, {signal: object_visible, below: 0.5, for: 2.0}]}
+  - {from: pregrasp, to: grasp, cause: object localized,
+     when: [{signal: at_target, above: 0.5}, {signal: object_visible, above: 0.5, for: 0.2}]}
+  - {from: grasp, to: pregrasp, cause: grasp failure, when: [{signal: grasp_failed, above: 0.5}]}
+  - {from: grasp, to: manipulate, cause: friction-cone criterion holds,
+     when: [{signal: grasp_established, above: 0.5}, {signal: slip_ratio, below: 0.75, for: 0.1}]}
+  - {from: manipulate, to: grasp, cause: friction cone violated (contact recovery),
+     when: [{signal: slip_ratio, above: 0.75, for: 0.05}, {signal: task_progress, below: 0.999}]}
+  - {from: manipulate, to: release, cause: open palm, when: [{signal: leader_open_palm, above: 0.5, for: 0.2}]}
+  - {from: release, to: home, cause: leader back at home, when: [{signal: leader_at_home, above: 0.5, for: 0.3}]}
+timeout: 40.0
