@@ -8,9 +8,11 @@ from pathlib import Path
 import mujoco
 
 from isot_cli import constants as C
+from isot_cli.config.experiment import TaskFile
 from isot_cli.config.kinds import validate_any
-from isot_cli.config.source import load_yaml
+from isot_cli.config.source import did_you_mean, load_yaml
 from isot_cli.config.stack import StackSpec
+from isot_cli.config.validation import load
 from isot_cli.control.compiler import compile_stack
 from isot_cli.control.kinematics import RobotKinematics
 from isot_cli.errors import InputError, Problem
@@ -42,7 +44,30 @@ def check_file(path: str | Path, robot: RobotKinematics) -> tuple[str, list[Prob
     kind, model = validate_any(load_yaml(path))
     if isinstance(model, StackSpec):
         return kind.name, compile_stack(model, robot).warnings
+    if isinstance(model, TaskFile):
+        return kind.name, _check_task(model, robot)
     return kind.name, []
+
+
+def _check_task(task: TaskFile, robot: RobotKinematics) -> list[Problem]:
+    """A task file's scene exists and every state's stack file exists and compiles."""
+    problems, warnings = [], []
+    if task.scene not in C.SCENES:
+        problems.append(task.source.problem(("scene",), f"unknown scene {task.scene!r}"
+                                                        f"{did_you_mean(task.scene, C.SCENES)} (valid: "
+                                                        f"{', '.join(C.SCENES)})"))
+    available = sorted(p.stem for p in C.STACKS_DIR.glob("*.yaml"))
+    for name, state in task.states.items():
+        path = C.STACKS_DIR / f"{state.stack}.yaml"
+        if not path.exists():
+            problems.append(task.source.problem(("states", name, "stack"), f"no stack file {path.name}"
+                                                f"{did_you_mean(state.stack, available)} (valid: "
+                                                f"{', '.join(available)})"))
+            continue
+        warnings += compile_stack(load(StackSpec, path), robot).warnings
+    if problems:
+        raise InputError(problems)
+    return warnings
 
 
 def bundled_files() -> list[Path]:

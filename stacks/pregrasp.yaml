@@ -8,8 +8,8 @@ levels:
       - {name: ee, type: cartesian, frame: tcp, orientation_mask: [1, 1, 0], gain: 2.0, weight: 1.0,
          max_speed: 0.4, max_angular_speed: 1.0}
   - tasks:
-      - {name: manipulability, type: manipulability, form: paper_eq7, gain: 1.0, weight: 0.01}
-      - {name: centering, type: joint_limit_avoidance, gain: 1.0, weight: 0.001}
+      - {name: manipulability, type: manipulability, form: paper_eq7, gain: 0.2, weight: 0.01}
+      - {name: centering, type: joint_limit_avoidance, gain: 1.0, weight: 0.01}
   - tasks:
       - {name: damping, type: regularization, weight: 1.0e-4}
 constraints:
@@ -17,5 +17,5 @@ constraints:
   - {type: velocity_limits, scale: 0.8}
   - {type: acceleration_limits}
   - {type: self_collision, margin: 0.005}
-  - {type: human_distance, min_distance: 0.10}
+  - {type: human_distance, min_distance: 0.05, robot_links: [link3, link4, link5, link6, link7]}
 blend_time: 0.2

@@ -4,7 +4,6 @@ name: bolt_nut
 label: "Task 1: screw a bolt into a nut"
 scene: bolt_nut
 perception: ground_truth
-friction_coefficient: 0.75
 object:
   body: bolt
   grasp_body: nut

@@ -4,7 +4,6 @@ name: marker_cap
 label: "Task 2: pull a marker off its cap"
 scene: marker_cap
 perception: ground_truth
-friction_coefficient: 0.75
 object:
   body: marker
   grasp_body: cap

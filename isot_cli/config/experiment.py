@@ -1,5 +1,5 @@
-"""Schemas of the experiment files: a task file (``tasks/<task>.yaml``: objects, leader script, switching states and
-guarded transitions) and a protocol (``tasks/protocol.yaml``: tasks x conditions x trials, seeds)."""
+"""Schema of a task file (``tasks/<task>.yaml``): objects, leader script, switching states and guarded transitions.
+The friction coefficient of the friction-cone criterion is the threshold of the ``slip_ratio`` guards (0.75)."""
 
 from __future__ import annotations
 
@@ -118,7 +118,6 @@ class TaskFile(FileModel):
     label: str = ""
     scene: str
     perception: Literal["ground_truth"] = Field("ground_truth", description="where the guard signals come from")
-    friction_coefficient: float = Field(0.75, gt=0, description="mu of the friction-cone criterion (paper: 0.75)")
     object: ObjectSpec
     leader: LeaderSpec
     states: dict[str, StateSpec]
@@ -155,13 +154,3 @@ class TaskFile(FileModel):
         if problems:
             raise ValueError("; ".join(problems))
         return self
-
-
-class ProtocolSpec(FileModel):
-    """The comparative experiment (paper Section V): every task under every condition, paired trials."""
-
-    name: str
-    tasks: list[str] = Field(min_length=1, description="task files in tasks/ (without .yaml)")
-    conditions: list[Literal["HHC", "HRC"]] = Field(["HHC", "HRC"], min_length=1)
-    trials: int = Field(5, ge=1, description="trials per task and condition")
-    seed: int = Field(0, ge=0, description="trial k of task t uses seed (seed, t, k) in every condition")
