@@ -37,6 +37,8 @@ transitions:
   - {from: pregrasp, to: grasp, cause: object localized,
      when: [{signal: at_target, above: 0.5}, {signal: object_visible, above: 0.5, for: 0.2}]}
   - {from: grasp, to: pregrasp, cause: grasp failure, when: [{signal: grasp_failed, above: 0.5}]}
+  - {from: grasp, to: pregrasp, cause: unstable grasp (outside the friction cone),
+     when: [{signal: grasp_established, above: 0.5, for: 1.0}, {signal: slip_ratio, above: 0.75, for: 1.0}]}
   - {from: grasp, to: manipulate, cause: friction-cone criterion holds,
      when: [{signal: grasp_established, above: 0.5}, {signal: slip_ratio, below: 0.75, for: 0.1}]}
   - {from: manipulate, to: grasp, cause: friction cone violated (contact recovery),

@@ -25,7 +25,7 @@ leader:
 states:
   home: {kind: home, stack: home}
   pregrasp: {kind: pregrasp, stack: pregrasp, height_factor: 4.0, move_time: 1.6}
-  grasp: {kind: grasp, stack: grasp, approach_height: 0.06, squeeze: 0.010, move_time: 1.2}
+  grasp: {kind: grasp, stack: grasp, approach_height: 0.06, squeeze: 0.006, move_time: 1.2}
   manipulate: {kind: manipulate, stack: manipulate, lift_factor: 2.0, move_time: 1.2}
   release: {kind: release, stack: release}
 initial: home
@@ -37,6 +37,8 @@ transitions:
   - {from: pregrasp, to: grasp, cause: object localized,
      when: [{signal: at_target, above: 0.5}, {signal: object_visible, above: 0.5, for: 0.2}]}
   - {from: grasp, to: pregrasp, cause: grasp failure, when: [{signal: grasp_failed, above: 0.5}]}
+  - {from: grasp, to: pregrasp, cause: unstable grasp (outside the friction cone),
+     when: [{signal: grasp_established, above: 0.5, for: 1.0}, {signal: slip_ratio, above: 0.75, for: 1.0}]}
   - {from: grasp, to: manipulate, cause: friction-cone criterion holds,
      when: [{signal: grasp_established, above: 0.5}, {signal: slip_ratio, below: 0.75, for: 0.1}]}
   - {from: manipulate, to: grasp, cause: friction cone violated (contact recovery),

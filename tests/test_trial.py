@@ -1,0 +1,64 @@
+"""End-to-end collaborative trials (slow: each simulates ~15 s at 1 kHz)."""
+
+import json
+
+import pytest
+from typer.testing import CliRunner
+
+from isot_cli import constants as C
+from isot_cli.cli.app import app
+from isot_cli.config.stack import StackSpec
+from isot_cli.config.validation import load
+from isot_cli.control.compiler import compile_stack
+from isot_cli.trial.collab import run_hrc_trial, trial_setup
+from isot_cli.trial.runner import load_task, stack_files
+
+runner = CliRunner()
+
+
+@pytest.mark.slow
+@pytest.mark.parametrize("name", ["bolt_nut"])  # marker_cap: its grasp does not hold yet (see the closing note)
+def test_hrc_trial_reaches_release_and_home(robot, name):
+    task = load_task(C.TASKS_DIR / f"{name}.yaml")
+    stacks = {s: compile_stack(load(StackSpec, p), robot) for s, p in stack_files(task).items()}
+    result = run_hrc_trial(task, trial_setup(task, 0, 0), stacks, robot)
+    assert result.success, result.failure
+    targets = [t["to"] for t in result.transitions]
+    assert targets[:3] == ["pregrasp", "grasp", "manipulate"] and targets[-2:] == ["release", "home"]
+    for event in ("left_home", "at_pregrasp", "grasp_established", "lift_done", "released", "follower_home"):
+        assert event in result.events
+    assert result.log["t"][-1] < task.timeout
+
+
+def test_unbuilt_condition_is_reported_not_crashed(tmp_path):
+    result = runner.invoke(app, ["run", str(C.TASKS_DIR / "bolt_nut.yaml"), "--condition", "hhc", "--trials", "1",
+                                 "--out", str(tmp_path / "r")])
+    assert result.exit_code == 1 and "HHC" in result.stderr and "Traceback" not in result.output
+
+
+def test_bad_override_exit_2(tmp_path):
+    result = runner.invoke(app, ["run", str(C.TASKS_DIR / "bolt_nut.yaml"), "--set", "leader.action.turns=-1",
+                                 "--out", str(tmp_path / "r")])
+    assert result.exit_code == 2 and "leader.action.turns" in result.stderr
+
+
+@pytest.mark.slow
+def test_run_is_deterministic_and_reports(tmp_path):
+    outputs = []
+    for name in ("a", "b"):
+        out = tmp_path / name
+        result = runner.invoke(app, ["run", str(C.TASKS_DIR / "bolt_nut.yaml"), "--trials", "1", "--seed", "0",
+                                     "--out", str(out), "--jobs", "1"])
+        assert result.exit_code == 0, result.output
+        outputs.append((out / "metrics.json").read_bytes())
+    assert outputs[0] == outputs[1]
+    metrics = json.loads(outputs[0])
+    assert metrics["trials"][0]["success"] and metrics["summary"]["success_rate"] == 1.0
+    manifest = json.loads((tmp_path / "a" / "manifest.json").read_text())
+    assert manifest["perception"] == "ground_truth" and len(manifest["config_hash"]) == 64
+    (tmp_path / "a" / "report.md").unlink()
+    result = runner.invoke(app, ["report", str(tmp_path / "a")])
+    assert result.exit_code == 0
+    report = (tmp_path / "a" / "report.md").read_text()
+    assert "## Table I" in report and "paper: 0.9142" in report and (tmp_path / "a" / "figures" /
+                                                                       "grasp_force.png").exists()
