@@ -23,9 +23,8 @@ from isot_cli import constants as C
 from isot_cli.config.stack import StackSpec
 from isot_cli.config.validation import load
 from isot_cli.control.compiler import compile_stack
-from isot_cli.control.controller import StackController
 from isot_cli.control.kinematics import RobotKinematics, _quiet_output
-from isot_cli.control.loop import ControlLoop
+from isot_cli.control.loop import start_at_home
 from isot_cli.models.scene import load_scene, reset_home
 
 STACK = C.STACKS_DIR / "pregrasp_weighted.yaml"
@@ -95,13 +94,8 @@ def bench_isot(ticks: int, resolution: str) -> np.ndarray:
     spec = load(StackSpec, STACK)
     spec.resolution = resolution
     stack = compile_stack(spec, robot)
-    model = load_scene("bolt_nut").model
-    data = mujoco.MjData(model)
-    reset_home(model, data)
-    controller = StackController(robot, model.opt.timestep)
-    loop = ControlLoop(model, data, controller)
-    robot.set_q(loop.q)
-    controller.activate(stack, 0.0)
+    loop = start_at_home(load_scene("bolt_nut").model, stack, robot)
+    data = loop.data
     task = stack.task("ee")
     rotation = robot.pose(C.TCP_SITE).rotation
 

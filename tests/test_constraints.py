@@ -9,7 +9,7 @@ from isot_cli.config.validation import load
 from isot_cli.control.compiler import compile_stack
 from isot_cli.control.constraints import HumanDistanceConstraint, JointLimitsConstraint
 from isot_cli.control.controller import StackController
-from isot_cli.control.loop import ControlLoop
+from isot_cli.control.loop import ControlLoop, start_at_home
 from isot_cli.geometry import segment_closest_points
 from isot_cli.models.humans import HumanCapsules
 from isot_cli.models.scene import load_scene, reset_home
@@ -86,13 +86,7 @@ def test_self_collision_constraint_keeps_margin(tmp_path, robot):
             "  - {type: velocity_limits, scale: 0.8}\n  - {type: acceleration_limits}\n"
             "  - {type: self_collision, margin: 0.01}\n")
     stack = compile_stack(load(StackSpec, write(tmp_path, "s.yaml", text)), robot)
-    model = load_scene("workcell").model
-    data = mujoco.MjData(model)
-    reset_home(model, data)
-    controller = StackController(robot, model.opt.timestep)
-    loop = ControlLoop(model, data, controller)
-    robot.set_q(loop.q)
-    controller.activate(stack, 0.0)
+    loop = start_at_home(load_scene("workcell").model, stack, robot)
     stack.task("ee").set_target(robot, 0.0, position=np.array([0.0, 0.0, 0.2]))  # into the robot's own base
     closest = np.inf
     for _ in range(3000):

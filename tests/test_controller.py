@@ -1,4 +1,3 @@
-import mujoco
 import numpy as np
 
 from conftest import write
@@ -6,9 +5,8 @@ from isot_cli import constants as C
 from isot_cli.config.stack import StackSpec
 from isot_cli.config.validation import load
 from isot_cli.control.compiler import compile_stack
-from isot_cli.control.controller import StackController
-from isot_cli.control.loop import ControlLoop
-from isot_cli.models.scene import load_scene, reset_home
+from isot_cli.control.loop import start_at_home
+from isot_cli.models.scene import load_scene
 
 SIDEWAYS = """\
 name: sideways
@@ -27,13 +25,8 @@ def run_switch(tmp_path, robot, blend: float):
     pregrasp = compile_stack(load(StackSpec, C.STACKS_DIR / "pregrasp.yaml"), robot)
     hold = compile_stack(load(StackSpec, write(tmp_path, "hold.yaml", SIDEWAYS.replace("BLEND", str(blend)))),
                          robot)
-    model = load_scene("workcell").model
-    data = mujoco.MjData(model)
-    reset_home(model, data)
-    controller = StackController(robot, model.opt.timestep)
-    loop = ControlLoop(model, data, controller)
-    robot.set_q(loop.q)
-    controller.activate(pregrasp, 0.0)
+    loop = start_at_home(load_scene("workcell").model, pregrasp, robot)
+    controller, data = loop.controller, loop.data
     pregrasp.task("ee").set_target(robot, 0.0, position=robot.pose("tcp").position + [0.0, 0.3, -0.1])
     commands = []
     for i in range(1200):

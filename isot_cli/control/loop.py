@@ -54,3 +54,15 @@ class ControlLoop:
         self.data.ctrl[self.io.ctrl] = self.q + solution.qdot * self.dt
         mujoco.mj_step(self.model, self.data)
         return solution
+
+
+def start_at_home(model: mujoco.MjModel, stack, robot, obstacles=None) -> ControlLoop:
+    """A fresh simulation of ``model`` with the robot at home and ``stack`` active: the usual start of a run."""
+    from isot_cli.models.scene import reset_home
+
+    data = mujoco.MjData(model)
+    reset_home(model, data)
+    loop = ControlLoop(model, data, StackController(robot, model.opt.timestep), obstacles)
+    robot.set_q(loop.q)
+    loop.controller.activate(stack, data.time)
+    return loop

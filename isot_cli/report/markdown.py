@@ -51,7 +51,6 @@ def _cell(summary: dict | None, paper: dict, row: str) -> str:
 
 def render(directory: Path) -> str:
     runs = {}
-    details = []
     for run in find_runs(directory):
         manifest, metrics, trials = load_run(run)
         runs[(manifest["condition"], manifest["task"])] = (run, manifest, metrics, trials)

@@ -4,18 +4,16 @@ from __future__ import annotations
 
 from typing import NamedTuple
 
-import mujoco
 import numpy as np
 
 from isot_cli.config.stack import StackSpec
 from isot_cli.control.compiler import compile_stack
-from isot_cli.control.controller import StackController
 from isot_cli.control.kinematics import RobotKinematics
-from isot_cli.control.loop import ControlLoop
+from isot_cli.control.loop import start_at_home
 from isot_cli.control.tasks.cartesian import PoseTask, orientation_error
 from isot_cli.errors import CompileError, Problem
 from isot_cli.models.humans import HumanCapsules
-from isot_cli.models.scene import load_scene, reset_home
+from isot_cli.models.scene import load_scene
 
 #: Default reach target [m]: above the table between robot and leader, the hand pointing down as at home.
 DEFAULT_TARGET = (0.45, 0.25, 0.35)
@@ -57,12 +55,8 @@ def run_reach(spec: StackSpec, target=DEFAULT_TARGET, duration: float = 4.0, app
     stack = compile_stack(spec, robot)
     task = primary_task(stack)
     model = load_scene("workcell").model
-    data = mujoco.MjData(model)
-    reset_home(model, data)
-    controller = StackController(robot, model.opt.timestep)
-    loop = ControlLoop(model, data, controller, HumanCapsules(model))
-    robot.set_q(loop.q)
-    controller.activate(stack, data.time)
+    loop = start_at_home(model, stack, robot, HumanCapsules(model))
+    data = loop.data
     rotation = robot.pose(task.frame).rotation
     task.set_target(robot, data.time, position=np.asarray(target, dtype=float), rotation=rotation,
                     duration=min(approach_time, duration))
