@@ -5,7 +5,6 @@ from __future__ import annotations
 import mujoco
 import numpy as np
 
-
 ARM_JOINT_NAMES = ("shoulder_flex", "shoulder_abd", "shoulder_rot", "elbow", "pronation", "wrist_flex", "wrist_dev")
 
 

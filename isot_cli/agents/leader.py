@@ -13,6 +13,7 @@ from isot_cli import constants as C
 from isot_cli.agents.human_arm import HumanArm, Weld
 from isot_cli.config.experiment import LeaderSpec, ObjectSpec, PullAction, ScrewAction
 from isot_cli.control.tasks.cartesian import minimum_jerk
+from isot_cli.errors import IsotError
 
 #: How often the leader updates its arm while yielding to the follower or pulling [s] (visuomotor update).
 FOLLOW_PERIOD = 0.005
@@ -37,6 +38,15 @@ def draw_leader(spec: LeaderSpec, rng: np.random.Generator) -> LeaderDraw:
     return LeaderDraw(scales, offset)
 
 
+def _thread_spin_qpos(model: mujoco.MjModel) -> int:
+    """qpos address of the rotation that a screw action drives: joint2 of the scene's thread equality."""
+    try:
+        eq = model.equality(C.THREAD_EQUALITY).id
+    except KeyError:
+        raise IsotError(f"a screw action needs a scene with a {C.THREAD_EQUALITY!r} joint equality") from None
+    return int(model.jnt_qposadr[model.eq_obj2id[eq]])
+
+
 class _Move:
     def __init__(self, start: np.ndarray, goal: np.ndarray, t0: float, duration: float):
         self.start, self.goal, self.t0, self.duration = start, goal, t0, duration
@@ -53,7 +63,7 @@ class Leader:
     "follow", "act", "palm", "return", "done")."""
 
     def __init__(self, model: mujoco.MjModel, data: mujoco.MjData, spec: LeaderSpec, obj: ObjectSpec,
-                 draw: LeaderDraw, scene: str):
+                 draw: LeaderDraw):
         self.model, self.spec, self.obj, self.draw = model, spec, obj, draw
         side = "r" if spec.arm == "right" else "l"
         self.arm = HumanArm(model, C.LEADER, side)
@@ -69,12 +79,11 @@ class Leader:
         self.lifted_by_follower = False
         self.action_start_value = 0.0
         self.action_done = False
-        self.scene = scene
         self.next_follow = 0.0
         self.follow_start_z = 0.0
         self.action_q = self.q_home
         self.pull_start = np.zeros(3)
-        self.nut_spin = model.jnt_qposadr[model.joint("nut_spin").id] if scene == "bolt_nut" else None
+        self.spin_qpos = _thread_spin_qpos(model) if isinstance(spec.action, ScrewAction) else None
         self.arm.command(data, self.q_home)
         data.ctrl[self.arm.twist_actuator] = 0.0
 
@@ -101,7 +110,7 @@ class Leader:
         if self.phase != "act":
             return 0.0
         if isinstance(action, ScrewAction):
-            turned = abs(data.qpos[self.nut_spin] - self.action_start_value) / (2 * np.pi)
+            turned = abs(data.qpos[self.spin_qpos] - self.action_start_value) / (2 * np.pi)
             return min(turned / action.turns, 1.0)
         return min((data.time - self.phase_start) / action.duration, 1.0)
 
@@ -161,12 +170,12 @@ class Leader:
         self.pull_start = data.site_xpos[self.arm.grip_site].copy()
         action = self.spec.action
         if isinstance(action, ScrewAction):
-            self.action_start_value = float(data.qpos[self.nut_spin])
+            self.action_start_value = float(data.qpos[self.spin_qpos])
             self.model.actuator_forcerange[self.arm.twist_actuator] = [-action.torque, action.torque]
             data.ctrl[self.arm.twist_actuator] = -action.speed  # clockwise seen from above: tighten
 
     def _act(self, data: mujoco.MjData) -> None:
-        action = self.spec.action
+        action, spec = self.spec.action, self.spec
         if isinstance(action, PullAction) and data.time >= self.next_follow:
             self.next_follow = data.time + FOLLOW_PERIOD
             s = minimum_jerk((data.time - self.phase_start) / action.duration)
@@ -182,4 +191,4 @@ class Leader:
             towards_robot = -shoulder[:2] / np.linalg.norm(shoulder[:2])
             palm = shoulder + np.array([*(0.22 * towards_robot), 0.05])
             goal = self.arm.solve(data, palm, axis=[0.0, 0.0, 1.0])
-            self._go(data, goal, self._duration(3, 0.8), "palm")
+            self._go(data, goal, self._duration(3, spec.palm_move_time), "palm")

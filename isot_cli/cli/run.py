@@ -37,5 +37,6 @@ def run(task_file: Annotated[Path, typer.Argument(help="task file, e.g. tasks/bo
                                     progress=lambda n: progress.advance(bar, n))
         (directory / "report.md").write_text(render(directory))
     summary = metrics["summary"]
-    console.print(f"{task.name} {condition.upper()}: success {summary['success_rate']:.2f}, latency "
-                  f"{summary['latency_s']} s -> {directory}")
+    latency = "n/a" if summary["latency_s"] is None else f"{summary['latency_s']:.2f} s"
+    console.print(f"{task.name} {condition.upper()}: success {summary['success_rate']:.2f}, latency {latency} "
+                  f"-> {directory}")

@@ -68,6 +68,7 @@ class LeaderSpec(StrictModel):
                                                                        "start, towards the leader (x, y) [m]")
     action: Annotated[Union[ScrewAction, PullAction], Field(discriminator="type")]
     action_delay: float = Field(0.5, ge=0, description="pause after the follower's lift before acting [s]")
+    palm_move_time: float = Field(0.8, gt=0, description="raise the hand to the open-palm pose [s]")
     palm_time: float = Field(1.0, gt=0, description="duration of the open-palm gesture [s]")
     home_time: float = Field(1.2, gt=0, description="return to the initial posture [s]")
     variability: Variability = Variability()

@@ -20,8 +20,8 @@ class GroundTruthPerception:
     """Signals of the leader (keypoint sites), the object (its pose and the detection camera's view frustum) and
     the grasp (contact forces between the follower's pads and the object)."""
 
-    def __init__(self, model: mujoco.MjModel, leader, grasp_body: str, grasp_site: str, pad_bodies=C.FINGER_BODIES,
-                 camera: str = C.DETECTION_CAMERA):
+    def __init__(self, model: mujoco.MjModel, data: mujoco.MjData, leader, grasp_body: str, grasp_site: str,
+                 pad_bodies=C.FINGER_BODIES, camera: str = C.DETECTION_CAMERA):
         self.model, self.leader = model, leader
         self.grasp_site = model.site(grasp_site).id
         self.contacts = GraspContacts(model, pad_bodies, grasp_body)
@@ -30,7 +30,7 @@ class GroundTruthPerception:
         width, height = model.cam_resolution[self.camera]
         self.tan_y = np.tan(fovy / 2)
         self.tan_x = self.tan_y * width / height
-        self.object_rest_z = None
+        self.object_rest_z = float(data.xpos[leader.body][2])  #: the object's height on the table [m]
         self.last_contacts = None
 
     def object_visible(self, data: mujoco.MjData) -> bool:
@@ -47,8 +47,6 @@ class GroundTruthPerception:
         wrist = data.site_xpos[leader.arm.wrist_site]
         shoulder = data.site_xpos[leader.arm.shoulder_site]
         grasp_point = data.site_xpos[self.grasp_site]
-        if self.object_rest_z is None:
-            self.object_rest_z = float(data.xpos[leader.body][2])
         held = leader.weld.active(data)
         contacts = self.contacts.measure(data)
         self.last_contacts = contacts

@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import copy
 import math
+import time
 from typing import NamedTuple
 
 import mujoco
@@ -70,16 +71,14 @@ def place_objects(model: mujoco.MjModel, data: mujoco.MjData, task: TaskFile, of
 def run_hrc_trial(task: TaskFile, setup: TrialSetup, stacks: dict[str, CompiledStack],
                   robot: RobotKinematics) -> TrialResult:
     """The human-robot trial: the Panda follows the leader through the task's state machine."""
-    import time as _time
-
-    wall = _time.perf_counter()
+    wall = time.perf_counter()
     model = copy.deepcopy(load_scene(task.scene).model)  # the trial edits welds and actuator limits
     data = mujoco.MjData(model)
     reset_home(model, data)
     place_objects(model, data, task, setup.object_offset)
     leader = Leader(model, data, task.leader, task.object, draw_leader(task.leader, np.random.default_rng(
-        list(setup.seed) + [1])), task.scene)
-    perception = GroundTruthPerception(model, leader, task.object.grasp_body, task.object.grasp_site)
+        list(setup.seed) + [1])))
+    perception = GroundTruthPerception(model, data, leader, task.object.grasp_body, task.object.grasp_site)
     follower = RobotFollower(model, data, task, stacks, robot)
     machine = StateMachine(task, data.time)
     press_fit = PressFit.in_model(model)
@@ -110,9 +109,9 @@ def run_hrc_trial(task: TaskFile, setup: TrialSetup, stacks: dict[str, CompiledS
                 _note_transition(events, event)
                 follower.enter(event.target, signals)
                 released_once = released_once or event.target == "release"
+            follower.update(signals)
             recorder.record(data, machine.state, signals, follower)
         leader.step(data, follower_grasping=bool(signals["grasp_established"]))
-        follower.update(signals)
         try:
             follower.tick()
         except InfeasibleError as exc:
@@ -129,7 +128,7 @@ def run_hrc_trial(task: TaskFile, setup: TrialSetup, stacks: dict[str, CompiledS
     if failure is None and not success:
         failure = "the task was not completed"
     return TrialResult(setup.index, success, failure, events, transitions, recorder.arrays(),
-                       _time.perf_counter() - wall)
+                       time.perf_counter() - wall)
 
 
 def _note_events(events: dict[str, float], state: str, signals: dict[str, float], t: float) -> None:
@@ -160,8 +159,8 @@ class Recorder:
     """The trial's time series at the signal rate."""
 
     def __init__(self, model: mujoco.MjModel, task: TaskFile, follower: RobotFollower, perception):
-        self.model, self.task, self.perception = model, task, perception
-        self.leader_wrist = model.site(C.LEADER + "r_wrist").id
+        self.task, self.perception = task, perception
+        self.leader_wrist = perception.leader.arm.wrist_site
         self.rows: dict[str, list] = {k: [] for k in ("t", "state", "q", "qdot", "qdot_command", "tcp", "tcp_quat",
                                                         "wrist", "leader_wrist", "object", "object_quat",
                                                         "contact_centroid", "pad_normal", "pad_tangential",

@@ -75,7 +75,6 @@ _WORKER: dict = {}
 
 
 def _worker_init(task_json: str) -> None:
-    os.environ.setdefault("OMP_NUM_THREADS", "1")
     from isot_cli.control.compiler import compile_stack
     from isot_cli.control.kinematics import RobotKinematics
 
