@@ -5,7 +5,7 @@ description: lift and hold the grasped object
 resolution: lexicographic
 levels:
   - tasks:
-      - {name: ee, type: cartesian, frame: tcp, orientation_mask: [1, 1, 0], gain: 5.0, max_speed: 0.15}
+      - {name: ee, type: cartesian, frame: tcp, orientation_mask: [1, 1, 0], orientation_frame: target, gain: 5.0, max_speed: 0.15}
   - tasks:
       - {name: manipulability, type: manipulability, form: paper_eq7, gain: 1.0, weight: 0.1}
       - {name: centering, type: joint_limit_avoidance, gain: 1.0, weight: 0.03}

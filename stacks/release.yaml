@@ -4,7 +4,7 @@ description: open the gripper, hold the pose
 resolution: lexicographic
 levels:
   - tasks:
-      - {name: ee, type: cartesian, frame: tcp, orientation_mask: [1, 1, 0], gain: 4.0, max_speed: 0.1}
+      - {name: ee, type: cartesian, frame: tcp, orientation_mask: [1, 1, 0], orientation_frame: target, gain: 4.0, max_speed: 0.1}
   - tasks:
       - {name: centering, type: joint_limit_avoidance, gain: 1.0, weight: 0.03}
 constraints:

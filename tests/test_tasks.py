@@ -51,6 +51,7 @@ def test_position_rows_jacobian_matches_finite_differences(robot, rng, cls, spec
 @pytest.mark.parametrize("cls,spec", [
     (OrientationTask, OrientationSpec(name="o", type="orientation")),
     (CartesianTask, CartesianSpec(name="c", type="cartesian")),
+    (CartesianTask, CartesianSpec(name="c", type="cartesian", orientation_mask=[1, 1, 0], orientation_frame="target")),
 ])
 def test_orientation_rows_jacobian_matches_finite_differences_at_the_target(robot, rng, cls, spec):
     # At e_o = 0 the quaternion error's derivative is -1/2 J_o (|e_o| = sin(theta/2)).
@@ -190,3 +191,16 @@ def test_reference_twist_is_the_derivative_of_the_reference(robot):
     p_end, q_end, twist_end = task.reference.at(2.0)
     assert np.all(twist_end == 0.0)
     np.testing.assert_allclose(orientation_error(goal, task.reference.goal_rotation), 0.0, atol=1e-12)
+
+
+def test_target_frame_mask_aligns_the_approach_axis_whatever_the_yaw(robot):
+    robot.set_q(C.HOME_Q)
+    spec = CartesianSpec(name="c", type="cartesian", orientation_mask=[1, 1, 0], orientation_frame="target")
+    task = CartesianTask(spec, robot)
+    current = robot.pose("tcp").rotation
+    # same approach axis (tool z), rotated about it: no error in the controlled rows
+    task.set_target(robot, 0.0, rotation=current @ rotation_about([0, 0, 1], 0.9))
+    np.testing.assert_allclose(task.rows(robot, 1e9).error[3:], 0.0, atol=1e-12)
+    # a tilt of the approach axis is an error, in the target frame's x-y
+    task.set_target(robot, 0.0, rotation=rotation_about([1, 0, 0], 0.3) @ current)
+    assert np.linalg.norm(task.rows(robot, 1e9).error[3:]) == pytest.approx(np.sin(0.15), rel=1e-9)

@@ -22,6 +22,8 @@ POSTURE_TOLERANCE = 0.05
 CLOSE_TIME = 1.0
 #: Contact recovery opens the fingers for this long before closing them again [s].
 REOPEN_TIME = 0.3
+#: A grasp outside the friction cone this long after closing is re-seated once [s].
+SETTLE_TIME = 0.5
 #: Lowest lift: the object is raised at least this much above its grasp height [m].
 MIN_LIFT = 0.03
 
@@ -43,6 +45,8 @@ class RobotFollower:
         self.phase = ""
         self.phase_time = 0.0
         self.wrist_height = None  # Z_w when the pregrasp started
+        self.reseated = False
+        self.task_mu = _friction_threshold(task)
         self.grasp_point = None
 
     # -- follower-side signals -------------------------------------------------------------------------------------
@@ -75,6 +79,7 @@ class RobotFollower:
     def enter(self, name: str, signals: dict[str, float]) -> None:
         spec = self.task.states[name]
         self.spec, self.phase, self.phase_time = spec, "", self.data.time
+        self.reseated = False
         stack = self.stacks[spec.stack]
         self.robot.set_q(self.loop.q)
         self.controller.activate(stack, self.data.time)
@@ -91,11 +96,13 @@ class RobotFollower:
             self._move(ee, self.goal, rotation, spec.move_time)
         elif spec.kind == "grasp":
             self._grip(0.5 * self.task.object.width + 0.012)
-            seen = np.array([signals["object_x"], signals["object_y"], signals["object_z"]])
-            if np.all(np.isfinite(seen)):  # approach the localized object from above
+            seen = np.array([signals[f"object_{c}"] for c in "xyz"])
+            axis = np.array([signals[f"object_axis_{c}"] for c in "xyz"])
+            if np.all(np.isfinite(seen)) and np.all(np.isfinite(axis)):  # approach along the object's axis
+                axis = axis / np.linalg.norm(axis) * (1.0 if axis[2] >= 0.0 else -1.0)
                 self.grasp_point = seen
-                self.goal = self.grasp_point + [0.0, 0.0, spec.approach_height]
-                self._move(ee, self.goal, _down(rotation), spec.move_time)
+                self.goal = self.grasp_point + spec.approach_height * axis
+                self._move(ee, self.goal, _along(rotation, axis), spec.move_time)
                 self.phase = "approach"
             else:  # contact recovery: the object is in the hand, too close to see - open and close again in place
                 self.goal = self.robot.pose(C.TCP_SITE).position.copy()
@@ -110,7 +117,8 @@ class RobotFollower:
             self.goal = self.robot.pose(C.TCP_SITE).position.copy()
 
     def update(self, signals: dict[str, float]) -> None:
-        """Per-tick state logic before the control tick (grasp: approach, descend, close)."""
+        """State logic at the signal rate (grasp: approach, descend, close; once the object sits between both
+        pads, re-seat the grasp once if it is outside the friction cone)."""
         if self.spec is None or self.spec.kind != "grasp":
             return
         t, ee = self.data.time, self.controller.active.task("ee")
@@ -124,6 +132,11 @@ class RobotFollower:
         elif self.phase == "descend" and self._arrived(ee):
             self._grip(max(0.5 * self.task.object.width - self.spec.squeeze, 0.0))
             self.phase, self.phase_time = "closing", t
+        elif (self.phase == "closing" and not self.reseated and t - self.phase_time > SETTLE_TIME
+              and signals["grasp_established"] > 0.5 and not signals["slip_ratio"] < self.task_mu):
+            # the closing fingers locked in shear against the leader's hold: let go briefly and close again
+            self._grip(0.5 * self.task.object.width + 0.004)
+            self.phase, self.phase_time, self.reseated = "reopen", t, True
 
     def tick(self):
         return self.loop.tick()
@@ -142,9 +155,19 @@ class RobotFollower:
         return done and float(np.linalg.norm(self.robot.pose(task.frame).position - self.goal)) < POSITION_TOLERANCE
 
 
-def _down(rotation: np.ndarray) -> np.ndarray:
-    """Keep the hand's yaw, point its approach axis straight down."""
-    z = np.array([0.0, 0.0, -1.0])
+def _friction_threshold(task: TaskFile) -> float:
+    """The friction coefficient of the task's friction-cone guard (grasp -> manipulate on ``slip_ratio below``)."""
+    for transition in task.transitions:
+        if task.states[transition.from_].kind == "grasp" and task.states[transition.to].kind == "manipulate":
+            for guard in transition.when:
+                if guard.signal == "slip_ratio" and guard.below is not None:
+                    return guard.below
+    return np.inf
+
+
+def _along(rotation: np.ndarray, axis: np.ndarray) -> np.ndarray:
+    """Keep the hand's yaw as far as possible and point its approach axis (z) down the object's ``axis``."""
+    z = -axis
     x = rotation[:, 0] - (rotation[:, 0] @ z) * z
     x /= np.linalg.norm(x)
     return np.column_stack([x, np.cross(z, x), z])

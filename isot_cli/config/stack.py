@@ -14,6 +14,10 @@ from isot_cli.config.validation import FileModel, StrictModel
 Mask = Annotated[list[Literal[0, 1]], Field(min_length=3, max_length=3)]
 Gain = Annotated[float, Field(gt=0, description="Omega: task gain [1/s]; the error is driven as e(t) ~ exp(-gain t)")]
 Weight = Annotated[float, Field(gt=0, description="alpha: relative weight inside a level / of a soft task [-]")]
+OrientationFrame = Annotated[Literal["base", "target"], Field(
+    description="axes of the orientation error the mask selects: 'base' (the paper's Gamma on base-frame "
+                "components) or 'target' (the desired tool frame: orientation_mask [1, 1, 0] then aligns the "
+                "approach axis and leaves the rotation about it free, whatever the target's tilt)")]
 Priority = Annotated[Literal["hard", "soft"] | None, Field(
     description="weighted resolution only: 'hard' = equality constraint, 'soft' = weighted cost. "
                 "Default: hard in the first level, soft below.")]
@@ -36,6 +40,7 @@ class CartesianSpec(TaskSpec):
                                                           "are controlled; [1, 1, 0] leaves the yaw free (5-D task)")
     max_speed: float = Field(0.5, gt=0, description="cap on the commanded linear speed [m/s]")
     max_angular_speed: float = Field(1.0, gt=0, description="cap on the commanded angular speed [rad/s]")
+    orientation_frame: OrientationFrame = "base"
 
 
 class PositionSpec(TaskSpec):
@@ -49,6 +54,7 @@ class OrientationSpec(TaskSpec):
     type: Literal["orientation"]
     frame: str = "tcp"
     mask: Mask = [1, 1, 1]
+    orientation_frame: OrientationFrame = "base"
     max_angular_speed: float = Field(1.0, gt=0, description="[rad/s]")
 
 

@@ -24,6 +24,7 @@ class GroundTruthPerception:
                  pad_bodies=C.FINGER_BODIES, camera: str = C.DETECTION_CAMERA):
         self.model, self.leader = model, leader
         self.grasp_site = model.site(grasp_site).id
+        self.grasp_body = model.body(grasp_body).id
         self.contacts = GraspContacts(model, pad_bodies, grasp_body)
         self.camera = model.cam(camera).id
         fovy = np.deg2rad(model.cam_fovy[self.camera])
@@ -61,6 +62,8 @@ class GroundTruthPerception:
             "object_x": float(grasp_point[0]) if visible else np.nan,
             "object_y": float(grasp_point[1]) if visible else np.nan,
             "object_z": float(grasp_point[2]) if visible else np.nan,
+            **{f"object_axis_{c}": float(a) if visible else np.nan
+               for c, a in zip("xyz", data.xmat[self.grasp_body].reshape(3, 3)[:, 2])},
             "contact_left": float(touching[0]), "contact_right": float(touching[1]),
             "grasp_established": float(all(touching)),
             "slip_ratio": slip_ratio(contacts) if all(touching) else np.nan,

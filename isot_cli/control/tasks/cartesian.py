@@ -110,6 +110,8 @@ class PoseTask(Task):
             pose = robot.pose(self.frame)
             self.reference.hold(pose.position, pose.rotation, 0.0)
 
+    in_target_frame = False
+
     def _select(self) -> None:
         """Row selection among [position; orientation], from the masks set by the subclass."""
         self._rows = np.flatnonzero(np.concatenate([self.position_mask, self.orientation_mask]))
@@ -142,6 +144,14 @@ class PoseTask(Task):
         full = np.empty(6)
         full[:3] = position_d - pose.position
         full[3:] = quaternion_error(quaternion(pose.rotation), quat_d)
+        J = robot.jacobian(self.frame)
+        if self.in_target_frame:  # error and Jacobian rows on the desired tool axes
+            rotation_d = np.empty(9)
+            mujoco.mju_quat2Mat(rotation_d, quat_d)
+            rotation_d = rotation_d.reshape(3, 3)
+            full[3:] = rotation_d.T @ full[3:]
+            twist_d = np.concatenate([twist_d[:3], rotation_d.T @ twist_d[3:]])
+            J = np.vstack([J[:3], rotation_d.T @ J[3:]])
         error = full[self._rows]
         rate = twist_d[self._rows] + self.gain * error  # feed-forward of the reference plus feedback
         k = self._n_position
@@ -150,7 +160,7 @@ class PoseTask(Task):
             norm = math.sqrt(float(part @ part))
             if norm > limit:
                 part *= limit / norm
-        return TaskRows(robot.jacobian(self.frame)[self._rows], rate, error)
+        return TaskRows(J[self._rows], rate, error)
 
 
 class CartesianTask(PoseTask):
@@ -166,6 +176,7 @@ class CartesianTask(PoseTask):
         self.position_mask = np.array(spec.position_mask, dtype=bool)
         self.orientation_mask = np.array(spec.orientation_mask, dtype=bool)
         self.max_speed, self.max_angular_speed = spec.max_speed, spec.max_angular_speed
+        self.in_target_frame = spec.orientation_frame == "target"
         self._select()
 
 
@@ -188,4 +199,5 @@ class OrientationTask(PoseTask):
         self.position_mask = np.zeros(3, dtype=bool)
         self.orientation_mask = np.array(spec.mask, dtype=bool)
         self.max_angular_speed = spec.max_angular_speed
+        self.in_target_frame = spec.orientation_frame == "target"
         self._select()
