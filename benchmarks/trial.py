@@ -1,0 +1,84 @@
+"""Trial benchmark: one HRC trial of a task, its real-time factor and where the wall time goes.
+
+Physics is every ``mj_step``, control is every stack solve (``StackController.command``), the rest is perception,
+the state machine, the leader's script and logging. A bare ``mj_step`` loop on the same scene, run in the same
+process, gives the physics-only baseline. Prints, last, one JSON line.
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import time
+
+import mujoco
+
+from isot_cli import constants as C
+from isot_cli.config.stack import StackSpec
+from isot_cli.config.validation import load
+from isot_cli.control import controller as controller_module
+from isot_cli.control import loop as loop_module
+from isot_cli.control.compiler import compile_stack
+from isot_cli.control.kinematics import RobotKinematics
+from isot_cli.models.scene import load_scene, reset_home
+from isot_cli.trial.collab import run_hrc_trial, trial_setup
+from isot_cli.trial.runner import load_task, stack_files
+
+
+class Stopwatch:
+    """Wraps a function and adds up the time spent in it."""
+
+    def __init__(self, function):
+        self.function, self.total, self.calls = function, 0.0, 0
+
+    def __call__(self, *args, **kwargs):
+        start = time.perf_counter()
+        try:
+            return self.function(*args, **kwargs)
+        finally:
+            self.total += time.perf_counter() - start
+            self.calls += 1
+
+
+def bare_steps(scene: str, steps: int) -> float:
+    model = load_scene(scene).model
+    data = mujoco.MjData(model)
+    reset_home(model, data)
+    start = time.perf_counter()
+    for _ in range(steps):
+        mujoco.mj_step(model, data)
+    return (time.perf_counter() - start) / steps
+
+
+def main() -> None:
+    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser.add_argument("task", nargs="?", default=str(C.TASKS_DIR / "bolt_nut.yaml"))
+    parser.add_argument("--trial", type=int, default=0)
+    args = parser.parse_args()
+    task = load_task(args.task)
+    robot = RobotKinematics()
+    stacks = {name: compile_stack(load(StackSpec, path), robot) for name, path in stack_files(task).items()}
+    physics = Stopwatch(mujoco.mj_step)
+    control = Stopwatch(controller_module.StackController.command)
+    loop_module.mujoco.mj_step = physics  # the control loop's step
+    controller_module.StackController.command = lambda self, q, t: control(self, q, t)
+    try:
+        start = time.perf_counter()
+        result = run_hrc_trial(task, trial_setup(task, args.trial, 0), stacks, robot)
+        wall = time.perf_counter() - start
+    finally:
+        loop_module.mujoco.mj_step = physics.function
+        controller_module.StackController.command = control.function
+    simulated = float(result.log["t"][-1])
+    bare = bare_steps(task.scene, 5000)
+    print(json.dumps({
+        "task": task.name, "success": result.success, "simulated_s": round(simulated, 3), "wall_s": round(wall, 3),
+        "real_time_factor": round(simulated / wall, 3),
+        "physics_share": round(physics.total / wall, 3), "control_share": round(control.total / wall, 3),
+        "other_share": round(1 - (physics.total + control.total) / wall, 3),
+        "mj_step_us": round(1e6 * physics.total / physics.calls, 2), "bare_mj_step_us": round(1e6 * bare, 2),
+        "control_us": round(1e6 * control.total / control.calls, 2), "ticks": physics.calls}))
+
+
+if __name__ == "__main__":
+    main()
