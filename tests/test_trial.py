@@ -17,7 +17,7 @@ runner = CliRunner()
 
 
 @pytest.mark.slow
-@pytest.mark.parametrize("name", ["bolt_nut"])  # marker_cap: its grasp does not hold yet (see the closing note)
+@pytest.mark.parametrize("name", ["bolt_nut", "marker_cap"])
 def test_hrc_trial_reaches_release_and_home(robot, name):
     task = load_task(C.TASKS_DIR / f"{name}.yaml")
     stacks = {s: compile_stack(load(StackSpec, p), robot) for s, p in stack_files(task).items()}

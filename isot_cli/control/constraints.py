@@ -3,6 +3,7 @@ r"""Inequality constraints :math:`l \le A\dot q \le u`, hard at every level of t
 from __future__ import annotations
 
 import abc
+import math
 from typing import NamedTuple
 
 import numpy as np
@@ -152,7 +153,9 @@ class HumanDistanceConstraint(Constraint):
         self.min_distance, self.activation, self.gain = spec.min_distance, spec.activation, spec.gain
         self.robot_links = tuple(spec.robot_links or self.DEFAULT_ROBOT_LINKS)
         self.human_links = tuple(spec.human_links or self.DEFAULT_HUMAN_LINKS)
-        self.capsules = robot_capsules(self.robot_links)
+        # (body, local start, local end, radius, bounding-sphere radius)
+        self.capsules = [(body, start, end, radius, 0.5 * float(np.linalg.norm(end - start)) + radius)
+                         for body, start, end, radius in robot_capsules(self.robot_links)]
         self.obstacles: list[Capsule] = []
 
     def frames(self) -> tuple[str, ...]:
@@ -161,19 +164,31 @@ class HumanDistanceConstraint(Constraint):
     def set_obstacles(self, obstacles: list[Capsule]) -> None:
         """The human's capsules now (base frame); those of bodies not in ``human_links`` are ignored."""
         self.obstacles = [o for o in obstacles if o.body in self.human_links]
+        if self.obstacles:
+            starts = np.array([o.start for o in self.obstacles])
+            ends = np.array([o.end for o in self.obstacles])
+            self._obstacle_centres = 0.5 * (starts + ends)
+            self._obstacle_bounds = 0.5 * np.linalg.norm(ends - starts, axis=1) + [o.radius for o in self.obstacles]
 
-    def closest(self, robot: RobotKinematics):
-        """Yield (robot body, robot point, obstacle point, surface distance [m]) per robot capsule and obstacle."""
-        for body, start, end, radius in self.capsules:
+    def closest(self, robot: RobotKinematics, within: float = np.inf):
+        """Yield (robot body, robot point, obstacle point, surface distance [m]) per robot capsule and obstacle
+        whose bounding spheres are less than ``within`` apart (the exact distance is computed only for those)."""
+        if not self.obstacles:
+            return
+        for body, start, end, radius, bound in self.capsules:
             pose = robot.pose(body)
             a, b = pose.position + pose.rotation @ start, pose.position + pose.rotation @ end
-            for obstacle in self.obstacles:
+            offsets = self._obstacle_centres - 0.5 * (a + b)
+            gaps = np.sqrt(np.einsum("ij,ij->i", offsets, offsets)) - bound - self._obstacle_bounds
+            for i in np.flatnonzero(gaps <= within):
+                obstacle = self.obstacles[i]
                 pa, pb = segment_closest_points(a, b, obstacle.start, obstacle.end)
-                yield body, pa, pb, float(np.linalg.norm(pb - pa)) - radius - obstacle.radius
+                d = pb - pa
+                yield body, pa, pb, math.sqrt(float(d @ d)) - radius - obstacle.radius
 
     def rows(self, robot: RobotKinematics, dt: float) -> InequalityRows | None:
         rows, bounds = [], []
-        for body, pa, pb, distance in self.closest(robot):
+        for body, pa, pb, distance in self.closest(robot, within=self.activation):
             if distance > self.activation:
                 continue
             row, bound = _damper(robot, body, pa, None, pb, distance, self.min_distance, self.gain)

@@ -13,6 +13,11 @@ from isot_cli.control.controller import StackController
 from isot_cli.geometry import Capsule
 
 
+#: How often the human's capsules are refreshed for the minimum-distance constraint [Hz] (a perception rate; the
+#: constraint itself is evaluated every tick against the latest capsules).
+OBSTACLE_RATE = 100.0
+
+
 class ArmIO:
     """Addresses of the arm's joints and actuators in a compiled scene."""
 
@@ -32,6 +37,9 @@ class ControlLoop:
                  obstacles: Callable[[mujoco.MjData], list[Capsule]] | None = None):
         self.model, self.data, self.controller = model, data, controller
         self.obstacles = obstacles
+        self._obstacle_period = max(1, int(round(1.0 / (OBSTACLE_RATE * model.opt.timestep))))
+        self._ticks = 0
+        self._obstacle_stack = None
         self.io = ArmIO(model)
         self.dt = model.opt.timestep
         self.qdot_command = np.zeros(len(C.ARM_JOINTS))
@@ -47,8 +55,11 @@ class ControlLoop:
     def tick(self) -> StackSolution:
         """One control period: obstacles for the distance constraints, solve, command, step."""
         stack = self.controller.active
-        if self.obstacles is not None and stack is not None and stack.needs_obstacles:
+        if self.obstacles is not None and stack is not None and stack.needs_obstacles and (
+                self._ticks % self._obstacle_period == 0 or stack is not self._obstacle_stack):
             stack.set_obstacles(self.obstacles(self.data))
+            self._obstacle_stack = stack
+        self._ticks += 1
         solution = self.controller.command(self.q, self.data.time)
         self.qdot_command = solution.qdot
         self.data.ctrl[self.io.ctrl] = self.q + solution.qdot * self.dt
