@@ -21,7 +21,7 @@ from isot_cli.control import loop as loop_module
 from isot_cli.control.compiler import compile_stack
 from isot_cli.control.kinematics import RobotKinematics
 from isot_cli.models.scene import load_scene, reset_home
-from isot_cli.trial.collab import run_hrc_trial, trial_setup
+from isot_cli.trial.collab import run_trial, trial_setup
 from isot_cli.trial.runner import load_task, stack_files
 
 
@@ -64,7 +64,7 @@ def main() -> None:
     controller_module.StackController.command = lambda self, q, t: control(self, q, t)
     try:
         start = time.perf_counter()
-        result = run_hrc_trial(task, trial_setup(task, args.trial, 0), stacks, robot)
+        result = run_trial(task, trial_setup(task, args.trial, 0), "hrc", stacks, robot)
         wall = time.perf_counter() - start
     finally:
         loop_module.mujoco.mj_step = physics.function

@@ -49,6 +49,15 @@ TRACKING_CAMERA = "tracking_camera"
 LEADER = "leader_"
 HUMAN_FOLLOWER = "follower_"
 LEADER_MOUNT_SITE = "leader_mount"
+#: The human follower (HHC) stands where the robot's base is, facing the leader, and works with its left arm.
+FOLLOWER_MOUNT_SITE = "follower_mount"
+FOLLOWER_ARM = "l"
+FOLLOWER_PAD_BODIES = (f"{HUMAN_FOLLOWER}l_thumb", f"{HUMAN_FOLLOWER}l_index")
+FOLLOWER_PAD_GEOMS = (f"{HUMAN_FOLLOWER}l_thumb_pad", f"{HUMAN_FOLLOWER}l_index_pad")
+FOLLOWER_TACTILE_SURFACES = (f"{HUMAN_FOLLOWER}thumb_tactile_surface", f"{HUMAN_FOLLOWER}index_tactile_surface")
+FOLLOWER_TACTILE_SENSORS = (f"{HUMAN_FOLLOWER}thumb_tactile", f"{HUMAN_FOLLOWER}index_tactile")
+FOLLOWER_PINCH_ACTUATOR = f"{HUMAN_FOLLOWER}l_pinch"
+FOLLOWER_PINCH_JOINT = f"{HUMAN_FOLLOWER}l_thumb"
 #: COCO-18 keypoints, in OpenPose order.
 COCO18_KEYPOINTS = ("nose", "neck", "r_shoulder", "r_elbow", "r_wrist", "l_shoulder", "l_elbow", "l_wrist", "r_hip",
                     "r_knee", "r_ankle", "l_hip", "l_knee", "l_ankle", "r_eye", "l_eye", "r_ear", "l_ear")

@@ -7,8 +7,9 @@
 <mujoco model="isot_bolt_nut">
   <include file="workcell.xml"/>
   <default>
+    <!-- conaffinity 3: touched by the robot (group 1) and by a human follower's finger pads (group 2) -->
     <default class="steel">
-      <geom contype="1" conaffinity="1" condim="4" friction="0.8 0.01 0.0002" rgba="0.7 0.7 0.72 1"
+      <geom contype="1" conaffinity="3" condim="4" friction="0.8 0.01 0.0002" rgba="0.7 0.7 0.72 1"
             solref="0.004 1"/>
     </default>
   </default>

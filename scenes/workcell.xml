@@ -40,5 +40,7 @@
           size="0.01" group="4"/>
     <!-- where the leader stands: r = 0.88 m, theta = 0.6457 rad from the robot base, facing it -->
     <site name="leader_mount" pos="0.70284 0.52955 -0.95" euler="0 0 3.78729" size="0.01" group="4"/>
+    <!-- where a human follower stands in the human-human condition (the robot is removed): the robot base -->
+    <site name="follower_mount" pos="0.1197 0.0902 -0.95" euler="0 0 0.6457" size="0.01" group="4"/>
   </worldbody>
 </mujoco>

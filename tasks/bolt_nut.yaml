@@ -22,6 +22,17 @@ leader:
   palm_time: 1.0
   home_time: 1.2
   variability: {timing_sd: 0.08, position_sd: 0.008}
+human_follower:            # the HHC follower's left arm; literature values, none fitted to the paper's Table I
+  reaction_time: 0.25      # visual simple reaction time, 0.18-0.35 s (Welford 1980; Luce 1986)
+  fitts_a: 0.1             # Fitts' law MT = a + b log2(D/W + 1) for arm reaches (MacKenzie 1992)
+  fitts_b: 0.15            # [s/bit], 0.1-0.2 for reaching and pointing (Fitts 1954; MacKenzie 1992)
+  target_width: 0.02       # W: the grasped part's width [m]
+  endpoint_noise: 0.03     # endpoint SD ~ 2-5 % of the amplitude: signal-dependent noise (Harris & Wolpert 1998)
+  grasp_noise: 0.004       # digit placement variability, a few mm (Lukos, Ansuini & Santello 2007)
+  grip_baseline: 4.0       # grip force at zero load [N] (Johansson & Westling 1984: 2-5 N)
+  grip_safety_margin: 1.4  # grip force exceeds the slip force by 10-40 % (Johansson & Westling 1984)
+  skin_friction: 0.9       # finger pulp on plastic/metal 0.6-1.2 (Cadoret & Smith 1996)
+  max_grip: 40.0           # comfortable maximum pinch force [N] (Mathiowetz et al. 1985: 50-110 N maximum)
 states:
   home: {kind: home, stack: home}
   pregrasp: {kind: pregrasp, stack: pregrasp, height_factor: 4.0, move_time: 1.6}

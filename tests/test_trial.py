@@ -2,6 +2,8 @@
 
 import json
 
+import numpy as np
+
 import pytest
 from typer.testing import CliRunner
 
@@ -10,7 +12,7 @@ from isot_cli.cli.app import app
 from isot_cli.config.stack import StackSpec
 from isot_cli.config.validation import load
 from isot_cli.control.compiler import compile_stack
-from isot_cli.trial.collab import run_hrc_trial, trial_setup
+from isot_cli.trial.collab import run_trial, trial_setup
 from isot_cli.trial.runner import load_task, stack_files
 
 runner = CliRunner()
@@ -21,7 +23,7 @@ runner = CliRunner()
 def test_hrc_trial_reaches_release_and_home(robot, name):
     task = load_task(C.TASKS_DIR / f"{name}.yaml")
     stacks = {s: compile_stack(load(StackSpec, p), robot) for s, p in stack_files(task).items()}
-    result = run_hrc_trial(task, trial_setup(task, 0, 0), stacks, robot)
+    result = run_trial(task, trial_setup(task, 0, 0), "hrc", stacks, robot)
     assert result.success, result.failure
     targets = [t["to"] for t in result.transitions]
     assert targets[:3] == ["pregrasp", "grasp", "manipulate"] and targets[-2:] == ["release", "home"]
@@ -30,10 +32,20 @@ def test_hrc_trial_reaches_release_and_home(robot, name):
     assert result.log["t"][-1] < task.timeout
 
 
-def test_unbuilt_condition_is_reported_not_crashed(tmp_path):
-    result = runner.invoke(app, ["run", str(C.TASKS_DIR / "bolt_nut.yaml"), "--condition", "hhc", "--trials", "1",
+def test_unknown_condition_exit_2(tmp_path):
+    result = runner.invoke(app, ["run", str(C.TASKS_DIR / "bolt_nut.yaml"), "--condition", "hhr", "--trials", "1",
                                  "--out", str(tmp_path / "r")])
-    assert result.exit_code == 1 and "HHC" in result.stderr and "Traceback" not in result.output
+    assert result.exit_code == 2 and "unknown condition 'hhr'" in result.stderr and "Traceback" not in result.output
+
+
+@pytest.mark.slow
+def test_hhc_trial_uses_the_same_setup_and_completes():
+    task = load_task(C.TASKS_DIR / "bolt_nut.yaml")
+    result = run_trial(task, trial_setup(task, 0, 0), "hhc")
+    assert result.success, result.failure
+    assert [t["to"] for t in result.transitions][-2:] == ["release", "home"]
+    assert result.log["pad_normal"].max() > 1.0  # the pinch pads really carried the nut
+    assert np.all(np.isnan(result.log["manipulability"]))  # robot-only indices are not faked for a human
 
 
 def test_bad_override_exit_2(tmp_path):

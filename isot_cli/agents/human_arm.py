@@ -9,9 +9,13 @@ ARM_JOINT_NAMES = ("shoulder_flex", "shoulder_abd", "shoulder_rot", "elbow", "pr
 
 
 class HumanArm:
-    """One arm of a person (``prefix``, ``side`` 'r' or 'l'); all angles [rad], positions in the base frame [m]."""
+    """One arm of a person (``prefix``, ``side`` 'r' or 'l'); all angles [rad], positions in the base frame [m].
 
-    def __init__(self, model: mujoco.MjModel, prefix: str, side: str):
+    ``tool`` is what inverse kinematics places: ``grip`` (the power grip, its axis = the hand's y, the held
+    object's axis) or ``pinch`` (the fingertip pinch, its axis = the hand's x, the direction the pads close along).
+    """
+
+    def __init__(self, model: mujoco.MjModel, prefix: str, side: str, tool: str = "grip"):
         self.model = model
         names = [f"{prefix}{side}_{j}" for j in ARM_JOINT_NAMES]
         joints = [model.joint(n).id for n in names]
@@ -25,6 +29,9 @@ class HumanArm:
         self.shoulder_site = model.site(f"{prefix}{side}_shoulder").id
         self.twist_actuator = model.actuator(f"{prefix}{side}_grip_twist").id
         self.twist_qpos = model.jnt_qposadr[model.joint(f"{prefix}{side}_grip_twist").id]
+        hand = model.body(f"{prefix}{side}_hand").id
+        self.tool_site, self.axis_body, self.axis_column = (
+            (self.grip_site, self.grip_body, 1) if tool == "grip" else (model.site(f"{prefix}{side}_pinch").id, hand, 0))
         self._gains = (model.actuator_gainprm[self.actuators, 0].copy(), model.actuator_biasprm[self.actuators, 1:3].copy())
         self._scratch = mujoco.MjData(model)
         self._jacp = np.zeros((3, model.nv))
@@ -47,9 +54,12 @@ class HumanArm:
         return data.xmat[self.grip_body].reshape(3, 3)[:, 1].copy()
 
     def solve(self, data: mujoco.MjData, position: np.ndarray, axis: np.ndarray | None = None,
-              q_start: np.ndarray | None = None, iterations: int = 80, damping: float = 0.05) -> np.ndarray:
-        r"""Joint angles that put the grip at ``position`` with its twist axis along ``axis`` (damped least
-        squares, :math:`\Delta q = J^T (J J^T + \lambda^2 I)^{-1} e`, on a scratch copy of ``data``)."""
+              q_start: np.ndarray | None = None, iterations: int = 80, damping: float = 0.05,
+              perpendicular_to: np.ndarray | None = None) -> np.ndarray:
+        r"""Joint angles that put the tool at ``position`` with its axis along ``axis`` (damped least
+        squares, :math:`\Delta q = J^T (J J^T + \lambda^2 I)^{-1} e`, on a scratch copy of ``data``). With
+        ``perpendicular_to`` instead, the tool axis is only kept at right angles to that direction (a pinch closing
+        across an object's axis)."""
         scratch = self._scratch
         scratch.qpos[:] = data.qpos
         if q_start is not None:
@@ -58,13 +68,17 @@ class HumanArm:
         for _ in range(iterations):
             mujoco.mj_kinematics(self.model, scratch)
             mujoco.mj_comPos(self.model, scratch)
-            error = [np.asarray(position) - scratch.site_xpos[self.grip_site]]
-            mujoco.mj_jacSite(self.model, scratch, self._jacp, self._jacr, self.grip_site)
+            error = [np.asarray(position) - scratch.site_xpos[self.tool_site]]
+            mujoco.mj_jacSite(self.model, scratch, self._jacp, self._jacr, self.tool_site)
             rows = [self._jacp[:, self.dofs]]
             if target_axis is not None:  # d(axis)/dt = omega x axis = -S(axis) J_r qdot
-                current = scratch.xmat[self.grip_body].reshape(3, 3)[:, 1]
+                current = scratch.xmat[self.axis_body].reshape(3, 3)[:, self.axis_column]
                 error.append(target_axis - current)
                 rows.append(-_skew(current) @ self._jacr[:, self.dofs])
+            if perpendicular_to is not None:  # d(a . x)/dt = omega . (x cross a)
+                current = scratch.xmat[self.axis_body].reshape(3, 3)[:, self.axis_column]
+                error.append(np.array([-float(current @ perpendicular_to)]))
+                rows.append((np.cross(current, perpendicular_to) @ self._jacr[:, self.dofs])[None, :])
             e = np.concatenate(error)
             J = np.vstack(rows)
             step = J.T @ np.linalg.solve(J @ J.T + damping ** 2 * np.eye(len(e)), e)
@@ -72,6 +86,20 @@ class HumanArm:
             if np.linalg.norm(e) < 1e-5:
                 break
         return scratch.qpos[self.qpos].copy()
+
+
+    def solve_best(self, data: mujoco.MjData, position: np.ndarray, starts, **kwargs) -> np.ndarray:
+        """:meth:`solve` from several start postures (damped least squares gets caught on joint limits); the
+        solution with the smallest tool position error."""
+        best, best_error = None, np.inf
+        for start in starts:
+            q = self.solve(data, position, q_start=start, **kwargs)
+            self._scratch.qpos[self.qpos] = q
+            mujoco.mj_kinematics(self.model, self._scratch)
+            error = float(np.linalg.norm(self._scratch.site_xpos[self.tool_site] - position))
+            if error < best_error:
+                best, best_error = q, error
+        return best
 
 
 def _skew(v: np.ndarray) -> np.ndarray:

@@ -40,6 +40,9 @@ class RobotFollower:
         self.gripper = model.actuator(C.GRIPPER_ACTUATOR).id
         self.finger = model.jnt_qposadr[model.joint(C.FINGER_JOINTS[0]).id]
         self.hand = model.body(C.HAND_BODY).id
+        self.tool_site = model.site(C.TCP_SITE).id
+        self.pad_bodies = C.FINGER_BODIES
+        self.tactile_sensors = C.TACTILE_SENSORS
         self.spec: StateSpec | None = None
         self.goal: np.ndarray | None = None
         self.phase = ""
@@ -48,6 +51,23 @@ class RobotFollower:
         self.reseated = False
         self.task_mu = _friction_threshold(task)
         self.grasp_point = None
+
+    # -- logged state ----------------------------------------------------------------------------------------------
+    @property
+    def q(self) -> np.ndarray:
+        return self.loop.q.copy()
+
+    @property
+    def qdot(self) -> np.ndarray:
+        return self.loop.qdot.copy()
+
+    @property
+    def qdot_command(self) -> np.ndarray:
+        return self.loop.qdot_command.copy()
+
+    @property
+    def limits(self):
+        return self.robot.limits
 
     # -- follower-side signals -------------------------------------------------------------------------------------
     @property

@@ -74,6 +74,23 @@ class LeaderSpec(StrictModel):
     variability: Variability = Variability()
 
 
+class HumanFollowerSpec(StrictModel):
+    """The human follower of the human-human condition (paper Section V instructions), its non-dominant arm.
+    Literature values, none fitted to the paper's Table I; sources in docs/tasks.md and the bundled task files."""
+
+    reaction_time: float = Field(0.25, ge=0, description="visual reaction time before each response [s]")
+    fitts_a: float = Field(0.1, ge=0, description="Fitts' law intercept, MT = a + b log2(D / W + 1) [s]")
+    fitts_b: float = Field(0.15, ge=0, description="Fitts' law slope [s/bit]")
+    target_width: float = Field(0.02, gt=0, description="W of Fitts' law: the width of the grasped part [m]")
+    endpoint_noise: float = Field(0.03, ge=0, description="SD of the endpoint error per metre moved (signal-"
+                                                          "dependent noise) [-]")
+    grasp_noise: float = Field(0.004, ge=0, description="SD of the pinch placement along the object's axis [m]")
+    grip_baseline: float = Field(4.0, gt=0, description="grip force with no load [N]")
+    grip_safety_margin: float = Field(1.4, ge=1, description="grip force / slip force ratio kept above 1 [-]")
+    skin_friction: float = Field(0.9, gt=0, description="friction coefficient of the finger pulp [-]")
+    max_grip: float = Field(40.0, gt=0, description="strongest pinch [N]")
+
+
 class StateSpec(StrictModel):
     """A switching state: its role in Algorithm 1 and the stack it runs."""
 
@@ -121,6 +138,7 @@ class TaskFile(FileModel):
     perception: Literal["ground_truth"] = Field("ground_truth", description="where the guard signals come from")
     object: ObjectSpec
     leader: LeaderSpec
+    human_follower: HumanFollowerSpec = HumanFollowerSpec()
     states: dict[str, StateSpec]
     initial: str = "home"
     transitions: list[TransitionSpec] = Field(min_length=1)

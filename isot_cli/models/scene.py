@@ -44,12 +44,15 @@ def scene_path(name: str):
     return C.SCENES_DIR / f"{name}.xml"
 
 
-def add_tactile_pads(spec: mujoco.MjSpec) -> None:
-    """Give each finger pad a 4x4 tactile sensor: 16 taxels, outputs depth [m] then two slip speeds [m/s] each."""
-    mesh = spec.add_mesh(name=C.TACTILE_MESH)
-    mesh.make_plate(list(C.TACTILE_GRID))
-    mesh.scale = _PAD_FACE_SCALE
-    for body, surface, sensor in zip(C.FINGER_BODIES, C.TACTILE_SURFACES, C.TACTILE_SENSORS):
+def add_tactile_pads(spec: mujoco.MjSpec, bodies=C.FINGER_BODIES, surfaces=C.TACTILE_SURFACES,
+                     sensors=C.TACTILE_SENSORS) -> None:
+    """Give each finger pad a 4x4 tactile sensor: 16 taxels, outputs depth [m] then two slip speeds [m/s] each.
+    The pad bodies share the Panda finger's layout (pad box at (0, 0.004, 0.045), inner face towards -y)."""
+    if spec.mesh(C.TACTILE_MESH) is None:
+        mesh = spec.add_mesh(name=C.TACTILE_MESH)
+        mesh.make_plate(list(C.TACTILE_GRID))
+        mesh.scale = _PAD_FACE_SCALE
+    for body, surface, sensor in zip(bodies, surfaces, sensors):
         spec.body(body).add_geom(name=surface, type=mujoco.mjtGeom.mjGEOM_MESH, meshname=C.TACTILE_MESH,
                                  pos=_PAD_FACE_POS, quat=_PAD_FACE_QUAT, contype=0, conaffinity=0, group=4,
                                  rgba=[0.9, 0.2, 0.2, 0.6])
@@ -62,26 +65,64 @@ def attach_human(spec: mujoco.MjSpec, placement: HumanPlacement) -> None:
     spec.attach(human, site=placement.site, prefix=placement.prefix)
 
 
-def build_spec(name: str, humans: tuple[HumanPlacement, ...] = (HumanPlacement(C.LEADER, C.LEADER_MOUNT_SITE),)
+LEADER_ONLY = (HumanPlacement(C.LEADER, C.LEADER_MOUNT_SITE),)
+
+
+def remove_robot(spec: mujoco.MjSpec) -> None:
+    """Take the Panda out of a scene (human-human condition): its bodies and every element that refers to them."""
+    spec.delete(spec.body(C.ROBOT_BODIES[0]))
+    robot_joints = set(C.ARM_JOINTS) | set(C.FINGER_JOINTS)
+    for actuator in list(spec.actuators):
+        if actuator.target in robot_joints or actuator.name in (C.GRIPPER_ACTUATOR, *C.ARM_ACTUATORS):
+            spec.delete(actuator)
+    for tendon in list(spec.tendons):
+        if tendon.name == "finger_split":
+            spec.delete(tendon)
+    for equality in list(spec.equalities):
+        if equality.name1 in robot_joints:
+            spec.delete(equality)
+    for exclude in list(spec.excludes):
+        if exclude.bodyname1 in C.ROBOT_BODIES or exclude.bodyname2 in C.ROBOT_BODIES:
+            spec.delete(exclude)
+
+
+def add_human_follower(spec: mujoco.MjSpec) -> None:
+    """A second person at the robot's place whose left-hand pinch pads touch objects and carry tactile plates."""
+    attach_human(spec, HumanPlacement(C.HUMAN_FOLLOWER, C.FOLLOWER_MOUNT_SITE))
+    for pad in C.FOLLOWER_PAD_GEOMS:  # collision group 2: the task objects (conaffinity 3), not the furniture
+        spec.geom(pad).contype, spec.geom(pad).conaffinity = 2, 2
+    add_tactile_pads(spec, C.FOLLOWER_PAD_BODIES, C.FOLLOWER_TACTILE_SURFACES, C.FOLLOWER_TACTILE_SENSORS)
+
+
+def build_spec(name: str, humans: tuple[HumanPlacement, ...] = LEADER_ONLY, human_follower: bool = False
                ) -> mujoco.MjSpec:
-    """The uncompiled spec of scene ``name`` with its humans and tactile pads."""
+    """The uncompiled spec of scene ``name`` with its humans and tactile pads; with ``human_follower`` the robot
+    is replaced by a second person (the human-human condition)."""
     spec = mujoco.MjSpec.from_file(str(scene_path(name)))
     for placement in humans:
         attach_human(spec, placement)
-    add_tactile_pads(spec)
+    if human_follower:
+        remove_robot(spec)
+        add_human_follower(spec)
+    else:
+        add_tactile_pads(spec)
     return spec
 
 
 @functools.lru_cache(maxsize=8)
-def load_scene(name: str, humans: tuple[HumanPlacement, ...] = (HumanPlacement(C.LEADER, C.LEADER_MOUNT_SITE),)
+def load_scene(name: str, humans: tuple[HumanPlacement, ...] = LEADER_ONLY, human_follower: bool = False
                ) -> SceneModel:
     """Compile scene ``name`` (cached: the model is shared, create one ``MjData`` per simulation)."""
-    return SceneModel(name, build_spec(name, humans).compile())
+    return SceneModel(name, build_spec(name, humans, human_follower).compile())
 
 
 def reset_home(model: mujoco.MjModel, data: mujoco.MjData) -> None:
-    """Put the robot at :data:`~isot_cli.constants.HOME_Q` with the gripper open, and command that pose."""
+    """Put the robot at :data:`~isot_cli.constants.HOME_Q` with the gripper open, and command that pose (a scene
+    without the robot is only reset)."""
     mujoco.mj_resetData(model, data)
+    if mujoco.mj_name2id(model, mujoco.mjtObj.mjOBJ_JOINT, C.ARM_JOINTS[0]) < 0:
+        mujoco.mj_forward(model, data)
+        return
     for joint, q in zip(C.ARM_JOINTS, C.HOME_Q):
         data.qpos[model.jnt_qposadr[model.joint(joint).id]] = q
     for joint in C.FINGER_JOINTS:

@@ -14,6 +14,8 @@ PALM_ABOVE_SHOULDER = -0.15  #: wrist height relative to the shoulder for the op
 HOME_RADIUS = 0.04  #: wrist distance from its initial position to count as home
 #: Depth range of the detection camera [m] (RealSense D435-like).
 DEPTH_RANGE = (0.1, 1.5)
+#: A person sees the object when it is this close to their eyes [m] (the work cell is in plain view).
+HUMAN_SIGHT = 1.5
 
 
 class GroundTruthPerception:
@@ -21,21 +23,26 @@ class GroundTruthPerception:
     the grasp (contact forces between the follower's pads and the object)."""
 
     def __init__(self, model: mujoco.MjModel, data: mujoco.MjData, leader, grasp_body: str, grasp_site: str,
-                 pad_bodies=C.FINGER_BODIES, camera: str = C.DETECTION_CAMERA):
+                 pad_bodies=C.FINGER_BODIES, camera: str | None = C.DETECTION_CAMERA, eye_site: str | None = None):
         self.model, self.leader = model, leader
         self.grasp_site = model.site(grasp_site).id
         self.grasp_body = model.body(grasp_body).id
         self.contacts = GraspContacts(model, pad_bodies, grasp_body)
-        self.camera = model.cam(camera).id
-        fovy = np.deg2rad(model.cam_fovy[self.camera])
-        width, height = model.cam_resolution[self.camera]
-        self.tan_y = np.tan(fovy / 2)
-        self.tan_x = self.tan_y * width / height
+        self.camera = model.cam(camera).id if camera is not None else None
+        self.eye = model.site(eye_site).id if eye_site is not None else None
+        if self.camera is not None:
+            fovy = np.deg2rad(model.cam_fovy[self.camera])
+            width, height = model.cam_resolution[self.camera]
+            self.tan_y = np.tan(fovy / 2)
+            self.tan_x = self.tan_y * width / height
         self.object_rest_z = float(data.xpos[leader.body][2])  #: the object's height on the table [m]
         self.last_contacts = None
 
     def object_visible(self, data: mujoco.MjData) -> bool:
-        """The grasp point lies in the detection camera's frustum (camera looks along its -z)."""
+        """The grasp point lies in the detection camera's frustum (camera looks along its -z), or, for a person,
+        within HUMAN_SIGHT of their eyes."""
+        if self.camera is None:
+            return float(np.linalg.norm(data.site_xpos[self.grasp_site] - data.site_xpos[self.eye])) < HUMAN_SIGHT
         local = data.cam_xmat[self.camera].reshape(3, 3).T @ (data.site_xpos[self.grasp_site]
                                                                 - data.cam_xpos[self.camera])
         depth = -local[2]

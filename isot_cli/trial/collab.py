@@ -11,6 +11,7 @@ import mujoco
 import numpy as np
 
 from isot_cli import constants as C
+from isot_cli.agents.human_follower import HumanFollower
 from isot_cli.agents.leader import Leader, draw_leader
 from isot_cli.agents.robot import RobotFollower
 from isot_cli.config.experiment import TaskFile
@@ -68,18 +69,26 @@ def place_objects(model: mujoco.MjModel, data: mujoco.MjData, task: TaskFile, of
     mujoco.mj_forward(model, data)
 
 
-def run_hrc_trial(task: TaskFile, setup: TrialSetup, stacks: dict[str, CompiledStack],
-                  robot: RobotKinematics) -> TrialResult:
-    """The human-robot trial: the Panda follows the leader through the task's state machine."""
+def run_trial(task: TaskFile, setup: TrialSetup, condition: str, stacks: dict[str, CompiledStack] | None = None,
+              robot: RobotKinematics | None = None) -> TrialResult:
+    """One trial: the follower - the Panda under ``stacks`` ("hrc") or a second person ("hhc") - follows the
+    leader through the task's state machine. Trial k sees the same object pose and leader draw in both."""
     wall = time.perf_counter()
-    model = copy.deepcopy(load_scene(task.scene).model)  # the trial edits welds and actuator limits
+    human = condition == "hhc"
+    model = copy.deepcopy(load_scene(task.scene, human_follower=human).model)  # the trial edits welds and limits
     data = mujoco.MjData(model)
     reset_home(model, data)
     place_objects(model, data, task, setup.object_offset)
     leader = Leader(model, data, task.leader, task.object, draw_leader(task.leader, np.random.default_rng(
         list(setup.seed) + [1])))
-    perception = GroundTruthPerception(model, data, leader, task.object.grasp_body, task.object.grasp_site)
-    follower = RobotFollower(model, data, task, stacks, robot)
+    if human:
+        follower = HumanFollower(model, data, task, np.random.default_rng(list(setup.seed) + [2]))
+        view = dict(camera=None, eye_site=C.HUMAN_FOLLOWER + "r_eye")
+    else:
+        follower = RobotFollower(model, data, task, stacks, robot)
+        view = dict(camera=C.DETECTION_CAMERA)
+    perception = GroundTruthPerception(model, data, leader, task.object.grasp_body, task.object.grasp_site,
+                                       pad_bodies=follower.pad_bodies, **view)
     machine = StateMachine(task, data.time)
     press_fit = PressFit.in_model(model)
     recorder = Recorder(model, task, follower, perception)
@@ -158,7 +167,7 @@ def _note_transition(events: dict[str, float], event) -> None:
 class Recorder:
     """The trial's time series at the signal rate."""
 
-    def __init__(self, model: mujoco.MjModel, task: TaskFile, follower: RobotFollower, perception):
+    def __init__(self, model: mujoco.MjModel, task: TaskFile, follower, perception):
         self.task, self.perception = task, perception
         self.leader_wrist = perception.leader.arm.wrist_site
         self.rows: dict[str, list] = {k: [] for k in ("t", "state", "q", "qdot", "qdot_command", "tcp", "tcp_quat",
@@ -169,19 +178,20 @@ class Recorder:
             self.rows["signal_" + name] = []
         self.states = list(task.states)
         self.object = model.body(task.object.grasp_body).id
-        self.tcp = model.site(C.TCP_SITE).id
-        self.tactile = [(model.sensor_adr[model.sensor(s).id], 16) for s in C.TACTILE_SENSORS]
-        limits = follower.robot.limits
-        self.middle, self.span = 0.5 * (limits.upper + limits.lower), limits.upper - limits.lower
+        self.tcp = follower.tool_site  # the robot's TCP, or the human's pinch point
+        self.tactile = [(model.sensor_adr[model.sensor(s).id], 16) for s in follower.tactile_sensors]
+        limits = follower.limits  # the robot's joint ranges; None for a human (the indices are robot-only)
+        self.middle, self.span = (None, None) if limits is None else (0.5 * (limits.upper + limits.lower),
+                                                                        limits.upper - limits.lower)
 
-    def record(self, data: mujoco.MjData, state: str, signals: dict[str, float], follower: RobotFollower) -> None:
+    def record(self, data: mujoco.MjData, state: str, signals: dict[str, float], follower) -> None:
         r = self.rows
-        q = follower.loop.q.copy()
+        q = follower.q
         r["t"].append(data.time)
         r["state"].append(self.states.index(state))
         r["q"].append(q)
-        r["qdot"].append(follower.loop.qdot.copy())
-        r["qdot_command"].append(follower.loop.qdot_command.copy())
+        r["qdot"].append(follower.qdot)
+        r["qdot_command"].append(np.array(follower.qdot_command))
         r["tcp"].append(data.site_xpos[self.tcp].copy())
         quat = np.empty(4)
         mujoco.mju_mat2Quat(quat, data.site_xmat[self.tcp])
@@ -201,9 +211,12 @@ class Recorder:
         r["pad_normal"].append(np.array([c.normal for c in contacts]) if contacts else np.zeros(2))
         r["pad_tangential"].append(np.array([c.tangential for c in contacts]) if contacts else np.zeros((2, 3)))
         r["taxels"].append(np.concatenate([data.sensordata[a:a + n] for a, n in self.tactile]))
-        inner = q[1:-1]
-        r["manipulability"].append(0.5 * float(np.sum(np.sin(inner) ** 2)))
-        r["joint_deviation"].append(float(np.linalg.norm((q - self.middle) / self.span)))
+        if self.middle is None:
+            r["manipulability"].append(np.nan)
+            r["joint_deviation"].append(np.nan)
+        else:
+            r["manipulability"].append(0.5 * float(np.sum(np.sin(q[1:-1]) ** 2)))
+            r["joint_deviation"].append(float(np.linalg.norm((q - self.middle) / self.span)))
         for name in LOGGED_SIGNALS:
             r["signal_" + name].append(signals.get(name, np.nan))
 

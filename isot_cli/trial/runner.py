@@ -23,7 +23,7 @@ import yaml
 from isot_cli import __version__
 from isot_cli import constants as C
 from isot_cli.config.experiment import TaskFile
-from isot_cli.config.source import Source, load_yaml
+from isot_cli.config.source import Source, did_you_mean, load_yaml
 from isot_cli.config.stack import StackSpec
 from isot_cli.config.validation import load, validate
 from isot_cli.errors import InputError, IsotError, Problem
@@ -84,13 +84,14 @@ def _worker_init(task_json: str) -> None:
     _WORKER.update(task=task, robot=robot, stacks=stacks)
 
 
-def _run_one(args: tuple[int, int, int]):
-    from isot_cli.trial.collab import run_hrc_trial, trial_setup
+def _run_one(args: tuple[int, int, int, str]):
+    from isot_cli.trial.collab import run_trial, trial_setup
 
-    index, seed, task_number = args
+    index, seed, task_number, condition = args
     task = _WORKER["task"]
     try:
-        return run_hrc_trial(task, trial_setup(task, index, seed, task_number), _WORKER["stacks"], _WORKER["robot"])
+        return run_trial(task, trial_setup(task, index, seed, task_number), condition, _WORKER["stacks"],
+                         _WORKER["robot"])
     except IsotError as exc:  # a failing trial is recorded, the run goes on
         from isot_cli.trial.collab import TrialResult
 
@@ -112,10 +113,9 @@ def run_condition(task: TaskFile, condition: str, trials: int, seed: int, out: P
     """Run ``trials`` trials, write the run directory, return ``metrics.json``'s content. Each finished trial is
     written as soon as it arrives, so an interrupted run keeps them."""
     if condition not in CONDITIONS:
-        raise InputError([Problem("--condition", None, "condition", f"unknown condition {condition!r} "
+        raise InputError([Problem("--condition", None, "condition", f"unknown condition {condition!r}"
+                                                                     f"{did_you_mean(condition, CONDITIONS)} "
                                                                      f"(valid: {', '.join(CONDITIONS)})")])
-    if condition == "hhc":
-        raise IsotError("the human-human (HHC) follower is not built yet: only --condition hrc runs")
     out.mkdir(parents=True, exist_ok=True)
     jobs = max(1, min(jobs or os.cpu_count() or 1, trials))
     started = time.perf_counter()
@@ -128,7 +128,7 @@ def run_condition(task: TaskFile, condition: str, trials: int, seed: int, out: P
     results = []
     context = multiprocessing.get_context("spawn" if sys.platform == "darwin" else "fork")
     with context.Pool(jobs, initializer=_worker_init, initargs=(task.model_dump_json(by_alias=True),)) as pool:
-        for result in pool.imap_unordered(_run_one, [(k, seed, task_number) for k in range(trials)]):
+        for result in pool.imap_unordered(_run_one, [(k, seed, task_number, condition) for k in range(trials)]):
             _write_trial(out, result)
             results.append(result)
             if progress is not None:

@@ -22,6 +22,12 @@
         <joint damping="0.5" armature="0.01"/>
         <position kp="120" kv="8" forcerange="-40 40"/>
       </default>
+      <default class="fingertip">
+        <!-- finger pulp: soft, high friction (skin on plastic or metal, mu ~ 0.6-1.0) -->
+        <geom type="box" size="0.009 0.003 0.012" pos="0 0.004 0.045" contype="0" conaffinity="0" condim="6"
+              friction="0.9 0.02 0.0005" solref="0.006 1" solimp="0.9 0.99 0.002" priority="1" mass="0.005"
+              rgba="0.9 0.7 0.6 1"/>
+      </default>
       <default class="clothes">
         <geom rgba="0.25 0.35 0.55 1"/>
       </default>
@@ -79,6 +85,22 @@
               <geom name="r_fingers" type="box" size="0.01 0.038 0.035" pos="0.005 0 -0.14"/>
               <!-- the fingers' grip: a point that can twist the held object about the hand's y axis
                    (fingers rolling a bolt); held objects are welded to this body -->
+              <!-- pinch: two finger pads beyond the fingertips closing along the palm normal, like a parallel
+                   gripper (same pad layout as the Panda's fingers, so the same tactile plates fit); inert
+                   (contype 0) unless the scene makes this person a follower -->
+              <site name="r_pinch" pos="0 0 -0.2" size="0.005"/>
+              <body name="r_thumb" pos="0 0 -0.155" xyaxes="0 1 0 1 0 0">
+                <inertial mass="0.01" pos="0 0.004 0.045" diaginertia="1e-6 1e-6 1e-6"/>
+                <joint name="r_thumb" type="slide" axis="0 1 0" range="0 0.03" damping="1" armature="0.001"
+                       actuatorgravcomp="false"/>
+                <geom name="r_thumb_pad" class="fingertip"/>
+              </body>
+              <body name="r_index" pos="0 0 -0.155" xyaxes="0 -1 0 -1 0 0">
+                <inertial mass="0.01" pos="0 0.004 0.045" diaginertia="1e-6 1e-6 1e-6"/>
+                <joint name="r_index" type="slide" axis="0 1 0" range="0 0.03" damping="1" armature="0.001"
+                       actuatorgravcomp="false"/>
+                <geom name="r_index_pad" class="fingertip"/>
+              </body>
               <body name="r_grip" pos="0.03 0 -0.09">
                 <inertial mass="0.01" pos="0 0 0" diaginertia="1e-6 1e-6 1e-6"/>
                 <joint name="r_grip_twist" class="human_distal" axis="0 1 0" damping="0.01" armature="0.001"
@@ -111,6 +133,22 @@
               <geom name="l_fingers" type="box" size="0.01 0.038 0.035" pos="0.005 0 -0.14"/>
               <!-- the fingers' grip: a point that can twist the held object about the hand's y axis
                    (fingers rolling a bolt); held objects are welded to this body -->
+              <!-- pinch: two finger pads beyond the fingertips closing along the palm normal, like a parallel
+                   gripper (same pad layout as the Panda's fingers, so the same tactile plates fit); inert
+                   (contype 0) unless the scene makes this person a follower -->
+              <site name="l_pinch" pos="0 0 -0.2" size="0.005"/>
+              <body name="l_thumb" pos="0 0 -0.155" xyaxes="0 1 0 1 0 0">
+                <inertial mass="0.01" pos="0 0.004 0.045" diaginertia="1e-6 1e-6 1e-6"/>
+                <joint name="l_thumb" type="slide" axis="0 1 0" range="0 0.03" damping="1" armature="0.001"
+                       actuatorgravcomp="false"/>
+                <geom name="l_thumb_pad" class="fingertip"/>
+              </body>
+              <body name="l_index" pos="0 0 -0.155" xyaxes="0 -1 0 -1 0 0">
+                <inertial mass="0.01" pos="0 0.004 0.045" diaginertia="1e-6 1e-6 1e-6"/>
+                <joint name="l_index" type="slide" axis="0 1 0" range="0 0.03" damping="1" armature="0.001"
+                       actuatorgravcomp="false"/>
+                <geom name="l_index_pad" class="fingertip"/>
+              </body>
               <body name="l_grip" pos="0.03 0 -0.09">
                 <inertial mass="0.01" pos="0 0 0" diaginertia="1e-6 1e-6 1e-6"/>
                 <joint name="l_grip_twist" class="human_distal" axis="0 1 0" damping="0.01" armature="0.001"
@@ -124,7 +162,20 @@
     </body>
   </worldbody>
 
+  <tendon>
+    <fixed name="r_pinch"><joint joint="r_thumb" coef="0.5"/><joint joint="r_index" coef="0.5"/></fixed>
+    <fixed name="l_pinch"><joint joint="l_thumb" coef="0.5"/><joint joint="l_index" coef="0.5"/></fixed>
+  </tendon>
+
+  <equality>
+    <joint name="r_pinch_coupling" joint1="r_thumb" joint2="r_index" solref="0.005 1"/>
+    <joint name="l_pinch_coupling" joint1="l_thumb" joint2="l_index" solref="0.005 1"/>
+  </equality>
+
   <actuator>
+    <!-- pinch opening per pad [m]; the grip force limit (forcerange) is set at run time from the load -->
+    <position name="r_pinch" tendon="r_pinch" kp="3000" kv="30" ctrlrange="0 0.03" forcerange="-40 40"/>
+    <position name="l_pinch" tendon="l_pinch" kp="3000" kv="30" ctrlrange="0 0.03" forcerange="-40 40"/>
     <position name="r_shoulder_flex" class="human" joint="r_shoulder_flex" ctrlrange="-0.8 3.0"/>
     <position name="r_shoulder_abd" class="human" joint="r_shoulder_abd" ctrlrange="-0.4 2.6"/>
     <position name="r_shoulder_rot" class="human" joint="r_shoulder_rot" ctrlrange="-1.6 1.6"/>
