@@ -8,7 +8,7 @@ from pathlib import Path
 import mujoco
 
 from isot_cli import constants as C
-from isot_cli.config.experiment import TaskFile
+from isot_cli.config.experiment import ProtocolSpec, TaskFile
 from isot_cli.config.kinds import validate_any
 from isot_cli.config.source import did_you_mean, load_yaml
 from isot_cli.config.stack import StackSpec
@@ -46,7 +46,19 @@ def check_file(path: str | Path, robot: RobotKinematics) -> tuple[str, list[Prob
         return kind.name, compile_stack(model, robot).warnings
     if isinstance(model, TaskFile):
         return kind.name, _check_task(model, robot)
+    if isinstance(model, ProtocolSpec):
+        return kind.name, _check_protocol(model)
     return kind.name, []
+
+
+def _check_protocol(protocol: ProtocolSpec) -> list[Problem]:
+    available = sorted(p.stem for p in C.TASKS_DIR.glob("*.yaml") if p.stem != "protocol")
+    problems = [protocol.source.problem(("tasks", i), f"no task file {name}.yaml{did_you_mean(name, available)} "
+                                                      f"(valid: {', '.join(available)})")
+                for i, name in enumerate(protocol.tasks) if name not in available]
+    if problems:
+        raise InputError(problems)
+    return []
 
 
 def _check_task(task: TaskFile, robot: RobotKinematics) -> list[Problem]:

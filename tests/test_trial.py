@@ -74,3 +74,21 @@ def test_run_is_deterministic_and_reports(tmp_path):
     report = (tmp_path / "a" / "report.md").read_text()
     assert "## Table I" in report and "paper: 0.9142" in report and (tmp_path / "a" / "figures" /
                                                                        "grasp_force.png").exists()
+
+
+@pytest.mark.slow
+def test_compare_hhc_hrc_one_trial(tmp_path):
+    result = runner.invoke(app, ["compare", "hhc-hrc", "--trials", "1", "--out", str(tmp_path / "c")])
+    assert result.exit_code == 0, result.output
+    table = json.loads((tmp_path / "c" / "table.json").read_text())
+    assert table["protocol"] == "katyara2022_table1"
+    assert set(table["conditions"]) == {"HHC", "HRC"}
+    for condition in ("HHC", "HRC"):
+        assert set(table["conditions"][condition]) == {"bolt_nut", "marker_cap"}
+        assert table["conditions"][condition]["bolt_nut"]["trials"] == 1
+    report = (tmp_path / "c" / "report.md").read_text()
+    assert "not run" not in report.split("## Table I")[1].split("##")[0]
+    # paired design: trial 0 of both conditions saw the same object pose
+    hhc = json.loads((tmp_path / "c" / "HHC_bolt_nut" / "manifest.json").read_text())
+    hrc = json.loads((tmp_path / "c" / "HRC_bolt_nut" / "manifest.json").read_text())
+    assert hhc["seed"] == hrc["seed"] and hhc["config_hash"] == hrc["config_hash"]

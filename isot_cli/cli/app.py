@@ -7,6 +7,7 @@ from typing import Annotated
 import typer
 
 from isot_cli import __version__
+from isot_cli.cli.compare import compare_app
 from isot_cli.cli.reach import reach
 from isot_cli.cli.report import report
 from isot_cli.cli.run import run
@@ -34,6 +35,7 @@ app.command()(schema)
 app.command()(reach)
 app.command()(run)
 app.command()(report)
+app.add_typer(compare_app, name="compare")
 
 
 def main() -> None:

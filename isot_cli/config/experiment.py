@@ -173,3 +173,13 @@ class TaskFile(FileModel):
         if problems:
             raise ValueError("; ".join(problems))
         return self
+
+
+class ProtocolSpec(FileModel):
+    """The comparative experiment (paper Section V): every task under every condition, trials paired by index."""
+
+    name: str
+    tasks: list[str] = Field(min_length=1, description="task files in tasks/ (without .yaml)")
+    conditions: list[Literal["HHC", "HRC"]] = Field(["HHC", "HRC"], min_length=1)
+    trials: int = Field(5, ge=1, description="trials per task and condition")
+    seed: int = Field(0, ge=0, description="trial k of task t uses the seed (seed, t, k) in every condition")

@@ -5,7 +5,7 @@ from __future__ import annotations
 from typing import Callable, NamedTuple
 
 from isot_cli.config.source import Source
-from isot_cli.config.experiment import TaskFile
+from isot_cli.config.experiment import ProtocolSpec, TaskFile
 from isot_cli.config.stack import StackSpec
 from isot_cli.config.validation import FileModel, validate
 from isot_cli.errors import InputError, Problem
@@ -22,6 +22,8 @@ KINDS: dict[str, FileKind] = {
     "stack": FileKind("stack", StackSpec, lambda data: "levels" in data, "a stack of tasks (has 'levels')"),
     "task": FileKind("task", TaskFile, lambda data: "states" in data and "transitions" in data,
                      "a task file (has 'states' and 'transitions')"),
+    "protocol": FileKind("protocol", ProtocolSpec, lambda data: "conditions" in data or "trials" in data,
+                         "a protocol (has 'tasks', 'conditions', 'trials')"),
 }
 
 

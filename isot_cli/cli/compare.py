@@ -1,0 +1,54 @@
+"""``isot compare hhc-hrc [PROTOCOL_FILE]``: the paper's comparative study, both tasks under both conditions."""
+
+from __future__ import annotations
+
+import datetime
+import json
+from pathlib import Path
+from typing import Annotated
+
+import typer
+from rich.progress import Progress
+
+from isot_cli import constants as C
+from isot_cli.cli.common import console, error_edge
+from isot_cli.config.experiment import ProtocolSpec
+from isot_cli.config.validation import load
+from isot_cli.report.markdown import render
+from isot_cli.trial.runner import load_task, run_condition
+
+compare_app = typer.Typer(help="Comparative experiments.", no_args_is_help=True)
+
+#: The Table I values written to table.json for each condition and task.
+TABLE_KEYS = ("trials", "success_rate", "approach_dr_mean_m", "approach_dr_std_m", "approach_dtheta_mean_rad",
+              "approach_dtheta_std_rad", "latency_s", "grasp_correction_mm", "posture_deviation_pct",
+              "repeatability_C")
+
+
+@compare_app.command("hhc-hrc")
+def hhc_hrc(protocol_file: Annotated[Path, typer.Argument(help="protocol file")] = C.TASKS_DIR / "protocol.yaml",
+            trials: Annotated[int | None, typer.Option(min=1, help="override the protocol's trials")] = None,
+            seed: Annotated[int | None, typer.Option(min=0, help="override the protocol's seed")] = None,
+            jobs: Annotated[int | None, typer.Option(min=1, help="parallel processes; default one per core")] = None,
+            out: Annotated[Path | None, typer.Option(help="default: reports/compare-<time>")] = None) -> None:
+    """Run every task of the protocol under HHC and HRC (paired trials); write DIR/table.json, DIR/report.md,
+    DIR/figures/*.png and one run directory per task and condition."""
+    with error_edge():
+        protocol = load(ProtocolSpec, protocol_file)
+        trials = trials or protocol.trials
+        seed = protocol.seed if seed is None else seed
+        tasks = [load_task(C.TASKS_DIR / f"{name}.yaml") for name in protocol.tasks]
+        directory = out or C.REPORTS_DIR / f"compare-{datetime.datetime.now().strftime('%Y%m%d-%H%M%S')}"
+        table = {"protocol": protocol.name, "conditions": {}}
+        with Progress(console=console, transient=True) as progress:
+            bar = progress.add_task("trials", total=trials * len(tasks) * len(protocol.conditions))
+            for number, task in enumerate(tasks):
+                for condition in protocol.conditions:
+                    metrics = run_condition(task, condition.lower(), trials, seed, directory / f"{condition}_{task.name}",
+                                            jobs, task_number=number, progress=lambda n: progress.advance(bar, n))
+                    table["conditions"].setdefault(condition, {})[task.name] = {
+                        key: metrics["summary"][key] for key in TABLE_KEYS}
+        directory.mkdir(parents=True, exist_ok=True)
+        (directory / "table.json").write_text(json.dumps(table, indent=2, sort_keys=True) + "\n")
+        (directory / "report.md").write_text(render(directory))
+    console.print(f"{protocol.name}: {directory / 'table.json'}, {directory / 'report.md'}")
