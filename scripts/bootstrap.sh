@@ -39,7 +39,7 @@ export MUJOCO_GL=egl PYOPENGL_PLATFORM=egl
 case "$job" in
   demo)
     .venv/bin/isot validate
-    .venv/bin/isot reach "$@"
+    .venv/bin/isot compare hhc-hrc "$@"
     ;;
   test)
     .venv/bin/python -m pytest "$@"

@@ -59,8 +59,11 @@ def render(directory: Path) -> str:
              f"Runs: {', '.join(f'{c} {t} ({len(v[3])} trials)' for (c, t), v in runs.items())}. "
              "Perception: " + ", ".join(sorted({v[1]['perception'] for v in runs.values()})) +
              " (ground_truth is the declared oracle mode). Paper values (Table I of Katyara et al.) in italics.", ""]
-    if not any(c == "HHC" for c, _ in runs):
-        lines += ["The human-human (HHC) follower is not built yet: its columns are not run.", ""]
+    if any(c == "HHC" for c, _ in runs):
+        lines += ["**The HHC follower is a model**, not a person: a second simulated human whose left arm follows "
+                  "the paper's Section V instructions with a visual reaction time, Fitts'-law reach durations, "
+                  "signal-dependent endpoint noise, pinch placement noise and a load-coupled grip force; its "
+                  "parameters are literature values (see the task files), none fitted to the paper's Table I.", ""]
     header = "| Evaluation metric | " + " | ".join(f"{c} {TASK_LABELS.get(t, t)}" for c, t in COLUMNS) + " |"
     lines += ["## Table I", "", header, "|" + "---|" * (len(COLUMNS) + 1)]
     for row, label in (("approach", "Approach adaptation (m & rad)"), ("latency", "Task coordination latency (s)"),
