@@ -60,8 +60,21 @@ def add_tactile_pads(spec: mujoco.MjSpec, bodies=C.FINGER_BODIES, surfaces=C.TAC
                         objname=C.TACTILE_MESH, reftype=mujoco.mjtObj.mjOBJ_GEOM, refname=surface)
 
 
+def strip_pinch(spec: mujoco.MjSpec, sides: tuple[str, ...] = ("r", "l")) -> None:
+    """Remove the pinch of the hands that never pinch (everyone's but the human follower's left): its pads, tendon,
+    coupling and actuator cost constraint rows at every step."""
+    for side in sides:
+        # the tendon, coupling and actuator first: they refer to the pads' joints
+        for element in (spec.actuator(f"{side}_pinch"), spec.tendon(f"{side}_pinch"),
+                        spec.equality(f"{side}_pinch_coupling"), spec.body(f"{side}_thumb"),
+                        spec.body(f"{side}_index")):
+            if element is not None:
+                spec.delete(element)
+
+
 def attach_human(spec: mujoco.MjSpec, placement: HumanPlacement) -> None:
     human = mujoco.MjSpec.from_file(str(C.HUMAN_XML))
+    strip_pinch(human, ("r",) if placement.prefix == C.HUMAN_FOLLOWER else ("r", "l"))
     spec.attach(human, site=placement.site, prefix=placement.prefix)
 
 
