@@ -92,3 +92,36 @@ def test_compare_hhc_hrc_one_trial(tmp_path):
     hhc = json.loads((tmp_path / "c" / "HHC_bolt_nut" / "manifest.json").read_text())
     hrc = json.loads((tmp_path / "c" / "HRC_bolt_nut" / "manifest.json").read_text())
     assert hhc["seed"] == hrc["seed"] and hhc["config_hash"] == hrc["config_hash"]
+
+
+@pytest.mark.slow
+def test_weak_grip_triggers_contact_recovery(robot):
+    task = load_task(C.TASKS_DIR / "bolt_nut.yaml", ["states.grasp.squeeze=0.004"])  # 40 % of the bundled grip
+    stacks = {s: compile_stack(load(StackSpec, p), robot) for s, p in stack_files(task).items()}
+    result = run_trial(task, trial_setup(task, 0, 0), "hrc", stacks, robot)
+    recoveries = [t for t in result.transitions if t["from"] == "manipulate" and t["to"] == "grasp"]
+    assert recoveries and "contact recovery" in recoveries[0]["cause"]
+    assert result.success, result.failure  # the regrasp holds and the task still completes
+
+
+@pytest.mark.slow
+def test_failing_trial_is_recorded_and_the_run_completes(tmp_path, monkeypatch):
+    from isot_cli.agents.robot import RobotFollower
+    from isot_cli.errors import InfeasibleError
+    from isot_cli.trial.runner import run_condition
+
+    original = RobotFollower.tick
+
+    def tick(self):  # an infeasible QP once the grasp starts
+        if self.spec is not None and self.spec.kind == "grasp":
+            raise InfeasibleError("injected", "constraint 'joint_limits'")
+        return original(self)
+
+    monkeypatch.setattr(RobotFollower, "tick", tick)  # inherited by the forked worker
+    task = load_task(C.TASKS_DIR / "marker_cap.yaml")
+    metrics = run_condition(task, "hrc", 1, 0, tmp_path / "run", jobs=1)
+    (trial,) = metrics["trials"]
+    assert not trial["success"] and "infeasible QP in state 'grasp'" in trial["failure"]
+    assert "joint_limits" in trial["failure"]
+    assert metrics["summary"]["success_rate"] == 0.0
+    assert (tmp_path / "run" / "trial_00.json").exists() and (tmp_path / "run" / "metrics.json").exists()
