@@ -12,6 +12,7 @@ from isot_cli.cli.reach import reach
 from isot_cli.cli.report import report
 from isot_cli.cli.run import run
 from isot_cli.cli.schema import schema
+from isot_cli.cli.train import train_app
 from isot_cli.cli.validate import validate
 
 app = typer.Typer(name="isot", no_args_is_help=True, add_completion=False, pretty_exceptions_enable=False,
@@ -36,6 +37,7 @@ app.command()(reach)
 app.command()(run)
 app.command()(report)
 app.add_typer(compare_app, name="compare")
+app.add_typer(train_app, name="train")
 
 
 def main() -> None:

@@ -1,0 +1,22 @@
+"""Where the trained perception models live, and the record a training run returns.
+
+The package ships the *datasets* (``isot_cli/perception/data/*.npz``, written by ``isot train``); a model is fitted
+from its dataset on first use, deterministically from the dataset's seed, and cached for the process. Fitting
+takes well under a second, and shipping data rather than pickles keeps the models valid across scikit-learn
+versions.
+"""
+
+from __future__ import annotations
+
+from pathlib import Path
+from typing import NamedTuple
+
+#: The bundled datasets; ``isot train ... --out`` defaults here so that a retrained dataset is the one used.
+DEFAULT_DIR = Path(__file__).resolve().parent / "data"
+DETECTOR_DATASET = "detector_dataset.npz"
+TACTILE_DATASET = "tactile_dataset.npz"
+
+
+class TrainingResult(NamedTuple):
+    summary: dict  #: printed as the last JSON line (accuracy, or r2 and rmse_n, and the counts)
+    files: list[Path]  #: everything written
