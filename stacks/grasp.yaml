@@ -9,6 +9,12 @@ levels:
   - tasks:
       - {name: manipulability, type: manipulability, form: paper_eq7, gain: 1.0, weight: 0.1}
       - {name: centering, type: joint_limit_avoidance, gain: 1.0, weight: 0.03}
+grip_force:                # chi_f = R_s^b f_c^s: grip force modulated from the tactile estimate (paper Eq. 12)
+  min_force: 15.0          # [N] per pad
+  safety: 2.0              # f_n >= 2 |f_t| / mu
+  mu: 0.75                 # the paper's friction coefficient
+  max_force: 40.0          # [N]
+  gain: 0.002              # [m/(N s)]: a 0.1 s time constant with the gripper's 5 kN/m per pad
 constraints:
   - {type: joint_limits, margin: 0.02}
   - {type: velocity_limits, scale: 0.5}

@@ -3,7 +3,31 @@
 name: bolt_nut
 label: "Task 1: screw a bolt into a nut"
 scene: bolt_nut
-perception: ground_truth
+perception:                # the paper's three pipelines; mode: ground_truth is the declared oracle
+  mode: pipeline
+  tracking:                # skeleton tracking, tracking camera (paper III-B)
+    rate: 5.0              # [Hz] (paper)
+    delay: 0.1             # processing latency [s]
+    pixel_noise: 0.5       # [px]
+    depth_noise: 0.004     # [m], a RealSense D435 at about 1 m
+    surface_offset: 0.035  # joint centre behind the visible limb surface [m]
+    depth_band: [0.3, 3.0] # [m]
+    cutoff: 2.0            # [Hz]
+    bone_tolerance: 0.3
+    hold_rise: 0.15        # [m]
+    palm_below_shoulder: -0.15  # [m]
+    home_radius: 0.04      # [m]
+    active: all
+  detection:               # eye-in-hand object detection (paper III-C)
+    rate: 25.0             # [Hz] (paper)
+    delay: 0.04            # [s]
+    object_class: nut_bolt
+    active: [pregrasp, grasp]
+  tactile:                 # finger-pad tactile sensors (paper III-D)
+    delay: 0.001           # [s]
+    cone: coulomb
+    active: all
+  actuator_delay: 0.001    # action loop latency [s]
 object:
   body: bolt
   grasp_body: nut

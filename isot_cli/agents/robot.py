@@ -33,7 +33,9 @@ class RobotFollower:
     reports the follower-side signals (``at_target``, ``grasp_failed``)."""
 
     def __init__(self, model: mujoco.MjModel, data: mujoco.MjData, task: TaskFile,
-                 stacks: dict[str, CompiledStack], robot: RobotKinematics):
+                 stacks: dict[str, CompiledStack], robot: RobotKinematics, pad_forces=None):
+        """``pad_forces(data)`` measures the two pads' contact forces (objects with ``normal`` [N] and
+        ``tangential`` (3,) [N]) for the stacks' grip-force task: the tactile estimate, or the oracle's."""
         self.model, self.data, self.task, self.stacks, self.robot = model, data, task, stacks, robot
         self.controller = StackController(robot, model.opt.timestep)
         self.loop = ControlLoop(model, data, self.controller, HumanCapsules(model))
@@ -51,6 +53,9 @@ class RobotFollower:
         self.reseated = False
         self.task_mu = _friction_threshold(task)
         self.grasp_point = None
+        self.pad_forces = pad_forces
+        self.contact_force = task.perception.tactile.contact_force
+        self.grip_log = (np.nan, np.nan)  # f_d, f_n of the grip-force task [N]
 
     # -- logged state ----------------------------------------------------------------------------------------------
     @property
@@ -159,6 +164,14 @@ class RobotFollower:
             self.phase, self.phase_time, self.reseated = "reopen", t, True
 
     def tick(self):
+        grip = self.controller.active.grip if self.controller.active is not None else None
+        if grip is not None and self.pad_forces is not None and (self.spec.kind == "manipulate"
+                                                                  or self.phase == "closing"):
+            pads = self.pad_forces(self.data)
+            if all(p.normal > self.contact_force for p in pads):  # chi_f acts once both pads touch
+                command = grip.command(float(self.data.ctrl[self.gripper]), pads, self.model.opt.timestep)
+                self._grip(command.opening)
+                self.grip_log = (command.desired, command.normal)
         return self.loop.tick()
 
     # -- helpers ---------------------------------------------------------------------------------------------------

@@ -131,11 +131,84 @@ class TransitionSpec(StrictModel):
     model_config = StrictModel.model_config | {"populate_by_name": True}
 
 
+ActiveStates = Union[Literal["all"], list[str]]
+
+
+class TrackingSpec(StrictModel):
+    """The tracking camera's skeleton tracking (paper III-B): ``camprojection`` pixels of the 18 keypoints and the
+    rendered depth at each pixel, deprojected (Eq. 40) into the robot base frame (Eq. 41)."""
+
+    rate: float = Field(5.0, gt=0, le=100, description="frame rate: the sensors' interval is 1 / rate [Hz]")
+    delay: float = Field(0.1, ge=0, le=1, description="processing latency: the camprojection sensors' delay [s]")
+    pixel_noise: float = Field(0.5, ge=0, description="SD of the keypoint pixel coordinates [px]")
+    depth_noise: float = Field(0.004, ge=0, description="SD of the depth reading [m]")
+    depth_window: int = Field(2, ge=0, le=10, description="depth at a keypoint: median over this many pixels "
+                                                         "around it [px]")
+    surface_offset: float = Field(0.035, ge=0, description="a joint centre lies this far behind the visible "
+                                                           "surface (limb radius) [m]")
+    depth_band: tuple[float, float] = Field((0.3, 3.0), description="band-pass on depth: keypoints whose depth is "
+                                                                    "outside [near, far] are rejected [m]")
+    cutoff: float = Field(2.0, gt=0, description="first-order low-pass on the accepted keypoints [Hz]")
+    bone_tolerance: float = Field(0.3, gt=0, description="a keypoint whose bone to its parent differs from the "
+                                                         "calibrated length by more than this share is occluded [-]")
+    hold_rise: float = Field(0.15, gt=0, description="holding up: wrist raised this much above its home [m]")
+    palm_below_shoulder: float = Field(-0.15, description="open palm: wrist higher than the shoulder plus this [m]")
+    home_radius: float = Field(0.04, gt=0, description="at home: wrist within this of its calibrated home [m]")
+    active: ActiveStates = Field("all", description="states that run the pipeline ('all' or a list)")
+
+
+class DetectionSpec(StrictModel):
+    """The eye-in-hand detection camera (paper III-C): depth render -> point cloud -> crop, voxel grid, outlier
+    removal, RANSAC plane, Euclidean clustering (Eq. 10) -> SVM class -> centroid (Eq. 11)."""
+
+    rate: float = Field(25.0, gt=0, le=100, description="frame rate [Hz]")
+    delay: float = Field(0.04, ge=0, le=1, description="processing latency from capture to signal [s]")
+    depth_noise: float = Field(0.001, ge=0, description="SD of the depth reading [m]")
+    max_depth: float = Field(1.2, gt=0, description="far limit of the depth sensor [m]")
+    crop_min: tuple[float, float, float] = Field((-0.2, -0.4, -0.05), description="workspace box, base frame [m]")
+    crop_max: tuple[float, float, float] = Field((0.9, 0.9, 0.8), description="workspace box, base frame [m]")
+    voxel: float = Field(0.004, gt=0, description="voxel down-sampling size [m]")
+    outlier_neighbors: int = Field(12, ge=1, description="statistical outlier removal: neighbours [-]")
+    outlier_std: float = Field(2.0, gt=0, description="statistical outlier removal: SD ratio [-]")
+    plane_distance: float = Field(0.006, gt=0, description="RANSAC plane inlier distance [m]")
+    plane_min_share: float = Field(0.2, gt=0, le=1, description="remove the plane only if it holds this share "
+                                                                "of the points (the table) [-]")
+    cluster_distance: float = Field(0.012, gt=0, description="Eq. 10 xi: neighbour distance [m]")
+    cluster_min_points: int = Field(10, ge=1, description="Eq. 10 MinPts [-]")
+    object_class: str = Field(description="the detector class of the task object")
+    grasp_from_top: float = Field(0.0, ge=0, description="grasp point: this far below the cluster's top along "
+                                                         "its axis [m]; 0 grasps at the centroid")
+    active: ActiveStates = Field(["pregrasp", "grasp"], description="states that run the pipeline")
+
+
+class TactileSpec(StrictModel):
+    """The finger-pad tactile sensors (paper III-D): 2 x 16 taxels -> spline surface and deformation ->
+    f = Neural(D_x, D_y, D_z) -> Eq. 12 -> friction cone."""
+
+    delay: float = Field(0.001, ge=0, le=0.1, description="sensor delay (MuJoCo sensor delay) [s]")
+    cone: Literal["coulomb", "paper"] = Field("coulomb", description="friction-cone form of slip_ratio: "
+                                              "|f_t| / f_n, or the paper's deformation ratio (docs/tactile.md)")
+    contact_force: float = Field(0.3, gt=0, description="a pad is in contact above this estimated normal force [N]")
+    active: ActiveStates = Field("all", description="states that run the pipeline")
+
+
+class PerceptionSpec(StrictModel):
+    """Where the guard signals come from: the three pipelines, or the declared ground-truth oracle."""
+
+    mode: Literal["pipeline", "ground_truth"] = Field("pipeline", description="pipeline (the paper's cameras and "
+                                                      "tactile sensors) or ground_truth (oracle: simulator state)")
+    tracking: TrackingSpec = TrackingSpec()
+    detection: DetectionSpec
+    tactile: TactileSpec = TactileSpec()
+    actuator_delay: float = Field(0.001, ge=0, le=0.1, description="action loop latency: the arm and gripper "
+                                                                   "actuators' delay [s]")
+
+
 class TaskFile(FileModel):
     name: str
     label: str = ""
     scene: str
-    perception: Literal["ground_truth"] = Field("ground_truth", description="where the guard signals come from")
+    perception: PerceptionSpec
     object: ObjectSpec
     leader: LeaderSpec
     human_follower: HumanFollowerSpec = HumanFollowerSpec()
@@ -155,6 +228,12 @@ class TaskFile(FileModel):
                 if end not in self.states:
                     problems.append(f"transitions[{i}]: unknown state {end!r}{did_you_mean(end, names)} "
                                     f"(valid: {', '.join(names)})")
+        for pipeline in ("tracking", "detection", "tactile"):
+            active = getattr(self.perception, pipeline).active
+            for state in [] if active == "all" else active:
+                if state not in self.states:
+                    problems.append(f"perception.{pipeline}.active: unknown state {state!r}"
+                                    f"{did_you_mean(state, names)} (valid: {', '.join(names)})")
         if problems:
             raise ValueError("; ".join(problems))
         reachable, frontier = {self.initial}, [self.initial]

@@ -142,6 +142,21 @@ AnyConstraint = Annotated[Union[JointLimitsSpec, VelocityLimitsSpec, Acceleratio
                                 HumanDistanceSpec], Field(discriminator="type")]
 
 
+class GripForceSpec(StrictModel):
+    r"""The force-based primary task of the gripper (paper III-A, Algorithm 1 "Grasp/Manipulation"):
+    :math:`\chi_f = R_s^b f_c^s` from the tactile estimate, driven to a grip that keeps the contact inside the
+    friction cone, :math:`f_d = \max(f_{min},\ s\,\lVert f_t\rVert / \mu)`, by integral action on the
+    gripper's position command, :math:`\dot u = -k\,(f_d - f_n)` (Eq. 5's :math:`\dot q = J^T f` for the
+    gripper's closing direction). It acts once both pads touch the object."""
+
+    min_force: float = Field(4.0, gt=0, description="f_min: normal force per pad with no tangential load [N]")
+    safety: float = Field(1.5, ge=1, description="s: margin on the friction-cone normal force [-]")
+    mu: float = Field(0.75, gt=0, description="friction coefficient of the cone (paper: 0.75) [-]")
+    max_force: float = Field(40.0, gt=0, description="cap on f_d per pad [N]")
+    gain: float = Field(0.002, gt=0, description="k: opening rate per newton of force error [m/(N s)]")
+    max_rate: float = Field(0.05, gt=0, description="cap on the opening rate [m/s]")
+
+
 class LevelSpec(StrictModel):
     tasks: list[AnyTask] = Field(min_length=1)
 
@@ -156,6 +171,8 @@ class StackSpec(FileModel):
                                      "of the levels above; 'weighted': one QP with hard/soft priorities (Eq. 4-5)")
     levels: list[LevelSpec] = Field(min_length=1)
     constraints: list[AnyConstraint] = []
+    grip_force: GripForceSpec | None = Field(None, description="the gripper's force-based primary task (grasp and "
+                                                               "manipulate stacks)")
     blend_time: float = Field(0.0, ge=0, description="switching into this stack cross-fades the commanded joint "
                                                      "velocity from the previous stack over this time [s]")
     regularization: float = Field(1e-6, ge=0, description="damping added to every QP (min-norm tie-break) [-]")

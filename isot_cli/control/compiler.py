@@ -11,6 +11,7 @@ from isot_cli import constants as C
 from isot_cli.config.source import did_you_mean
 from isot_cli.config.stack import StackSpec
 from isot_cli.control import qp
+from isot_cli.control.grip import GripForceTask
 from isot_cli.control.constraints import CONSTRAINT_TYPES, Constraint, HumanDistanceConstraint
 from isot_cli.control.kinematics import RobotKinematics, robot_mj_model
 from isot_cli.control.tasks import TASK_TYPES, RegularizationTask, Task
@@ -46,6 +47,7 @@ class CompiledStack:
         self.tasks = {task.name: task for level in levels for task in level}
         self.workspace = qp.Workspace()
         self.needs_obstacles = any(isinstance(c, HumanDistanceConstraint) for c in constraints)
+        self.grip = GripForceTask(spec.grip_force) if spec.grip_force is not None else None
         self._partition()
 
     def task(self, name: str) -> Task:

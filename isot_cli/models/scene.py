@@ -31,6 +31,16 @@ class HumanPlacement(NamedTuple):
     site: str
 
 
+class SensorTiming(NamedTuple):
+    """Rates and latencies of the pipeline mode, compiled into the model (MuJoCo sensor ``interval``/``delay`` and
+    actuator ``delay``, each with a history buffer long enough for its delay)."""
+
+    tracking_period: float  #: interval of the leader's keypoint camprojection sensors [s]
+    tracking_delay: float  #: their delay [s]
+    tactile_delay: float  #: delay of the finger-pad tactile sensors [s]
+    actuator_delay: float  #: delay of the arm and gripper actuators [s]
+
+
 class SceneModel(NamedTuple):
     """A compiled scene and the name it was built from."""
 
@@ -107,10 +117,42 @@ def add_human_follower(spec: mujoco.MjSpec) -> None:
     add_tactile_pads(spec, C.FOLLOWER_PAD_BODIES, C.FOLLOWER_TACTILE_SURFACES, C.FOLLOWER_TACTILE_SENSORS)
 
 
-def build_spec(name: str, humans: tuple[HumanPlacement, ...] = LEADER_ONLY, human_follower: bool = False
-               ) -> mujoco.MjSpec:
+def keypoint_sensor(prefix: str, keypoint: str) -> str:
+    """Name of the camprojection sensor of a human's keypoint in the tracking camera."""
+    return f"{prefix}{keypoint}_pixel"
+
+
+def _history(delay: float, timestep: float, period: float = 0.0) -> int:
+    """History samples a sensor or actuator needs to serve readings ``delay`` old."""
+    return int(np.ceil(delay / (period or timestep))) + 2
+
+
+def add_timing(spec: mujoco.MjSpec, timing: SensorTiming, prefix: str = C.LEADER) -> None:
+    """The tracking camera's keypoint pixels (one ``camprojection`` sensor per COCO-18 site, periodic and delayed),
+    the tactile sensors' delay and the actuators' delay."""
+    dt = spec.option.timestep
+    for keypoint in C.COCO18_KEYPOINTS:
+        sensor = spec.add_sensor(name=keypoint_sensor(prefix, keypoint), type=mujoco.mjtSensor.mjSENS_CAMPROJECTION,
+                                 objtype=mujoco.mjtObj.mjOBJ_SITE, objname=prefix + keypoint,
+                                 reftype=mujoco.mjtObj.mjOBJ_CAMERA, refname=C.TRACKING_CAMERA)
+        sensor.interval = [timing.tracking_period, 0.0]
+        sensor.delay = timing.tracking_delay
+        sensor.nsample = _history(timing.tracking_delay, dt, timing.tracking_period)
+    for name in C.TACTILE_SENSORS:
+        if timing.tactile_delay > 0:
+            spec.sensor(name).delay = timing.tactile_delay
+            spec.sensor(name).nsample = _history(timing.tactile_delay, dt)
+    if timing.actuator_delay > 0:
+        for name in (*C.ARM_ACTUATORS, C.GRIPPER_ACTUATOR):
+            spec.actuator(name).delay = timing.actuator_delay
+            spec.actuator(name).nsample = _history(timing.actuator_delay, dt)
+
+
+def build_spec(name: str, humans: tuple[HumanPlacement, ...] = LEADER_ONLY, human_follower: bool = False,
+               timing: SensorTiming | None = None) -> mujoco.MjSpec:
     """The uncompiled spec of scene ``name`` with its humans and tactile pads; with ``human_follower`` the robot
-    is replaced by a second person (the human-human condition)."""
+    is replaced by a second person (the human-human condition); with ``timing`` the robot's perception sensors
+    and actuators get the pipeline mode's rates and latencies."""
     spec = mujoco.MjSpec.from_file(str(scene_path(name)))
     for placement in humans:
         attach_human(spec, placement)
@@ -119,14 +161,16 @@ def build_spec(name: str, humans: tuple[HumanPlacement, ...] = LEADER_ONLY, huma
         add_human_follower(spec)
     else:
         add_tactile_pads(spec)
+        if timing is not None:
+            add_timing(spec, timing)
     return spec
 
 
 @functools.lru_cache(maxsize=8)
-def load_scene(name: str, humans: tuple[HumanPlacement, ...] = LEADER_ONLY, human_follower: bool = False
-               ) -> SceneModel:
+def load_scene(name: str, humans: tuple[HumanPlacement, ...] = LEADER_ONLY, human_follower: bool = False,
+               timing: SensorTiming | None = None) -> SceneModel:
     """Compile scene ``name`` (cached: the model is shared, create one ``MjData`` per simulation)."""
-    return SceneModel(name, build_spec(name, humans, human_follower).compile())
+    return SceneModel(name, build_spec(name, humans, human_follower, timing).compile())
 
 
 def reset_home(model: mujoco.MjModel, data: mujoco.MjData) -> None:
@@ -143,4 +187,7 @@ def reset_home(model: mujoco.MjModel, data: mujoco.MjData) -> None:
     for actuator, q in zip(C.ARM_ACTUATORS, C.HOME_Q):
         data.ctrl[model.actuator(actuator).id] = q
     data.ctrl[model.actuator(C.GRIPPER_ACTUATOR).id] = C.GRIPPER_OPEN
+    for actuator in np.flatnonzero(model.actuator_history[:, 0]):  # delayed actuators: as if held there forever
+        samples = int(model.actuator_history[actuator, 0])
+        mujoco.mj_initCtrlHistory(model, data, actuator, None, np.full((samples, 1), data.ctrl[actuator]))
     mujoco.mj_forward(model, data)

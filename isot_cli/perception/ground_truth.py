@@ -37,6 +37,7 @@ class GroundTruthPerception:
             self.tan_x = self.tan_y * width / height
         self.object_rest_z = float(data.xpos[leader.body][2])  #: the object's height on the table [m]
         self.last_contacts = None
+        self.last_signals: dict[str, float] = {}
 
     def object_visible(self, data: mujoco.MjData) -> bool:
         """The grasp point lies in the detection camera's frustum (camera looks along its -z), or, for a person,
@@ -50,7 +51,8 @@ class GroundTruthPerception:
             return False
         return abs(local[0]) < depth * self.tan_x and abs(local[1]) < depth * self.tan_y
 
-    def signals(self, data: mujoco.MjData) -> dict[str, float]:
+    def signals(self, data: mujoco.MjData, state: str | None = None) -> dict[str, float]:
+        """Every signal but the follower's own; ``state`` is unused (the oracle sees everything, always)."""
         leader = self.leader
         wrist = data.site_xpos[leader.arm.wrist_site]
         shoulder = data.site_xpos[leader.arm.shoulder_site]
@@ -60,7 +62,7 @@ class GroundTruthPerception:
         self.last_contacts = contacts
         visible = self.object_visible(data)
         touching = [c.normal > 0.05 for c in contacts]
-        return {
+        self.last_signals = {
             "leader_holding_up": float(held and data.xpos[leader.body][2] > self.object_rest_z + HOLD_LIFT),
             "leader_open_palm": float(not held and wrist[2] > shoulder[2] + PALM_ABOVE_SHOULDER),
             "leader_at_home": float(not held and np.linalg.norm(wrist - leader.wrist_home) < HOME_RADIUS),
@@ -77,3 +79,4 @@ class GroundTruthPerception:
             "grip_force": float(sum(c.normal for c in contacts)),
             "task_progress": leader.progress(data),
         }
+        return dict(self.last_signals)

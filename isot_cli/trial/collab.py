@@ -20,7 +20,7 @@ from isot_cli.control.kinematics import RobotKinematics
 from isot_cli.errors import InfeasibleError
 from isot_cli.fsm import StateMachine
 from isot_cli.models.couplings import PressFit
-from isot_cli.models.scene import load_scene, reset_home
+from isot_cli.models.scene import SensorTiming, load_scene, reset_home
 from isot_cli.perception.ground_truth import GroundTruthPerception
 
 #: Perception, state machine and log rate [Hz]; control and physics run at 1 kHz.
@@ -50,6 +50,13 @@ class TrialResult(NamedTuple):
     transitions: list[dict]  #: time, from, to, cause
     log: dict[str, np.ndarray]  #: time series at SIGNAL_RATE
     wall_time_s: float
+    perception_seconds: dict[str, float] = {}  #: wall time per pipeline stage (pipeline mode) [s]
+
+
+def sensor_timing(task: TaskFile) -> SensorTiming:
+    """The pipeline mode's rates and latencies that MuJoCo implements (sensor interval/delay, actuator delay)."""
+    p = task.perception
+    return SensorTiming(1.0 / p.tracking.rate, p.tracking.delay, p.tactile.delay, p.actuator_delay)
 
 
 def place_objects(model: mujoco.MjModel, data: mujoco.MjData, task: TaskFile, offset: np.ndarray) -> None:
@@ -75,26 +82,32 @@ def run_trial(task: TaskFile, setup: TrialSetup, condition: str, stacks: dict[st
     leader through the task's state machine. Trial k sees the same object pose and leader draw in both."""
     wall = time.perf_counter()
     human = condition == "hhc"
-    model = copy.deepcopy(load_scene(task.scene, human_follower=human).model)  # the trial edits welds and limits
+    pipeline = task.perception.mode == "pipeline" and not human  # a person follower perceives for themself
+    model = copy.deepcopy(load_scene(task.scene, human_follower=human,
+                                     timing=sensor_timing(task) if pipeline else None).model)  # edited per trial
     data = mujoco.MjData(model)
     reset_home(model, data)
     place_objects(model, data, task, setup.object_offset)
     leader = Leader(model, data, task.leader, task.object, draw_leader(task.leader, np.random.default_rng(
         list(setup.seed) + [1])))
+    view = dict(camera=None, eye_site=C.HUMAN_FOLLOWER + "r_eye") if human else dict(camera=C.DETECTION_CAMERA)
+    truth = GroundTruthPerception(model, data, leader, task.object.grasp_body, task.object.grasp_site,
+                                  pad_bodies=C.FOLLOWER_PAD_BODIES if human else C.FINGER_BODIES, **view)
+    if pipeline:
+        from isot_cli.perception.pipeline import PipelinePerception  # imports Open3D and scikit-learn
+    perception = (PipelinePerception(model, data, leader, task, truth, np.random.default_rng(list(setup.seed) + [3]),
+                                     seed=setup.seed[0]) if pipeline else truth)
     if human:
         follower = HumanFollower(model, data, task, np.random.default_rng(list(setup.seed) + [2]))
-        view = dict(camera=None, eye_site=C.HUMAN_FOLLOWER + "r_eye")
     else:
-        follower = RobotFollower(model, data, task, stacks, robot)
-        view = dict(camera=C.DETECTION_CAMERA)
-    perception = GroundTruthPerception(model, data, leader, task.object.grasp_body, task.object.grasp_site,
-                                       pad_bodies=follower.pad_bodies, **view)
+        follower = RobotFollower(model, data, task, stacks, robot, pad_forces=(
+            perception.pad_forces if pipeline else truth.contacts.measure))
     machine = StateMachine(task, data.time)
     press_fit = PressFit.in_model(model)
     recorder = Recorder(model, task, follower, perception)
     events: dict[str, float] = {}
     transitions: list[dict] = []
-    signals = perception.signals(data)
+    signals = perception.signals(data, machine.state)
     signals |= {"at_target": 0.0, "grasp_failed": 0.0}
     follower.enter(machine.state, signals)
     failure = None
@@ -103,7 +116,7 @@ def run_trial(task: TaskFile, setup: TrialSetup, condition: str, stacks: dict[st
     released_once = False
     for tick in range(ticks):
         if tick % period == 0:
-            signals = perception.signals(data)
+            signals = perception.signals(data, machine.state)
             signals["at_target"] = float(follower.at_target())
             signals["grasp_failed"] = float(follower.grasp_failed())
             _note_events(events, machine.state, signals, data.time)
@@ -120,7 +133,7 @@ def run_trial(task: TaskFile, setup: TrialSetup, condition: str, stacks: dict[st
                 released_once = released_once or event.target == "release"
             follower.update(signals)
             recorder.record(data, machine.state, signals, follower)
-        leader.step(data, follower_grasping=bool(signals["grasp_established"]))
+        leader.step(data, follower_grasping=bool(truth.last_signals["grasp_established"]))
         try:
             follower.tick()
         except InfeasibleError as exc:
@@ -133,11 +146,13 @@ def run_trial(task: TaskFile, setup: TrialSetup, condition: str, stacks: dict[st
             break
     else:
         failure = f"timeout after {task.timeout:g} s in state {machine.state!r} (leader: {leader.phase})"
+    if pipeline:
+        perception.close()
     success = failure is None and events.get("follower_home") is not None and leader.progress(data) >= 1.0
     if failure is None and not success:
         failure = "the task was not completed"
     return TrialResult(setup.index, success, failure, events, transitions, recorder.arrays(),
-                       time.perf_counter() - wall)
+                       time.perf_counter() - wall, dict(perception.seconds) if pipeline else {})
 
 
 def _note_events(events: dict[str, float], state: str, signals: dict[str, float], t: float) -> None:
@@ -173,11 +188,13 @@ class Recorder:
         self.rows: dict[str, list] = {k: [] for k in ("t", "state", "q", "qdot", "qdot_command", "tcp", "tcp_quat",
                                                         "wrist", "leader_wrist", "object", "object_quat",
                                                         "contact_centroid", "pad_normal", "pad_tangential",
-                                                        "taxels", "manipulability", "joint_deviation")}
+                                                        "taxels", "manipulability", "joint_deviation", "tracked_wrist",
+                                                        "object_estimate", "grasp_site", "grip_force_task")}
         for name in LOGGED_SIGNALS:
             self.rows["signal_" + name] = []
         self.states = list(task.states)
         self.object = model.body(task.object.grasp_body).id
+        self.grasp_site = model.site(task.object.grasp_site).id
         self.tcp = follower.tool_site  # the robot's TCP, or the human's pinch point
         self.tactile = [(model.sensor_adr[model.sensor(s).id], 16) for s in follower.tactile_sensors]
         limits = follower.limits  # the robot's joint ranges; None for a human (the indices are robot-only)
@@ -217,6 +234,11 @@ class Recorder:
         else:
             r["manipulability"].append(0.5 * float(np.sum(np.sin(q[1:-1]) ** 2)))
             r["joint_deviation"].append(float(np.linalg.norm((q - self.middle) / self.span)))
+        tracked = getattr(self.perception, "tracked_wrist", None)
+        r["tracked_wrist"].append(tracked() if tracked is not None else np.full(3, np.nan))
+        r["object_estimate"].append(np.array([signals.get(f"object_{c}", np.nan) for c in "xyz"]))
+        r["grasp_site"].append(data.site_xpos[self.grasp_site].copy())
+        r["grip_force_task"].append(np.array(getattr(follower, "grip_log", (np.nan, np.nan))))
         for name in LOGGED_SIGNALS:
             r["signal_" + name].append(signals.get(name, np.nan))
 

@@ -27,6 +27,7 @@ from isot_cli.config.source import Source, did_you_mean, load_yaml
 from isot_cli.config.stack import StackSpec
 from isot_cli.config.validation import load, validate
 from isot_cli.errors import InputError, IsotError, Problem
+from isot_cli.metrics.perception import perception_metrics, summarize_perception
 from isot_cli.metrics.table1 import summarize, trial_metrics, wrist_path
 
 CONDITIONS = ("hrc", "hhc")
@@ -108,6 +109,19 @@ def _to_json(value):
     return value
 
 
+def perception_mode(task: TaskFile, condition: str) -> str:
+    """The HRC follower perceives through the task's mode; a human follower (HHC) sees for themself (oracle)."""
+    return task.perception.mode if condition.lower() == "hrc" else "ground_truth"
+
+
+def perception_active(task: TaskFile, condition: str) -> dict[str, list[str]]:
+    """The states each pipeline runs in (empty without pipelines)."""
+    if perception_mode(task, condition) != "pipeline":
+        return {}
+    return {name: list(task.states) if (active := getattr(task.perception, name).active) == "all" else active
+            for name in ("tracking", "detection", "tactile")}
+
+
 def run_condition(task: TaskFile, condition: str, trials: int, seed: int, out: Path, jobs: int | None = None,
                   task_number: int = 0, progress: Callable[[int], None] | None = None) -> dict:
     """Run ``trials`` trials, write the run directory, return ``metrics.json``'s content. Each finished trial is
@@ -120,7 +134,8 @@ def run_condition(task: TaskFile, condition: str, trials: int, seed: int, out: P
     jobs = max(1, min(jobs or os.cpu_count() or 1, trials))
     started = time.perf_counter()
     manifest = {"command": sys.argv, "task": task.name, "condition": condition.upper(), "seed": seed,
-                "trials": trials, "perception": task.perception, "config": task.model_dump(mode="json", by_alias=True),
+                "trials": trials, "perception": perception_mode(task, condition),
+                "perception_active": perception_active(task, condition), "config": task.model_dump(mode="json", by_alias=True),
                 "config_hash": config_hash(task),
                 "versions": {"isot": __version__, **{p: metadata.version(p) for p in ("mujoco", "placo", "numpy")}},
                 "jobs": jobs}
@@ -138,6 +153,7 @@ def run_condition(task: TaskFile, condition: str, trials: int, seed: int, out: P
     (out / "metrics.json").write_text(json.dumps(_to_json(metrics), indent=2, sort_keys=True) + "\n")
     manifest["wall_time_s"] = time.perf_counter() - started
     manifest["trial_wall_time_s"] = [r.wall_time_s for r in results]
+    manifest["perception_seconds"] = [r.perception_seconds for r in results]
     manifest["real_time_factor"] = [float(r.log["t"][-1] / r.wall_time_s) if r.log and r.wall_time_s else None
                                     for r in results]
     (out / "manifest.json").write_text(json.dumps(manifest, indent=2) + "\n")
@@ -158,12 +174,12 @@ def metrics_from_results(results) -> dict:
     for r in results:
         row = {"index": r.index, "success": r.success, "failure": r.failure}
         if r.log:
-            row |= trial_metrics(r.log, r.events)
+            row |= trial_metrics(r.log, r.events) | perception_metrics(r.log)
             path = wrist_path(r.log, r.events) if r.success else None
             if path is not None:
                 paths.append(path)
         rows.append(row)
-    return {"summary": summarize(rows, paths), "trials": rows}
+    return {"summary": summarize(rows, paths) | summarize_perception(rows), "trials": rows}
 
 
 def load_run(directory: Path) -> tuple[dict, dict, list[tuple[dict, dict]]]:

@@ -1,0 +1,303 @@
+r"""Eye-in-hand object detection (paper Section III-C): depth image -> candidate objects -> class and pose.
+
+Stages of :meth:`ObjectDetector.detect` (their wall time accumulates in :attr:`ObjectDetector.stage_seconds`):
+
+``cloud``
+    every valid pixel deprojected (Eq. 40) and moved to the robot base frame, Eq. 11
+    :math:`P_o^b = T_e^b T_c^e P_o^c` (the camera pose already composes the hand pose and the hand-eye offset), then
+    cropped to the workspace box and to ``max_depth``.
+``filter``
+    Open3D voxel down-sampling and statistical outlier removal.
+``ransac``
+    RANSAC plane fit; the plane is removed only when it is the table, i.e. when it holds at least
+    ``plane_min_share`` of the points *and* its inliers span at least ``plane_min_size`` (no face of a hand-held
+    object is that large).
+``cluster``
+    Euclidean clustering (Eq. 10, DBSCAN): a point is a core point when at least ``cluster_min_points`` (MinPts)
+    points lie within :math:`\xi` = ``cluster_eps``; clusters are the connected sets of core points and their
+    neighbours. Clusters with fewer than ``min_cluster_points`` or more than ``max_cluster_points`` are dropped.
+``classify``
+    shape features per cluster (:func:`cluster_features`), the SVM and the pose: centroid, PCA axis, extents, top.
+
+Shape features (57, all in metres or dimensionless, independent of the viewing distance):
+
+* ``0-2``  extents of the cluster along its PCA axes, sorted :math:`e_1 \ge e_2 \ge e_3` [m];
+* ``3-5``  square roots of the covariance eigenvalues :math:`\sqrt{\lambda_1} \ge \sqrt{\lambda_2} \ge
+  \sqrt{\lambda_3}` [m];
+* ``6-7``  :math:`e_2/e_1`, :math:`e_3/e_1`;
+* ``8-10`` linearity :math:`(\lambda_1-\lambda_2)/\lambda_1`, planarity :math:`(\lambda_2-\lambda_3)/\lambda_1`,
+  sphericity :math:`\lambda_3/\lambda_1`;
+* ``11``   square root of the visible area, :math:`\sqrt{n\,\max(v, z/f)^2}` [m] (``n`` points of voxel ``v`` seen
+  at depth ``z`` with focal length ``f``);
+* ``12``   depth span of the cluster along the viewing direction [m];
+* ``13-23`` D2 shape distribution: histogram of the distances between point pairs, 11 bins on [0, 0.33] m;
+* ``24-56`` mean FPFH descriptor (33 bins, normals of radius ``normal_radius`` oriented to the camera, features of
+  radius ``fpfh_radius``), each of its three 11-bin parts summing to 1.
+
+The SVM (RBF kernel on standardized features) is fitted from the shipped dataset
+(``isot_cli/perception/data/detector_dataset.npz``, written by ``isot train detector``) on first use.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import functools
+import time
+from dataclasses import dataclass
+from pathlib import Path
+from typing import NamedTuple
+
+import numpy as np
+import open3d as o3d
+from sklearn.pipeline import Pipeline, make_pipeline
+from sklearn.preprocessing import StandardScaler
+from sklearn.svm import SVC
+
+from isot_cli.errors import IsotError
+from isot_cli.perception import models
+from isot_cli.perception.camera import CameraPose, Intrinsics, depth_image_points, to_base
+from isot_cli.perception.object_library import object_class
+
+#: D2 histogram bin edges [m].
+D2_EDGES = np.linspace(0.0, 0.33, 12)
+#: Point pairs of the D2 histogram are drawn from at most this many points (evenly strided, deterministic).
+D2_POINTS = 160
+N_FEATURES = 3 + 3 + 2 + 3 + 1 + 1 + (len(D2_EDGES) - 1) + 33
+
+
+class DetectorError(IsotError):
+    """The detector cannot run (no dataset, or a dataset built with other feature parameters)."""
+
+
+@dataclass(frozen=True)
+class DetectionParams:
+    """Parameters of the detection pipeline (units in brackets)."""
+
+    crop_min: tuple[float, float, float] = (-0.2, -0.6, -0.05)  #: workspace box, base frame, lower corner [m]
+    crop_max: tuple[float, float, float] = (0.9, 0.9, 0.8)  #: workspace box, base frame, upper corner [m]
+    max_depth: float = 1.0  #: farthest depth kept [m]
+    voxel_size: float = 0.003  #: voxel down-sampling edge [m]
+    outlier_neighbors: int = 8  #: statistical outlier removal: neighbours of the mean distance
+    outlier_std_ratio: float = 3.0  #: ... points beyond mean + ratio * std of that distance are removed
+    plane_distance: float = 0.005  #: RANSAC inlier distance to the plane [m]
+    ransac_n: int = 3  #: points per RANSAC hypothesis
+    ransac_iterations: int = 60  #: RANSAC hypotheses
+    plane_min_share: float = 0.2  #: remove the plane only if it holds this share of the points [-]
+    plane_min_size: float = 0.3  #: ... and its inliers' bounding-box diagonal is at least this [m]
+    cluster_eps: float = 0.007  #: DBSCAN neighbourhood radius xi [m]
+    cluster_min_points: int = 4  #: DBSCAN MinPts (the point itself included)
+    min_cluster_points: int = 15  #: smaller clusters are dropped
+    max_cluster_points: int = 4000  #: larger clusters are dropped (background)
+    normal_radius: float = 0.01  #: normal estimation radius for FPFH [m]
+    fpfh_radius: float = 0.02  #: FPFH feature radius [m]
+    seed: int = 0  #: Open3D RNG seed (RANSAC)
+
+
+#: Fields that change the features: the runtime values must equal those the dataset was built with.
+FEATURE_FIELDS = ("voxel_size", "outlier_neighbors", "outlier_std_ratio", "normal_radius", "fpfh_radius")
+
+
+class Shape(NamedTuple):
+    """Pose and size of a point cluster in the base frame."""
+
+    centroid: np.ndarray  #: (3,) mean of the points [m]
+    axis: np.ndarray  #: (3,) unit principal axis (PCA), z >= 0
+    extent: np.ndarray  #: (3,) extents along the PCA axes, descending [m]
+    top: np.ndarray  #: (3,) centroid + (largest projection on +axis) * axis [m]
+
+
+class Detection(NamedTuple):
+    label: str  #: class name
+    score: float  #: SVM probability of ``label`` [0, 1]
+    centroid: np.ndarray  #: (3,) base frame [m], visible-surface centroid
+    axis: np.ndarray  #: (3,) unit principal axis, base frame, z >= 0
+    extent: np.ndarray  #: (3,) sorted PCA extents [m]
+    top: np.ndarray  #: (3,) end of the cluster along +axis, on the axis line through the centroid [m]
+    n_points: int  #: points of the cluster after down-sampling
+    grasp: np.ndarray  #: (3,) grasp point estimate of the class (:func:`grasp_point`) [m]
+
+
+class DetectorModel(NamedTuple):
+    """The fitted SVM, the class names of its labels and the feature parameters of its dataset."""
+
+    pipeline: Pipeline
+    class_names: tuple[str, ...]
+    feature_params: dict
+
+
+def make_classifier(seed: int) -> Pipeline:
+    """Standardization and an RBF-kernel SVM with Platt-scaled probabilities."""
+    return make_pipeline(StandardScaler(), SVC(kernel="rbf", C=10.0, gamma="scale", probability=True,
+                                               random_state=seed))
+
+
+def fit_classifier(features: np.ndarray, labels: np.ndarray, seed: int) -> Pipeline:
+    return make_classifier(seed).fit(features, labels)
+
+
+@functools.lru_cache(maxsize=4)
+def load_classifier(path: Path | None = None) -> DetectorModel:
+    """Fit the SVM on the training split of the dataset at ``path`` (default: the shipped one), cached."""
+    path = Path(path) if path is not None else models.DEFAULT_DIR / models.DETECTOR_DATASET
+    if not path.is_file():
+        raise DetectorError(f"no detector dataset at {path}: run `isot train detector`")
+    with np.load(path, allow_pickle=False) as data:
+        train = data["train_mask"]
+        pipeline = fit_classifier(data["features"][train], data["labels"][train], int(data["seed"]))
+        names = tuple(str(n) for n in data["class_names"])
+        feature_params = dict(zip((str(k) for k in data["param_names"]), data["param_values"].tolist()))
+    return DetectorModel(pipeline, names, feature_params)
+
+
+def principal_axes(points: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """Centroid (3,), covariance eigenvalues descending (3,) and eigenvectors as columns (3, 3)."""
+    centroid = points.mean(axis=0)
+    values, vectors = np.linalg.eigh(np.cov((points - centroid).T))
+    return centroid, np.maximum(values[::-1], 0.0), vectors[:, ::-1]
+
+
+def cluster_shape(points: np.ndarray) -> Shape:
+    centroid, _, vectors = principal_axes(points)
+    projected = (points - centroid) @ vectors
+    axis = vectors[:, 0] if vectors[2, 0] >= 0 else -vectors[:, 0]
+    along = (points - centroid) @ axis
+    return Shape(centroid, axis, np.ptp(projected, axis=0), centroid + along.max() * axis)
+
+
+def cluster_features(points: np.ndarray, camera: np.ndarray, focal: float, params: DetectionParams) -> np.ndarray:
+    """The 57 shape features (module docstring) of a cluster (N, 3) [m] seen from ``camera`` (3,) [m] with focal
+    length ``focal`` [px]."""
+    centroid, values, vectors = principal_axes(points)
+    extent = np.ptp((points - centroid) @ vectors, axis=0)
+    l1 = max(values[0], 1e-12)
+    view = centroid - camera
+    distance = np.linalg.norm(view)
+    depth_span = np.ptp(points @ (view / distance))
+    spacing = max(params.voxel_size, distance / focal)
+    stride = max(1, len(points) // D2_POINTS)
+    sample = points[::stride]
+    pairs = np.linalg.norm(sample[:, None] - sample[None], axis=-1)[np.triu_indices(len(sample), 1)]
+    d2 = np.histogram(np.minimum(pairs, D2_EDGES[-1] - 1e-9), D2_EDGES)[0] / max(len(pairs), 1)
+    cloud = o3d.geometry.PointCloud(o3d.utility.Vector3dVector(points))
+    cloud.estimate_normals(o3d.geometry.KDTreeSearchParamHybrid(radius=params.normal_radius, max_nn=30))
+    cloud.orient_normals_towards_camera_location(camera)
+    fpfh = o3d.pipelines.registration.compute_fpfh_feature(
+        cloud, o3d.geometry.KDTreeSearchParamHybrid(radius=params.fpfh_radius, max_nn=60))
+    fpfh = np.asarray(fpfh.data).mean(axis=1) / 100.0
+    return np.concatenate([extent, np.sqrt(values), [extent[1] / max(extent[0], 1e-9),
+                           extent[2] / max(extent[0], 1e-9), (values[0] - values[1]) / l1,
+                           (values[1] - values[2]) / l1, values[2] / l1, np.sqrt(len(points)) * spacing,
+                           depth_span], d2, fpfh])
+
+
+def grasp_point(label: str, shape: Shape, camera: np.ndarray) -> np.ndarray:
+    r"""The grasp site of class ``label`` estimated from a cluster: :math:`t - d\,a` (top ``t`` on the axis ``a``,
+    the class's grasp depth ``d`` below the top) moved away from the camera by :math:`2r/\pi` perpendicular to
+    the axis, the offset of the visible half-surface's centroid of a cylinder of radius ``r`` from its axis.
+    Classes without a grasp site give the centroid, without the radius no radial correction."""
+    cls = object_class(label)
+    if cls is None or cls.grasp_depth is None:
+        return shape.centroid.copy()
+    point = shape.top - cls.grasp_depth * shape.axis
+    if cls.radius is not None:
+        away = shape.centroid - camera
+        away -= (away @ shape.axis) * shape.axis
+        norm = np.linalg.norm(away)
+        if norm > 1e-9:
+            point = point + (2.0 * cls.radius / np.pi) * away / norm
+    return point
+
+
+class Cloud(NamedTuple):
+    """The processed cloud of one frame: base-frame points after plane removal and their cluster labels (-1 is
+    noise)."""
+
+    points: np.ndarray  #: (N, 3) [m]
+    labels: np.ndarray  #: (N,) int
+
+
+class ObjectDetector:
+    """The detection pipeline with a fitted classifier; :meth:`detect` once per depth frame."""
+
+    STAGES = ("cloud", "filter", "ransac", "cluster", "classify")
+
+    def __init__(self, params: DetectionParams, classifier: DetectorModel | None):
+        if classifier is not None:
+            ours = dataclasses.asdict(params)
+            mismatch = [f"{k}={ours[k]} (dataset: {classifier.feature_params[k]})" for k in FEATURE_FIELDS
+                        if k in classifier.feature_params and not np.isclose(ours[k], classifier.feature_params[k])]
+            if mismatch:
+                raise DetectorError("detection parameters differ from the detector dataset's: "
+                                    + ", ".join(mismatch) + "; retrain with `isot train detector`")
+        self.params = params
+        self.classifier = classifier
+        self.stage_seconds = dict.fromkeys(self.STAGES, 0.0)  #: accumulated wall time per stage [s]
+        self.frames = 0  #: frames processed
+
+    def _lap(self, stage: str, start: float) -> float:
+        now = time.perf_counter()
+        self.stage_seconds[stage] += now - start
+        return now
+
+    def segment(self, depth: np.ndarray, k: Intrinsics, pose: CameraPose) -> Cloud:
+        """Stages ``cloud`` to ``cluster``: the processed base-frame cloud and its DBSCAN labels."""
+        p = self.params
+        self.frames += 1
+        start = time.perf_counter()
+        points = to_base(pose, depth_image_points(k, depth, p.max_depth))
+        inside = np.all((points >= p.crop_min) & (points <= p.crop_max), axis=1)
+        cloud = o3d.geometry.PointCloud(o3d.utility.Vector3dVector(points[inside]))
+        start = self._lap("cloud", start)
+        cloud = cloud.voxel_down_sample(p.voxel_size)
+        if len(cloud.points) > p.outlier_neighbors:
+            cloud, _ = cloud.remove_statistical_outlier(p.outlier_neighbors, p.outlier_std_ratio)
+        start = self._lap("filter", start)
+        n = len(cloud.points)
+        if n >= max(p.ransac_n, 10):
+            o3d.utility.random.seed(p.seed)
+            _, inliers = cloud.segment_plane(p.plane_distance, p.ransac_n, p.ransac_iterations)
+            plane = np.asarray(cloud.points)[inliers]
+            if len(inliers) >= p.plane_min_share * n and np.linalg.norm(np.ptp(plane, axis=0)) >= p.plane_min_size:
+                cloud = cloud.select_by_index(inliers, invert=True)
+        start = self._lap("ransac", start)
+        points = np.asarray(cloud.points)
+        labels = (np.asarray(cloud.cluster_dbscan(p.cluster_eps, p.cluster_min_points)) if len(points)
+                  else np.zeros(0, dtype=int))
+        self._lap("cluster", start)
+        return Cloud(points, labels)
+
+    def clusters(self, cloud: Cloud) -> list[np.ndarray]:
+        """The clusters' points within the size bounds, largest first."""
+        p = self.params
+        ids, counts = np.unique(cloud.labels[cloud.labels >= 0], return_counts=True)
+        keep = [(c, i) for i, c in zip(ids, counts) if p.min_cluster_points <= c <= p.max_cluster_points]
+        return [cloud.points[cloud.labels == i] for _, i in sorted(keep, key=lambda t: (-t[0], t[1]))]
+
+    def detect(self, depth: np.ndarray, k: Intrinsics, pose: CameraPose) -> list[Detection]:
+        """Every candidate object of a depth image (H, W) [m], classified, with its pose in the base frame; most
+        probable first."""
+        if self.classifier is None:
+            raise DetectorError("ObjectDetector.detect needs a classifier (load_classifier())")
+        clusters = self.clusters(self.segment(depth, k, pose))
+        start = time.perf_counter()
+        detections = []
+        if clusters:
+            camera = pose.translation
+            features = np.array([cluster_features(c, camera, k.fy, self.params) for c in clusters])
+            probability = self.classifier.pipeline.predict_proba(features)
+            classes = self.classifier.pipeline.classes_
+            for points, row in zip(clusters, probability):
+                best = int(np.argmax(row))
+                label = self.classifier.class_names[int(classes[best])]
+                shape = cluster_shape(points)
+                detections.append(Detection(label, float(row[best]), shape.centroid, shape.axis, shape.extent,
+                                            shape.top, len(points), grasp_point(label, shape, camera)))
+            detections.sort(key=lambda d: -d.score)
+        self._lap("classify", start)
+        return detections
+
+
+def locate(detections: list[Detection], label: str, min_score: float = 0.0) -> Detection | None:
+    """The most probable detection of class ``label`` with at least ``min_score``, or None."""
+    wanted = [d for d in detections if d.label == label and d.score >= min_score]
+    return max(wanted, key=lambda d: d.score) if wanted else None

@@ -1,0 +1,238 @@
+r"""``isot train detector``: render the 24-class dataset with the detection camera, fit the SVM, evaluate it on
+held-out orientations.
+
+Protocol (deterministic from ``seed``): one MuJoCo model holds all 24 objects of
+:mod:`~isot_cli.perception.object_library` on mocap bodies, a table top and a camera with the detection camera's
+intrinsics (``fovy`` 58 deg, 160 x 120 px). For each class and each of ``orientations`` samples: a uniformly random
+rotation of the object, a camera at a uniform distance in [0.25, 0.6] m from the object's centre, elevation in
+[20, 90] deg above the horizontal, random azimuth and roll, shifted sideways so that the centre falls on a uniform
+pixel of the central 84 % of the image (objects may be cut by the image border); in half the samples the table top
+touches the object's lowest point. The others are moved 10 m away. The depth image goes through exactly the
+runtime stages of :class:`~isot_cli.perception.detection.ObjectDetector` (no workspace crop); the sample is the
+cluster nearest to the object's centre (skipped, and redrawn, if none lies within 0.1 m). A stratified split
+(``test_fraction`` held out) trains the RBF SVM; the accuracy is measured on the held-out orientations.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import time
+from pathlib import Path
+
+import mujoco
+import numpy as np
+
+from isot_cli.perception import models
+from isot_cli.perception.camera import camera_pose, intrinsics
+from isot_cli.perception.detection import DetectionParams, ObjectDetector, cluster_features, fit_classifier
+from isot_cli.perception.object_library import CLASSES, CYLINDER, BOX, SPHERE, CAPSULE, ObjectClass, add_object
+
+DISTANCE = (0.25, 0.6)  #: camera distance to the object's centre [m]
+ELEVATION = (np.deg2rad(20.0), np.deg2rad(90.0))  #: camera elevation above the horizontal [rad]
+CENTRE_MARGIN = 0.08  #: the object's centre projects at least this share of the image size from the border
+TABLE_SHARE = 0.5  #: share of samples with the table under the object
+MAX_ATTEMPTS = 4  #: draws per sample before giving up
+FAR = np.array([10.0, 10.0, -10.0])  #: parking place of the unused objects and the table [m]
+CAMERA_NAME = "camera"
+
+
+def build_model() -> mujoco.MjModel:
+    """All classes on mocap bodies ``obj_<name>``, the ``table`` and the detection-like ``camera``."""
+    spec = mujoco.MjSpec()
+    spec.visual.map.znear = 0.01
+    spec.visual.map.zfar = 20.0
+    spec.stat.extent = 1.0
+    world = spec.worldbody
+    camera = world.add_body(name="camera_body", mocap=True)
+    camera.add_camera(name=CAMERA_NAME, fovy=58.0, resolution=[160, 120])
+    table = world.add_body(name="table", mocap=True, pos=list(FAR))
+    table.add_geom(type=BOX, size=[0.6, 0.6, 0.01], pos=[0, 0, -0.01], contype=0, conaffinity=0)
+    for cls in CLASSES:
+        add_object(world.add_body(name=f"obj_{cls.name}", mocap=True, pos=list(FAR)), cls)
+    return spec.compile()
+
+
+def support_points(cls: ObjectClass, n: int = 24) -> np.ndarray:
+    """Points on the silhouette of every part (object frame): enough to find the lowest point after rotation."""
+    angles = np.linspace(0, 2 * np.pi, n, endpoint=False)
+    ring = np.column_stack([np.cos(angles), np.sin(angles), np.zeros(n)])
+    golden = np.arange(n * 4) + 0.5
+    sphere = np.column_stack([np.cos(np.pi * golden * (1 + 5 ** 0.5)) * np.sqrt(1 - (1 - 2 * golden / (4 * n)) ** 2),
+                              np.sin(np.pi * golden * (1 + 5 ** 0.5)) * np.sqrt(1 - (1 - 2 * golden / (4 * n)) ** 2),
+                              1 - 2 * golden / (4 * n)])
+    out = []
+    for part in cls.parts:
+        a, b, c = part.size
+        if part.type == CYLINDER:
+            local = np.vstack([ring * a + [0, 0, b], ring * a - [0, 0, b]])
+        elif part.type == BOX:
+            local = np.array([[x, y, z] for x in (-a, a) for y in (-b, b) for z in (-c, c)])
+        elif part.type == SPHERE:
+            local = sphere * a
+        elif part.type == CAPSULE:
+            local = np.vstack([sphere * a + [0, 0, b], sphere * a - [0, 0, b]])
+        else:  # ellipsoid
+            local = sphere * [a, b, c]
+        quat, rot = np.zeros(4), np.zeros(9)
+        mujoco.mju_euler2Quat(quat, np.asarray(part.euler, dtype=float), "xyz")
+        mujoco.mju_quat2Mat(rot, quat)
+        out.append(local @ rot.reshape(3, 3).T + part.pos)
+    return np.vstack(out)
+
+
+def _random_rotation(rng: np.random.Generator) -> np.ndarray:
+    """Uniform random rotation as a unit quaternion (w, x, y, z)."""
+    q = rng.normal(size=4)
+    return q / np.linalg.norm(q)
+
+
+def _look_at(forward: np.ndarray, roll: float) -> np.ndarray:
+    """Quaternion of a MuJoCo camera (looks along its -z, +y up) looking along ``forward``, rolled about it."""
+    f = forward / np.linalg.norm(forward)
+    helper = np.array([1.0, 0.0, 0.0]) if abs(f[2]) > 0.99 else np.array([0.0, 0.0, 1.0])
+    right = np.cross(f, helper)
+    right /= np.linalg.norm(right)
+    up = np.cross(right, f)
+    right, up = np.cos(roll) * right + np.sin(roll) * up, -np.sin(roll) * right + np.cos(roll) * up
+    quat = np.zeros(4)
+    mujoco.mju_mat2Quat(quat, np.column_stack([right, up, -f]).reshape(-1))
+    return quat
+
+
+class DatasetRenderer:
+    """Renders one sample at a time of any class and turns it into features with the runtime pipeline."""
+
+    def __init__(self, params: DetectionParams):
+        self.model = build_model()
+        self.data = mujoco.MjData(self.model)
+        self.camera = self.model.cam(CAMERA_NAME).id
+        self.k = intrinsics(self.model, self.camera)
+        self.renderer = mujoco.Renderer(self.model, self.k.height, self.k.width)
+        self.renderer.enable_depth_rendering()
+        inf = (np.inf, np.inf, np.inf)
+        self.params = dataclasses.replace(params, crop_min=tuple(-np.array(inf)), crop_max=inf)
+        self.detector = ObjectDetector(self.params, None)
+        self.mocap = {name: self.model.body_mocapid[self.model.body(name).id]
+                      for name in ["camera_body", "table"] + [f"obj_{c.name}" for c in CLASSES]}
+        self.support = {c.name: support_points(c) for c in CLASSES}
+        self.centre = {c.name: 0.5 * (self.support[c.name].min(0) + self.support[c.name].max(0)) for c in CLASSES}
+
+    def sample(self, cls: ObjectClass, rng: np.random.Generator) -> np.ndarray | None:
+        """Features of one random view of ``cls``, or None if no cluster was found at the object."""
+        d = self.data
+        d.mocap_pos[:] = FAR
+        quat = _random_rotation(rng)
+        rot = np.zeros(9)
+        mujoco.mju_quat2Mat(rot, quat)
+        rot = rot.reshape(3, 3)
+        obj = self.mocap[f"obj_{cls.name}"]
+        d.mocap_quat[obj] = quat
+        d.mocap_pos[obj] = -rot @ self.centre[cls.name]  # the object's box centre at the origin
+        distance = rng.uniform(*DISTANCE)
+        elevation, azimuth, roll = rng.uniform(*ELEVATION), rng.uniform(0, 2 * np.pi), rng.uniform(0, 2 * np.pi)
+        direction = np.array([np.cos(elevation) * np.cos(azimuth), np.cos(elevation) * np.sin(azimuth),
+                              np.sin(elevation)])
+        cam = self.mocap["camera_body"]
+        d.mocap_quat[cam] = _look_at(-direction, roll)
+        pixel = rng.uniform(CENTRE_MARGIN, 1 - CENTRE_MARGIN, size=2) * [self.k.width, self.k.height]
+        shift = np.array([(pixel[0] - self.k.cx) / self.k.fx, (pixel[1] - self.k.cy) / self.k.fy, 0.0]) * distance
+        mujoco.mj_forward(self.model, d)  # camera orientation -> optical frame
+        optical = camera_pose(d, self.camera).rotation
+        d.mocap_pos[cam] = distance * direction - optical @ shift
+        if rng.uniform() < TABLE_SHARE:
+            lowest = (self.support[cls.name] @ rot.T + d.mocap_pos[obj])[:, 2].min()
+            d.mocap_pos[self.mocap["table"]] = [0.0, 0.0, lowest - 0.0005]
+        mujoco.mj_forward(self.model, d)
+        self.renderer.update_scene(d, camera=self.camera)
+        depth = self.renderer.render()
+        pose = camera_pose(d, self.camera)
+        clusters = self.detector.clusters(self.detector.segment(depth, self.k, pose))
+        if not clusters:
+            return None
+        nearest = min(clusters, key=lambda c: np.linalg.norm(c.mean(axis=0)))
+        if np.linalg.norm(nearest.mean(axis=0)) > 0.1:
+            return None
+        return cluster_features(nearest, pose.translation, self.k.fy, self.params)
+
+    def close(self) -> None:
+        self.renderer.close()
+
+
+def build_dataset(orientations: int, seed: int, params: DetectionParams) -> tuple[np.ndarray, np.ndarray]:
+    """Features (N, F) and labels (N,) of ``orientations`` views per class (at most MAX_ATTEMPTS draws each)."""
+    rng = np.random.default_rng(seed)
+    renderer = DatasetRenderer(params)
+    features, labels = [], []
+    try:
+        for label, cls in enumerate(CLASSES):
+            for _ in range(orientations):
+                for _ in range(MAX_ATTEMPTS):
+                    f = renderer.sample(cls, rng)
+                    if f is not None:
+                        features.append(f)
+                        labels.append(label)
+                        break
+    finally:
+        renderer.close()
+    return np.array(features), np.array(labels)
+
+
+def confusion_figure(matrix: np.ndarray, names: tuple[str, ...], accuracy: float, path: Path) -> None:
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    fig, ax = plt.subplots(figsize=(9, 8))
+    image = ax.imshow(matrix, cmap="Blues", vmin=0, vmax=1)
+    ax.set_xticks(range(len(names)), names, rotation=90, fontsize=7)
+    ax.set_yticks(range(len(names)), names, fontsize=7)
+    ax.set_xlabel("predicted")
+    ax.set_ylabel("true")
+    ax.set_title(f"Detector confusion (row-normalized), held-out accuracy {accuracy:.3f}")
+    fig.colorbar(image, ax=ax, fraction=0.046)
+    fig.tight_layout()
+    fig.savefig(path, dpi=120)
+    plt.close(fig)
+
+
+def train_detector(out: Path, seed: int = 0, orientations: int = 60, test_fraction: float = 0.25,
+                   params: DetectionParams | None = None) -> models.TrainingResult:
+    """Build the dataset, fit the SVM on the training split, evaluate on the held-out split; write
+    ``detector_dataset.npz`` and ``detector_confusion.png`` into ``out``."""
+    from sklearn.metrics import confusion_matrix
+    from sklearn.model_selection import train_test_split
+
+    from isot_cli.errors import InputError, Problem
+
+    if orientations < 50:
+        raise InputError([Problem("<train>", None, "orientations",
+                                  f"{orientations} orientations per class; the paper uses over 50")])
+    params = params or DetectionParams()
+    start = time.perf_counter()
+    features, labels = build_dataset(orientations, seed, params)
+    index = np.arange(len(labels))
+    train, test = train_test_split(index, test_size=test_fraction, stratify=labels, random_state=seed)
+    train_mask = np.zeros(len(labels), dtype=bool)
+    train_mask[train] = True
+    pipeline = fit_classifier(features[train], labels[train], seed)
+    predicted = pipeline.predict_proba(features[test]).argmax(axis=1)
+    predicted = pipeline.classes_[predicted]
+    accuracy = float(np.mean(predicted == labels[test]))
+    names = tuple(c.name for c in CLASSES)
+    matrix = confusion_matrix(labels[test], predicted, labels=range(len(names)), normalize="true")
+    out = Path(out)
+    out.mkdir(parents=True, exist_ok=True)
+    dataset = out / models.DETECTOR_DATASET
+    scalars = {f.name: getattr(params, f.name) for f in dataclasses.fields(params)
+               if isinstance(getattr(params, f.name), (int, float))}
+    np.savez_compressed(dataset, features=features, labels=labels, class_names=np.array(names),
+                        train_mask=train_mask, seed=seed, orientations=orientations, test_fraction=test_fraction,
+                        param_names=np.array(list(scalars)), param_values=np.array(list(scalars.values()), float))
+    figure = out / "detector_confusion.png"
+    confusion_figure(matrix, names, accuracy, figure)
+    recall = {n: round(float(matrix[i, i]), 3) for i, n in enumerate(names) if n in ("nut_bolt", "marker_cap")}
+    summary = {"model": "detector", "accuracy": round(accuracy, 4), "classes": len(names), "train": int(len(train)),
+               "test": int(len(test)), "seed": seed, "orientations": orientations, "features": features.shape[1],
+               "task_recall": recall, "seconds": round(time.perf_counter() - start, 1)}
+    return models.TrainingResult(summary, [dataset, figure])

@@ -1,0 +1,176 @@
+"""``perception: pipeline`` - the paper's three pipelines, each at its own rate and latency, active in its states.
+
+* tracking camera, 5 Hz: :class:`~isot_cli.perception.tracking.SkeletonTracker` -> the leader's wrist and gestures;
+* detection camera, 25 Hz: :class:`~isot_cli.perception.detection.ObjectDetector` -> the object's grasp point
+  and axis (published ``delay`` after capture);
+* tactile sensors, at the control rate: :class:`~isot_cli.perception.tactile.TactilePerception` -> contact,
+  grip force and the friction-cone ratio.
+
+The ground-truth oracle runs alongside as the *instrument*: the trial log's contact forces and the leader's own
+perception of the follower's grasp (a person feels the robot take the load) come from it, never the robot's
+decisions. A pipeline that is inactive in the current state publishes nothing (NaN / 0).
+"""
+
+from __future__ import annotations
+
+import time
+from collections import deque
+from typing import NamedTuple
+
+import mujoco
+import numpy as np
+
+from isot_cli import constants as C
+from isot_cli.config.experiment import DetectionSpec, TaskFile
+from isot_cli.perception.camera import DepthCamera
+from isot_cli.perception.detection import Detection, DetectionParams, ObjectDetector, load_classifier, locate
+from isot_cli.perception.ground_truth import GroundTruthPerception
+from isot_cli.perception.tactile import TactilePerception, load_tactile_model, slip_ratio
+from isot_cli.perception.tracking import SkeletonTracker, gestures
+
+#: Pipeline stages whose cost the trial benchmark reports.
+STAGES = ("tracking", "detection_render", "detection", "tactile")
+
+
+def active_in(active, state: str) -> bool:
+    return active == "all" or state in active
+
+
+def detection_params(spec: DetectionSpec, seed: int) -> DetectionParams:
+    return DetectionParams(crop_min=np.array(spec.crop_min), crop_max=np.array(spec.crop_max),
+                           max_depth=spec.max_depth, voxel=spec.voxel, outlier_neighbors=spec.outlier_neighbors,
+                           outlier_std=spec.outlier_std, plane_distance=spec.plane_distance,
+                           plane_min_share=spec.plane_min_share, cluster_distance=spec.cluster_distance,
+                           cluster_min_points=spec.cluster_min_points, seed=seed)
+
+
+class ObjectSighting(NamedTuple):
+    grasp_point: np.ndarray  #: base frame [m]
+    axis: np.ndarray  #: unit, base frame, z >= 0
+    detection: Detection
+
+
+class DetectionStage:
+    """Renders the eye-in-hand depth image at ``rate``, runs the detector, and publishes the task object's
+    sighting ``delay`` after the capture."""
+
+    def __init__(self, model: mujoco.MjModel, spec: DetectionSpec, rng: np.random.Generator, seed: int):
+        self.spec, self.rng = spec, rng
+        self.camera = DepthCamera(model, C.DETECTION_CAMERA)
+        self.detector = ObjectDetector(detection_params(spec, seed), load_classifier())
+        self.period = 1.0 / spec.rate
+        self.timestep = model.opt.timestep
+        self.queue: deque[tuple[float, ObjectSighting | None]] = deque()
+        self.current: ObjectSighting | None = None
+        self.seconds = {"detection_render": 0.0, "detection": 0.0}
+        self.frames = 0
+
+    def reset(self) -> None:
+        self.queue.clear()
+        self.current = None
+
+    def step(self, data: mujoco.MjData) -> None:
+        t = data.time
+        k = round(t / self.period)
+        if abs(t - k * self.period) < 0.5 * self.timestep:
+            start = time.perf_counter()
+            depth = self.camera.render(data)
+            if self.spec.depth_noise > 0:
+                depth = depth + self.rng.normal(0.0, self.spec.depth_noise, depth.shape).astype(depth.dtype)
+            middle = time.perf_counter()
+            found = locate(self.detector.detect(depth, self.camera.intrinsics, self.camera.pose(data)),
+                           self.spec.object_class)
+            self.seconds["detection_render"] += middle - start
+            self.seconds["detection"] += time.perf_counter() - middle
+            self.frames += 1
+            self.queue.append((t + self.spec.delay, None if found is None else self._sighting(found)))
+        while self.queue and self.queue[0][0] <= t + 0.5 * self.timestep:
+            self.current = self.queue.popleft()[1]
+
+    def _sighting(self, found: Detection) -> ObjectSighting:
+        axis = np.asarray(found.axis, dtype=float)
+        axis = axis if axis[2] >= 0 else -axis
+        if self.spec.grasp_from_top > 0:
+            point = np.asarray(found.top) - self.spec.grasp_from_top * axis
+        else:
+            point = np.asarray(found.centroid)
+        return ObjectSighting(point, axis, found)
+
+
+class PipelinePerception:
+    """All guard signals from the three pipelines (see the module docstring); same interface as the oracle."""
+
+    def __init__(self, model: mujoco.MjModel, data: mujoco.MjData, leader, task: TaskFile,
+                 truth: GroundTruthPerception, rng: np.random.Generator, seed: int):
+        spec = task.perception
+        self.spec, self.truth, self.leader = spec, truth, leader
+        self.tracker = SkeletonTracker(model, spec.tracking, rng)
+        self.detection = DetectionStage(model, spec.detection, rng, seed)
+        self.tactile = TactilePerception(model, force_map=load_tactile_model())
+        self.side = "r" if task.leader.arm == "right" else "l"
+        self.wrist_home: np.ndarray | None = None
+        self.seconds = dict.fromkeys(STAGES, 0.0)
+        self.state = task.initial
+        self.last_estimates = None
+
+    @property
+    def last_contacts(self):
+        """The instrument's contact forces (for the trial log)."""
+        return self.truth.last_contacts
+
+    def pad_forces(self, data: mujoco.MjData):
+        """The tactile estimate of both pads, for the grip-force task (at the control rate)."""
+        start = time.perf_counter()
+        estimates = self.tactile.estimate(data)
+        self.seconds["tactile"] += time.perf_counter() - start
+        self.last_estimates = estimates
+        return estimates
+
+    def tracked_wrist(self) -> np.ndarray:
+        return self.tracker.keypoint(f"{self.side}_wrist").copy()
+
+    def signals(self, data: mujoco.MjData, state: str | None = None) -> dict[str, float]:
+        state = self.state if state is None else state
+        self.state = state
+        out = self.truth.signals(data)
+        spec = self.spec
+        if active_in(spec.tracking.active, state):
+            start = time.perf_counter()
+            self.tracker.capture(data)
+            if self.tracker.update(data) is not None and self.wrist_home is None:
+                self.wrist_home = self.tracked_wrist()
+            self.seconds["tracking"] += time.perf_counter() - start
+        wrist = self.tracked_wrist()
+        shoulder = self.tracker.keypoint(f"{self.side}_shoulder")
+        home = self.wrist_home if self.wrist_home is not None else np.full(3, np.nan)
+        g = gestures(spec.tracking, wrist, shoulder, home)
+        out |= {"leader_holding_up": float(g.holding_up), "leader_open_palm": float(g.open_palm),
+                "leader_at_home": float(g.at_home),
+                "leader_wrist_x": float(wrist[0]), "leader_wrist_y": float(wrist[1]),
+                "leader_wrist_z": float(wrist[2])}
+        if active_in(spec.detection.active, state):
+            self.detection.step(data)
+        else:
+            self.detection.reset()
+        seen = self.detection.current
+        out["object_visible"] = float(seen is not None)
+        for i, c in enumerate("xyz"):
+            out[f"object_{c}"] = float(seen.grasp_point[i]) if seen is not None else np.nan
+            out[f"object_axis_{c}"] = float(seen.axis[i]) if seen is not None else np.nan
+        if active_in(spec.tactile.active, state):
+            pads = self.pad_forces(data)
+            touching = [p.normal > spec.tactile.contact_force for p in pads]
+            out |= {"contact_left": float(touching[0]), "contact_right": float(touching[1]),
+                    "grasp_established": float(all(touching)),
+                    "slip_ratio": slip_ratio(pads, spec.tactile.cone) if all(touching) else np.nan,
+                    "grip_force": float(sum(p.normal for p in pads))}
+        else:
+            out |= {"contact_left": 0.0, "contact_right": 0.0, "grasp_established": 0.0, "slip_ratio": np.nan,
+                    "grip_force": 0.0}
+        for stage in ("detection_render", "detection"):
+            self.seconds[stage] = self.detection.seconds[stage]
+        return out
+
+    def close(self) -> None:
+        self.tracker.close()
+        self.detection.camera.close()

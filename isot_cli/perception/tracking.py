@@ -1,0 +1,158 @@
+r"""Skeleton tracking with the fixed tracking camera (paper III-B), at its own rate and latency.
+
+Per frame, for each of the 18 COCO keypoints of the leader:
+
+1. the pixel :math:`(I_x, I_y)` is MuJoCo's ``camprojection`` sensor of the keypoint site (periodic at
+   ``1 / rate`` and delayed by the processing latency), plus pixel noise;
+2. the depth :math:`p_d` is read from the tracking camera's depth image *rendered at the capture time* at that
+   pixel (median of a small window) - an occluded keypoint gets the occluder's depth, as with a real depth camera - plus depth noise and the
+   limb radius (a joint centre lies behind the visible surface);
+3. Eq. 40 deprojects it into the camera frame and Eq. 41 maps it to the robot base frame;
+4. the paper's band-pass: a keypoint is accepted only when its depth lies in ``depth_band`` and its bone to the
+   parent keypoint is within ``bone_tolerance`` of the length calibrated on the first frame (this rejects
+   occluded keypoints, whose depth is the occluder's); accepted keypoints pass a first-order low-pass
+   (``cutoff``), rejected ones hold their last estimate.
+
+A temporal band-pass on positions would remove the static pose the follower needs, so the band is applied in depth
+(the paper's "region of uncertainty based on the threshold imposed by :math:`p_d`") and the temporal part is the
+low-pass (docs/perception.md).
+"""
+
+from __future__ import annotations
+
+import math
+from typing import NamedTuple
+
+import mujoco
+import numpy as np
+
+from isot_cli import constants as C
+from isot_cli.config.experiment import TrackingSpec
+from isot_cli.models.scene import keypoint_sensor
+from isot_cli.perception.camera import DepthCamera, deproject, to_base
+
+#: Parent of each keypoint in the COCO-18 skeleton (the neck is the root).
+PARENT = {"nose": "neck", "r_shoulder": "neck", "r_elbow": "r_shoulder", "r_wrist": "r_elbow",
+          "l_shoulder": "neck", "l_elbow": "l_shoulder", "l_wrist": "l_elbow", "r_hip": "neck", "r_knee": "r_hip",
+          "r_ankle": "r_knee", "l_hip": "neck", "l_knee": "l_hip", "l_ankle": "l_knee", "r_eye": "nose",
+          "l_eye": "nose", "r_ear": "r_eye", "l_ear": "l_eye"}
+_INDEX = {name: i for i, name in enumerate(C.COCO18_KEYPOINTS)}
+
+
+class SkeletonFrame(NamedTuple):
+    """One processed tracking frame."""
+
+    capture_time: float  #: when the image was taken [s]
+    measured: np.ndarray  #: (18, 3) deprojected keypoints, base frame, NaN where missing [m]
+    accepted: np.ndarray  #: (18,) bool: passed the depth band and the bone check
+    occluded: np.ndarray  #: (18,) bool: rejected because the depth is the occluder's (bone check)
+
+
+class SkeletonTracker:
+    """Tracks the leader's keypoints; ``keypoints`` holds the filtered estimates (base frame [m])."""
+
+    def __init__(self, model: mujoco.MjModel, spec: TrackingSpec, rng: np.random.Generator,
+                 prefix: str = C.LEADER):
+        self.model, self.spec, self.rng = model, spec, rng
+        self.camera = DepthCamera(model, C.TRACKING_CAMERA)
+        self.sensor_adr = np.array([model.sensor_adr[model.sensor(keypoint_sensor(prefix, k)).id]
+                                    for k in C.COCO18_KEYPOINTS])
+        self.period = 1.0 / spec.rate
+        self.timestep = model.opt.timestep
+        self.images: dict[int, tuple[np.ndarray, object]] = {}  # capture index -> depth image, camera pose
+        self.processed = -1
+        self.keypoints = np.full((len(C.COCO18_KEYPOINTS), 3), np.nan)
+        self.bones: np.ndarray | None = None
+        self.last_frame: SkeletonFrame | None = None
+        self.alpha = 1.0 - math.exp(-2.0 * math.pi * spec.cutoff * self.period)
+
+    def _index(self, t: float) -> int:
+        return int(math.floor(t / self.period + 1e-6))
+
+    def capture(self, data: mujoco.MjData) -> bool:
+        """Render the depth image when a frame is due (the camprojection sensors sample at the same instants)."""
+        k = self._index(data.time)
+        if k in self.images or abs(data.time - k * self.period) > 0.5 * self.timestep:
+            return False
+        self.images[k] = (self.camera.render(data), self.camera.pose(data))
+        return True
+
+    def update(self, data: mujoco.MjData) -> SkeletonFrame | None:
+        """Process the frame whose delayed pixels have just become readable (``delay`` plus one step after its
+        capture: MuJoCo reads a delayed sensor before writing the step's sample)."""
+        k = self._index(data.time - self.spec.delay - self.timestep)
+        if k <= self.processed or k not in self.images:
+            return None
+        self.processed = k
+        depth, pose = self.images.pop(k)
+        for old in [i for i in self.images if i < k]:
+            del self.images[old]
+        pixels = np.column_stack([data.sensordata[self.sensor_adr], data.sensordata[self.sensor_adr + 1]])
+        frame = self.measure(k * self.period, pixels, depth, pose)
+        self._filter(frame)
+        self.last_frame = frame
+        return frame
+
+    def measure(self, capture_time: float, pixels: np.ndarray, depth: np.ndarray, pose) -> SkeletonFrame:
+        """Eq. 40 and 41 for every keypoint, with noise, the depth band and the bone check."""
+        spec, k = self.spec, self.camera.intrinsics
+        pixels = pixels + self.rng.normal(0.0, spec.pixel_noise, pixels.shape)
+        u, v = np.floor(pixels[:, 0]).astype(int), np.floor(pixels[:, 1]).astype(int)
+        inside = (u >= 0) & (u < k.width) & (v >= 0) & (v < k.height)
+        p_d = np.full(len(u), np.nan)
+        w = spec.depth_window
+        for i in np.flatnonzero(inside):  # median of the window: robust to a pixel landing off the limb
+            p_d[i] = np.median(depth[max(v[i] - w, 0):v[i] + w + 1, max(u[i] - w, 0):u[i] + w + 1])
+        p_d = p_d + self.rng.normal(0.0, spec.depth_noise, p_d.shape) + spec.surface_offset
+        in_band = inside & (p_d > spec.depth_band[0]) & (p_d < spec.depth_band[1])
+        measured = np.full((len(u), 3), np.nan)
+        measured[in_band] = to_base(pose, deproject(k, pixels[in_band], p_d[in_band]))
+        occluded = np.zeros(len(u), dtype=bool)
+        if self.bones is None and in_band.all():
+            self.bones = self._bone_lengths(measured)
+        if self.bones is not None:
+            for name, parent in PARENT.items():
+                i, j = _INDEX[name], _INDEX[parent]
+                reference = measured[j] if in_band[j] and not occluded[j] else self.keypoints[j]
+                length = float(np.linalg.norm(measured[i] - reference))
+                if in_band[i] and not abs(length - self.bones[i]) <= spec.bone_tolerance * self.bones[i]:
+                    occluded[i] = True
+        return SkeletonFrame(capture_time, measured, in_band & ~occluded, occluded)
+
+    def _bone_lengths(self, points: np.ndarray) -> np.ndarray:
+        lengths = np.zeros(len(points))
+        for name, parent in PARENT.items():
+            lengths[_INDEX[name]] = np.linalg.norm(points[_INDEX[name]] - points[_INDEX[parent]])
+        return lengths
+
+    def _filter(self, frame: SkeletonFrame) -> None:
+        fresh = frame.accepted & np.isnan(self.keypoints[:, 0])
+        self.keypoints[fresh] = frame.measured[fresh]
+        keep = frame.accepted & ~fresh
+        self.keypoints[keep] += self.alpha * (frame.measured[keep] - self.keypoints[keep])
+
+    def keypoint(self, name: str) -> np.ndarray:
+        """The filtered estimate of keypoint ``name`` (NaN until first seen) [m]."""
+        return self.keypoints[_INDEX[name]]
+
+    def close(self) -> None:
+        self.camera.close()
+
+
+class Gestures(NamedTuple):
+    """The posture signals of Algorithm 1, from the filtered keypoints of the active arm."""
+
+    holding_up: bool
+    open_palm: bool
+    at_home: bool
+
+
+def gestures(spec: TrackingSpec, wrist: np.ndarray, shoulder: np.ndarray, wrist_home: np.ndarray) -> Gestures:
+    """Holding the object up: the wrist raised ``hold_rise`` above its home but below the open-palm height. Open
+    palm: the wrist above the shoulder plus ``palm_below_shoulder``. At home: the wrist within ``home_radius``."""
+    if np.isnan(wrist).any() or np.isnan(wrist_home).any():
+        return Gestures(False, False, False)
+    palm = bool(wrist[2] > shoulder[2] + spec.palm_below_shoulder) if not np.isnan(shoulder).any() else False
+    raised = bool(wrist[2] > wrist_home[2] + spec.hold_rise)
+    home = bool(np.linalg.norm(wrist - wrist_home) < spec.home_radius)
+    return Gestures(raised and not palm, palm, home)
