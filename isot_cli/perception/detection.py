@@ -108,7 +108,7 @@ class Shape(NamedTuple):
 
 class Detection(NamedTuple):
     label: str  #: class name
-    score: float  #: SVM probability of ``label`` [0, 1]
+    score: float  #: SVM decision score of ``label`` [0, 1] (:func:`classify`)
     centroid: np.ndarray  #: (3,) base frame [m], visible-surface centroid
     axis: np.ndarray  #: (3,) unit principal axis, base frame, z >= 0
     extent: np.ndarray  #: (3,) sorted PCA extents [m]
@@ -126,9 +126,18 @@ class DetectorModel(NamedTuple):
 
 
 def make_classifier(seed: int) -> Pipeline:
-    """Standardization and an RBF-kernel SVM with Platt-scaled probabilities."""
-    return make_pipeline(StandardScaler(), SVC(kernel="rbf", C=10.0, gamma="scale", probability=True,
-                                               random_state=seed))
+    """Standardization and an RBF-kernel SVM (one-vs-one, C = 10, :math:`\gamma` = 1 / (F var))."""
+    return make_pipeline(StandardScaler(), SVC(kernel="rbf", C=10.0, gamma="scale", random_state=seed))
+
+
+def classify(pipeline: Pipeline, features: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    r"""Labels (N,) and scores (N,) in [0, 1] of feature rows (N, F): the score is the winner's one-vs-rest
+    decision value (one-vs-one votes plus a bounded confidence) divided by the number of its duels, ``n - 1``; 1
+    means the class won every duel."""
+    decision = np.atleast_2d(pipeline.decision_function(features))
+    best = decision.argmax(axis=1)
+    score = np.clip(decision[np.arange(len(best)), best] / (decision.shape[1] - 1), 0.0, 1.0)
+    return pipeline.classes_[best], score
 
 
 def fit_classifier(features: np.ndarray, labels: np.ndarray, seed: int) -> Pipeline:
@@ -284,13 +293,11 @@ class ObjectDetector:
         if clusters:
             camera = pose.translation
             features = np.array([cluster_features(c, camera, k.fy, self.params) for c in clusters])
-            probability = self.classifier.pipeline.predict_proba(features)
-            classes = self.classifier.pipeline.classes_
-            for points, row in zip(clusters, probability):
-                best = int(np.argmax(row))
-                label = self.classifier.class_names[int(classes[best])]
+            labels, scores = classify(self.classifier.pipeline, features)
+            for points, index, score in zip(clusters, labels, scores):
+                label = self.classifier.class_names[int(index)]
                 shape = cluster_shape(points)
-                detections.append(Detection(label, float(row[best]), shape.centroid, shape.axis, shape.extent,
+                detections.append(Detection(label, float(score), shape.centroid, shape.axis, shape.extent,
                                             shape.top, len(points), grasp_point(label, shape, camera)))
             detections.sort(key=lambda d: -d.score)
         self._lap("classify", start)

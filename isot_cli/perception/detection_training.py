@@ -24,14 +24,15 @@ import numpy as np
 
 from isot_cli.perception import models
 from isot_cli.perception.camera import camera_pose, intrinsics
-from isot_cli.perception.detection import DetectionParams, ObjectDetector, cluster_features, fit_classifier
+from isot_cli.perception.detection import DetectionParams, ObjectDetector, classify, cluster_features, fit_classifier
 from isot_cli.perception.object_library import CLASSES, CYLINDER, BOX, SPHERE, CAPSULE, ObjectClass, add_object
 
-DISTANCE = (0.25, 0.6)  #: camera distance to the object's centre [m]
+DISTANCE = (0.18, 0.6)  #: camera distance to the object's centre [m]
 ELEVATION = (np.deg2rad(20.0), np.deg2rad(90.0))  #: camera elevation above the horizontal [rad]
 CENTRE_MARGIN = 0.08  #: the object's centre projects at least this share of the image size from the border
 TABLE_SHARE = 0.5  #: share of samples with the table under the object
 MAX_ATTEMPTS = 4  #: draws per sample before giving up
+OBJECT_RADIUS = 0.2  #: clusters whose centroid lies this close to the object's centre are the object's [m]
 FAR = np.array([10.0, 10.0, -10.0])  #: parking place of the unused objects and the table [m]
 CAMERA_NAME = "camera"
 
@@ -117,8 +118,9 @@ class DatasetRenderer:
         self.support = {c.name: support_points(c) for c in CLASSES}
         self.centre = {c.name: 0.5 * (self.support[c.name].min(0) + self.support[c.name].max(0)) for c in CLASSES}
 
-    def sample(self, cls: ObjectClass, rng: np.random.Generator) -> np.ndarray | None:
-        """Features of one random view of ``cls``, or None if no cluster was found at the object."""
+    def sample(self, cls: ObjectClass, rng: np.random.Generator) -> list[np.ndarray]:
+        """Features of every cluster of one random view of ``cls`` (a view may break an object into parts:
+        self-occlusion, grazing surfaces); empty if no cluster was found at the object."""
         d = self.data
         d.mocap_pos[:] = FAR
         quat = _random_rotation(rng)
@@ -147,34 +149,34 @@ class DatasetRenderer:
         depth = self.renderer.render()
         pose = camera_pose(d, self.camera)
         clusters = self.detector.clusters(self.detector.segment(depth, self.k, pose))
-        if not clusters:
-            return None
-        nearest = min(clusters, key=lambda c: np.linalg.norm(c.mean(axis=0)))
-        if np.linalg.norm(nearest.mean(axis=0)) > 0.1:
-            return None
-        return cluster_features(nearest, pose.translation, self.k.fy, self.params)
+        return [cluster_features(c, pose.translation, self.k.fy, self.params) for c in clusters
+                if np.linalg.norm(c.mean(axis=0)) <= OBJECT_RADIUS]
 
     def close(self) -> None:
         self.renderer.close()
 
 
-def build_dataset(orientations: int, seed: int, params: DetectionParams) -> tuple[np.ndarray, np.ndarray]:
-    """Features (N, F) and labels (N,) of ``orientations`` views per class (at most MAX_ATTEMPTS draws each)."""
+def build_dataset(orientations: int, seed: int, params: DetectionParams
+                  ) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """Features (N, F), labels (N,) and view index (N,) of the clusters of ``orientations`` views per class (at
+    most MAX_ATTEMPTS draws each)."""
     rng = np.random.default_rng(seed)
     renderer = DatasetRenderer(params)
-    features, labels = [], []
+    features, labels, views = [], [], []
     try:
         for label, cls in enumerate(CLASSES):
             for _ in range(orientations):
                 for _ in range(MAX_ATTEMPTS):
-                    f = renderer.sample(cls, rng)
-                    if f is not None:
-                        features.append(f)
-                        labels.append(label)
+                    rows = renderer.sample(cls, rng)
+                    if rows:
+                        view = len(set(views))
+                        features += rows
+                        labels += [label] * len(rows)
+                        views += [view] * len(rows)
                         break
     finally:
         renderer.close()
-    return np.array(features), np.array(labels)
+    return np.array(features), np.array(labels), np.array(views)
 
 
 def confusion_figure(matrix: np.ndarray, names: tuple[str, ...], accuracy: float, path: Path) -> None:
@@ -210,14 +212,13 @@ def train_detector(out: Path, seed: int = 0, orientations: int = 60, test_fracti
                                   f"{orientations} orientations per class; the paper uses over 50")])
     params = params or DetectionParams()
     start = time.perf_counter()
-    features, labels = build_dataset(orientations, seed, params)
-    index = np.arange(len(labels))
-    train, test = train_test_split(index, test_size=test_fraction, stratify=labels, random_state=seed)
-    train_mask = np.zeros(len(labels), dtype=bool)
-    train_mask[train] = True
+    features, labels, views = build_dataset(orientations, seed, params)
+    view_ids, first = np.unique(views, return_index=True)
+    train_views = train_test_split(view_ids, test_size=test_fraction, stratify=labels[first], random_state=seed)[0]
+    train_mask = np.isin(views, train_views)  # every cluster of a view on the same side
+    train, test = np.flatnonzero(train_mask), np.flatnonzero(~train_mask)
     pipeline = fit_classifier(features[train], labels[train], seed)
-    predicted = pipeline.predict_proba(features[test]).argmax(axis=1)
-    predicted = pipeline.classes_[predicted]
+    predicted = classify(pipeline, features[test])[0]
     accuracy = float(np.mean(predicted == labels[test]))
     names = tuple(c.name for c in CLASSES)
     matrix = confusion_matrix(labels[test], predicted, labels=range(len(names)), normalize="true")
@@ -227,12 +228,12 @@ def train_detector(out: Path, seed: int = 0, orientations: int = 60, test_fracti
     scalars = {f.name: getattr(params, f.name) for f in dataclasses.fields(params)
                if isinstance(getattr(params, f.name), (int, float))}
     np.savez_compressed(dataset, features=features, labels=labels, class_names=np.array(names),
-                        train_mask=train_mask, seed=seed, orientations=orientations, test_fraction=test_fraction,
+                        views=views, train_mask=train_mask, seed=seed, orientations=orientations, test_fraction=test_fraction,
                         param_names=np.array(list(scalars)), param_values=np.array(list(scalars.values()), float))
     figure = out / "detector_confusion.png"
     confusion_figure(matrix, names, accuracy, figure)
     recall = {n: round(float(matrix[i, i]), 3) for i, n in enumerate(names) if n in ("nut_bolt", "marker_cap")}
     summary = {"model": "detector", "accuracy": round(accuracy, 4), "classes": len(names), "train": int(len(train)),
-               "test": int(len(test)), "seed": seed, "orientations": orientations, "features": features.shape[1],
+               "test": int(len(test)), "views": len(view_ids), "seed": seed, "orientations": orientations, "features": features.shape[1],
                "task_recall": recall, "seconds": round(time.perf_counter() - start, 1)}
     return models.TrainingResult(summary, [dataset, figure])

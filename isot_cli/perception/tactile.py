@@ -5,8 +5,8 @@ depth ``d`` [m] and two unsigned tangential slip speeds ``|v_1|, |v_2|`` [m/s] p
 reading into
 
 * the 3D deformation ``D = (D_x, D_y, D_z)`` [m] (:class:`TactileFeatures`): bicubic-spline interpolation of the
-  taxel fields to a dense surface, ``D_z`` the mean interpolated depth (peak of the dense surface), ``D_x, D_y`` the lateral skin deformation of
-  a viscoelastic skin driven by the interpolated slip speeds (steady state ``D = tau |v|``); the Laplacian
+  taxel fields to a dense surface, ``D_z`` the peak interpolated depth, ``D_x, D_y`` the lateral deformation of a
+  viscoelastic skin driven by the interpolated slip speeds (steady state ``D = tau |v|``, peak); the Laplacian
   post-processing of MuJoCo's documentation (Poisson equation with zero Dirichlet boundary) gives the lateral
   displacement field of the elastomer as a diagnostic;
 * the contact force in the pad's sensor frame ``f^s = Neural(D_x, D_y, D_z)`` (:class:`TactileForceMap`, an MLP
@@ -286,8 +286,9 @@ def friction_cone_ratio(estimate: TactileEstimate, form: str = "coulomb") -> flo
     """One pad's ratio, 'stable' below mu for both forms.
 
     * ``coulomb``: |f_t| / f_n from the estimated forces (inside the cone when <= mu);
-    * ``paper``: sqrt(D_x^2 + D_y^2) / D_z, the inverse of the paper's D_z / sqrt(D_x^2 + D_y^2) (the paper's
-      'D_z / sqrt(D_x^2+D_y^2) > mu is stable' reads as this ratio < 1/mu; see docs/tactile.md).
+    * ``paper``: sqrt(D_x^2 + D_y^2) / D_z, the inverse of the paper's D_z / sqrt(D_x^2 + D_y^2); compared with
+      mu = 0.75 it demands D_z / sqrt(D_x^2 + D_y^2) > 1/mu (the paper's literal D_z / sqrt(...) > mu is this ratio
+      below 1/mu = 1.33; see docs/tactile.md).
     Infinite when the pad is not in contact."""
     if form == "coulomb":
         fn = estimate.normal

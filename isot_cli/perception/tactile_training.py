@@ -171,7 +171,7 @@ def _sample(rng: np.random.Generator) -> tuple[np.ndarray, np.ndarray, dict] | N
         return None
     # the pull in the pad plane (tcp x-z) as a share of the friction capacity 2 mu f_n, plus push and twist
     kind = rng.uniform()
-    share = 0.0 if kind < 0.1 else (rng.uniform(0.0, 0.9) if kind < 0.7 else rng.uniform(0.9, 1.4))
+    share = 0.0 if kind < 0.1 else (rng.uniform(0.0, 0.8) if kind < 0.7 else rng.uniform(0.8, 1.2))
     angle = rng.uniform(0.0, 2 * np.pi)
     pull = share * 2 * PAD_FRICTION * fn.mean()
     local = np.array([pull * np.cos(angle), rng.uniform(-0.15, 0.15) * fn.mean(), pull * np.sin(angle)])

@@ -108,19 +108,21 @@ class SkeletonTracker:
         measured = np.full((len(u), 3), np.nan)
         measured[in_band] = to_base(pose, deproject(k, pixels[in_band], p_d[in_band]))
         occluded = np.zeros(len(u), dtype=bool)
-        if self.bones is None and in_band.all():
+        if self.bones is None and in_band.any():  # calibration: the first frame (the leader stands at home)
             self.bones = self._bone_lengths(measured)
         if self.bones is not None:
             for name, parent in PARENT.items():
                 i, j = _INDEX[name], _INDEX[parent]
                 reference = measured[j] if in_band[j] and not occluded[j] else self.keypoints[j]
                 length = float(np.linalg.norm(measured[i] - reference))
-                if in_band[i] and not abs(length - self.bones[i]) <= spec.bone_tolerance * self.bones[i]:
+                if in_band[i] and np.isfinite(self.bones[i]) and not (
+                        abs(length - self.bones[i]) <= spec.bone_tolerance * self.bones[i]):
                     occluded[i] = True
         return SkeletonFrame(capture_time, measured, in_band & ~occluded, occluded)
 
     def _bone_lengths(self, points: np.ndarray) -> np.ndarray:
-        lengths = np.zeros(len(points))
+        """Bone length to the parent per keypoint; NaN where either end was not measured [m]."""
+        lengths = np.full(len(points), np.nan)
         for name, parent in PARENT.items():
             lengths[_INDEX[name]] = np.linalg.norm(points[_INDEX[name]] - points[_INDEX[parent]])
         return lengths

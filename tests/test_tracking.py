@@ -1,0 +1,85 @@
+import mujoco
+import numpy as np
+import pytest
+
+from isot_cli import constants as C
+from isot_cli.config.experiment import TrackingSpec
+from isot_cli.models.scene import SensorTiming, build_spec, reset_home
+from isot_cli.perception.camera import camera_pose
+from isot_cli.perception.tracking import SkeletonTracker, gestures
+
+SPEC = TrackingSpec()
+WRIST = C.COCO18_KEYPOINTS.index("r_wrist")
+
+
+def _tracked_scene(occluder: bool = False):
+    spec = build_spec("bolt_nut", timing=SensorTiming(1 / SPEC.rate, SPEC.delay, 0.0, 0.0))
+    if occluder:  # a board on a mocap body, parked out of view
+        body = spec.worldbody.add_body(name="board", mocap=True, pos=[5, 5, 5])
+        body.add_geom(type=mujoco.mjtGeom.mjGEOM_BOX, size=[0.06, 0.06, 0.005], contype=0, conaffinity=0)
+    model = spec.compile()
+    data = mujoco.MjData(model)
+    reset_home(model, data)
+    return model, data
+
+
+def _run(model, data, tracker, seconds, on_frame=None):
+    frames = []
+    for tick in range(int(round(seconds / model.opt.timestep))):
+        if tick % 10 == 0:
+            tracker.capture(data)
+            frame = tracker.update(data)
+            if frame is not None:
+                frames.append((data.time, frame))
+                if on_frame is not None:
+                    on_frame(frame)
+        mujoco.mj_step(model, data)
+    return frames
+
+
+def test_frames_arrive_at_the_rate_after_the_latency():
+    model, data = _tracked_scene()
+    tracker = SkeletonTracker(model, SPEC, np.random.default_rng(0))
+    frames = _run(model, data, tracker, 1.5)
+    captures = [f.capture_time for _, f in frames]
+    assert np.allclose(np.diff(captures), 1 / SPEC.rate)
+    assert all(SPEC.delay <= t - f.capture_time <= SPEC.delay + 0.011 for t, f in frames)
+
+
+def test_tracked_wrist_follows_the_keypoint_site():
+    """At home the wrist hangs just below the table's edge, which hides part of it: a few noisy pixels read the
+    table's depth, so the tolerance is a few centimetres; without noise the error is the limb-radius model's."""
+    model, data = _tracked_scene()
+    truth = data.site_xpos[model.site(C.LEADER + "r_wrist").id]
+    exact = SkeletonTracker(model, SPEC.model_copy(update={"pixel_noise": 0.0, "depth_noise": 0.0}),
+                            np.random.default_rng(0))
+    _run(model, data, exact, 1.0)
+    assert np.linalg.norm(exact.keypoint("r_wrist") - truth) < 0.01
+    noisy = SkeletonTracker(model, SPEC, np.random.default_rng(0))
+    errors = []
+    _run(model, data, noisy, 3.0, lambda f: errors.append(np.linalg.norm(f.measured[WRIST] - truth)))
+    assert np.median(errors) < 0.03 and np.linalg.norm(noisy.keypoint("r_wrist") - truth) < 0.05
+
+
+def test_an_occluded_keypoint_is_rejected_and_holds_its_estimate():
+    model, data = _tracked_scene(occluder=True)
+    tracker = SkeletonTracker(model, SPEC.model_copy(update={"pixel_noise": 0.0, "depth_noise": 0.0}),
+                              np.random.default_rng(0))
+    _run(model, data, tracker, 1.0)
+    held = tracker.keypoint("r_wrist").copy()
+    assert tracker.last_frame.accepted[WRIST]
+    camera = model.cam(C.TRACKING_CAMERA).id
+    wrist = data.site_xpos[model.site(C.LEADER + "r_wrist").id]
+    data.mocap_pos[0] = data.cam_xpos[camera] + 0.6 * (wrist - data.cam_xpos[camera])  # in the line of sight
+    data.mocap_quat[0] = [1, 0, 0, 0]
+    frames = _run(model, data, tracker, 1.0)
+    assert all(f.occluded[WRIST] and not f.accepted[WRIST] for _, f in frames[1:])
+    assert np.allclose(tracker.keypoint("r_wrist"), held)
+
+
+@pytest.mark.parametrize("wrist_z, expected", [(-0.09, (False, False, True)), (0.12, (True, False, False)),
+                                               (0.48, (False, True, False))])
+def test_gestures_from_wrist_and_shoulder_heights(wrist_z, expected):
+    home = np.array([0.59, 0.68, -0.09])
+    shoulder = np.array([0.5, 0.6, 0.49])
+    assert tuple(gestures(SPEC, np.array([0.59, 0.68, wrist_z]), shoulder, home)) == expected
