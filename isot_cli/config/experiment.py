@@ -175,10 +175,11 @@ class DetectionSpec(StrictModel):
                                                                 "of the points (the table) [-]")
     cluster_distance: float = Field(0.012, gt=0, description="Eq. 10 xi: neighbour distance [m]")
     cluster_min_points: int = Field(10, ge=1, description="Eq. 10 MinPts [-]")
-    object_class: str = Field(description="the detector class of the task object")
+    object_class: str | None = Field(None, description="the detector class of the task object (required in "
+                                                       "pipeline mode; `isot train detector` lists the classes)")
     grasp_from_top: float = Field(0.0, ge=0, description="grasp point: this far below the cluster's top along "
                                                          "its axis [m]; 0 grasps at the centroid")
-    active: ActiveStates = Field(["pregrasp", "grasp"], description="states that run the pipeline")
+    active: ActiveStates = Field("all", description="states that run the pipeline")
 
 
 class TactileSpec(StrictModel):
@@ -198,7 +199,7 @@ class PerceptionSpec(StrictModel):
     mode: Literal["pipeline", "ground_truth"] = Field("pipeline", description="pipeline (the paper's cameras and "
                                                       "tactile sensors) or ground_truth (oracle: simulator state)")
     tracking: TrackingSpec = TrackingSpec()
-    detection: DetectionSpec
+    detection: DetectionSpec = DetectionSpec()
     tactile: TactileSpec = TactileSpec()
     actuator_delay: float = Field(0.001, ge=0, le=0.1, description="action loop latency: the arm and gripper "
                                                                    "actuators' delay [s]")
@@ -208,7 +209,7 @@ class TaskFile(FileModel):
     name: str
     label: str = ""
     scene: str
-    perception: PerceptionSpec
+    perception: PerceptionSpec = PerceptionSpec()
     object: ObjectSpec
     leader: LeaderSpec
     human_follower: HumanFollowerSpec = HumanFollowerSpec()

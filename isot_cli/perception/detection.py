@@ -15,7 +15,8 @@ Stages of :meth:`ObjectDetector.detect` (their wall time accumulates in :attr:`O
 ``cluster``
     Euclidean clustering (Eq. 10, DBSCAN): a point is a core point when at least ``cluster_min_points`` (MinPts)
     points lie within :math:`\xi` = ``cluster_eps``; clusters are the connected sets of core points and their
-    neighbours. Clusters with fewer than ``min_cluster_points`` or more than ``max_cluster_points`` are dropped.
+    neighbours. Clusters with fewer than ``min_cluster_points`` or more than ``max_cluster_points`` points, or
+    wider than ``max_cluster_size``, are dropped.
 ``classify``
     shape features per cluster (:func:`cluster_features`), the SVM and the pose: centroid, PCA axis, extents, top.
 
@@ -49,6 +50,7 @@ from typing import NamedTuple
 
 import numpy as np
 import open3d as o3d
+from sklearn.calibration import CalibratedClassifierCV
 from sklearn.pipeline import Pipeline, make_pipeline
 from sklearn.preprocessing import StandardScaler
 from sklearn.svm import SVC
@@ -73,7 +75,7 @@ class DetectorError(IsotError):
 class DetectionParams:
     """Parameters of the detection pipeline (units in brackets)."""
 
-    crop_min: tuple[float, float, float] = (-0.2, -0.6, -0.05)  #: workspace box, base frame, lower corner [m]
+    crop_min: tuple[float, float, float] = (-0.2, -0.6, 0.01)  #: workspace box, base frame, lower corner [m]
     crop_max: tuple[float, float, float] = (0.9, 0.9, 0.8)  #: workspace box, base frame, upper corner [m]
     max_depth: float = 1.0  #: farthest depth kept [m]
     voxel_size: float = 0.003  #: voxel down-sampling edge [m]
@@ -88,6 +90,7 @@ class DetectionParams:
     cluster_min_points: int = 4  #: DBSCAN MinPts (the point itself included)
     min_cluster_points: int = 15  #: smaller clusters are dropped
     max_cluster_points: int = 4000  #: larger clusters are dropped (background)
+    max_cluster_size: float = 0.4  #: clusters whose bounding-box diagonal exceeds this are dropped [m]
     normal_radius: float = 0.01  #: normal estimation radius for FPFH [m]
     fpfh_radius: float = 0.02  #: FPFH feature radius [m]
     seed: int = 0  #: Open3D RNG seed (RANSAC)
@@ -108,7 +111,7 @@ class Shape(NamedTuple):
 
 class Detection(NamedTuple):
     label: str  #: class name
-    score: float  #: SVM decision score of ``label`` [0, 1] (:func:`classify`)
+    score: float  #: calibrated SVM probability of ``label`` [0, 1]
     centroid: np.ndarray  #: (3,) base frame [m], visible-surface centroid
     axis: np.ndarray  #: (3,) unit principal axis, base frame, z >= 0
     extent: np.ndarray  #: (3,) sorted PCA extents [m]
@@ -126,18 +129,17 @@ class DetectorModel(NamedTuple):
 
 
 def make_classifier(seed: int) -> Pipeline:
-    """Standardization and an RBF-kernel SVM (one-vs-one, C = 10, :math:`\gamma` = 1 / (F var))."""
-    return make_pipeline(StandardScaler(), SVC(kernel="rbf", C=10.0, gamma="scale", random_state=seed))
+    """Standardization and an RBF-kernel SVM (C = 10, :math:`\gamma` = 1 / (F var)) whose decision values are
+    mapped to probabilities by sigmoids fitted on 5-fold cross-validated decisions (Platt scaling)."""
+    svm = SVC(kernel="rbf", C=10.0, gamma="scale", random_state=seed)
+    return make_pipeline(StandardScaler(), CalibratedClassifierCV(svm, cv=5, ensemble=False))
 
 
 def classify(pipeline: Pipeline, features: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
-    r"""Labels (N,) and scores (N,) in [0, 1] of feature rows (N, F): the score is the winner's one-vs-rest
-    decision value (one-vs-one votes plus a bounded confidence) divided by the number of its duels, ``n - 1``; 1
-    means the class won every duel."""
-    decision = np.atleast_2d(pipeline.decision_function(features))
-    best = decision.argmax(axis=1)
-    score = np.clip(decision[np.arange(len(best)), best] / (decision.shape[1] - 1), 0.0, 1.0)
-    return pipeline.classes_[best], score
+    """Labels (N,) and their probabilities (N,) of feature rows (N, F)."""
+    probability = pipeline.predict_proba(np.atleast_2d(features))
+    best = probability.argmax(axis=1)
+    return pipeline.classes_[best], probability[np.arange(len(best)), best]
 
 
 def fit_classifier(features: np.ndarray, labels: np.ndarray, seed: int) -> Pipeline:
@@ -280,7 +282,8 @@ class ObjectDetector:
         p = self.params
         ids, counts = np.unique(cloud.labels[cloud.labels >= 0], return_counts=True)
         keep = [(c, i) for i, c in zip(ids, counts) if p.min_cluster_points <= c <= p.max_cluster_points]
-        return [cloud.points[cloud.labels == i] for _, i in sorted(keep, key=lambda t: (-t[0], t[1]))]
+        clusters = [cloud.points[cloud.labels == i] for _, i in sorted(keep, key=lambda t: (-t[0], t[1]))]
+        return [c for c in clusters if np.linalg.norm(np.ptp(c, axis=0)) <= p.max_cluster_size]
 
     def detect(self, depth: np.ndarray, k: Intrinsics, pose: CameraPose) -> list[Detection]:
         """Every candidate object of a depth image (H, W) [m], classified, with its pose in the base frame; most
