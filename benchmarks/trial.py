@@ -1,7 +1,9 @@
 """Trial benchmark: one HRC trial of a task, its real-time factor and where the wall time goes.
 
-Physics is every ``mj_step``, control is every stack solve (``StackController.command``), the rest is perception,
-the state machine, the leader's script and logging. A bare ``mj_step`` loop on the same scene, run in the same
+Physics is every ``mj_step``, control is every stack solve (``StackController.command``), perception is the
+pipelines' stages (tracking: depth render + keypoints; detection: render, then point cloud to SVM; tactile:
+features + MLP, at the control rate in grasp and manipulate), the rest is the ground-truth instrument, the state
+machine, the leader's script and logging. A bare ``mj_step`` loop on the same scene, run in the same
 process, gives the physics-only baseline. Prints, last, one JSON line.
 """
 
@@ -54,8 +56,9 @@ def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("task", nargs="?", default=str(C.TASKS_DIR / "bolt_nut.yaml"))
     parser.add_argument("--trial", type=int, default=0)
+    parser.add_argument("--perception", choices=("pipeline", "ground_truth"), default="pipeline")
     args = parser.parse_args()
-    task = load_task(args.task)
+    task = load_task(args.task, [f"perception.mode={args.perception}"])
     robot = RobotKinematics()
     stacks = {name: compile_stack(load(StackSpec, path), robot) for name, path in stack_files(task).items()}
     physics = Stopwatch(mujoco.mj_step)
@@ -71,11 +74,14 @@ def main() -> None:
         controller_module.StackController.command = control.function
     simulated = float(result.log["t"][-1])
     bare = bare_steps(task.scene, 5000)
+    stages = {f"{stage}_share": round(seconds / wall, 3) for stage, seconds in result.perception_seconds.items()}
+    perception = sum(result.perception_seconds.values())
     print(json.dumps({
-        "task": task.name, "success": result.success, "simulated_s": round(simulated, 3), "wall_s": round(wall, 3),
+        "task": task.name, "perception": args.perception, "success": result.success, "simulated_s": round(simulated, 3), "wall_s": round(wall, 3),
         "real_time_factor": round(simulated / wall, 3),
         "physics_share": round(physics.total / wall, 3), "control_share": round(control.total / wall, 3),
-        "other_share": round(1 - (physics.total + control.total) / wall, 3),
+        "perception_share": round(perception / wall, 3), **stages,
+        "other_share": round(1 - (physics.total + control.total + perception) / wall, 3),
         "mj_step_us": round(1e6 * physics.total / physics.calls, 2), "bare_mj_step_us": round(1e6 * bare, 2),
         "control_us": round(1e6 * control.total / control.calls, 2), "ticks": physics.calls}))
 

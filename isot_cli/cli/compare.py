@@ -41,13 +41,19 @@ def hhc_hrc(protocol_file: Annotated[Path, typer.Argument(help="protocol file")]
         directory = out or C.REPORTS_DIR / f"compare-{datetime.datetime.now().strftime('%Y%m%d-%H%M%S')}"
         table = {"protocol": protocol.name, "conditions": {}}
         with Progress(console=console, transient=True) as progress:
-            bar = progress.add_task("trials", total=trials * len(tasks) * len(protocol.conditions))
-            for number, task in enumerate(tasks):
-                for condition in protocol.conditions:
-                    metrics = run_condition(task, condition.lower(), trials, seed, directory / f"{condition}_{task.name}",
-                                            jobs, task_number=number, progress=lambda n: progress.advance(bar, n))
-                    table["conditions"].setdefault(condition, {})[task.name] = {
-                        key: metrics["summary"][key] for key in TABLE_KEYS}
+            runs = [(number, task, condition, condition) for number, task in enumerate(tasks)
+                    for condition in protocol.conditions]
+            if protocol.ablation and "HRC" in protocol.conditions:
+                runs += [(number, load_task(C.TASKS_DIR / f"{task.name}.yaml", ["perception.mode=ground_truth"]),
+                          "HRC", "HRC-oracle") for number, task in enumerate(tasks)
+                         if task.perception.mode == "pipeline"]
+            bar = progress.add_task("trials", total=trials * len(runs))
+            for number, task, condition, label in runs:
+                metrics = run_condition(task, condition.lower(), trials, seed, directory / f"{label}_{task.name}",
+                                        jobs, task_number=number, progress=lambda n: progress.advance(bar, n),
+                                        ablation=label != condition)
+                table["conditions"].setdefault(label, {})[task.name] = {
+                    key: metrics["summary"][key] for key in TABLE_KEYS}
         directory.mkdir(parents=True, exist_ok=True)
         (directory / "table.json").write_text(json.dumps(table, indent=2, sort_keys=True) + "\n")
         (directory / "report.md").write_text(render(directory))

@@ -263,3 +263,4 @@ class ProtocolSpec(FileModel):
     conditions: list[Literal["HHC", "HRC"]] = Field(["HHC", "HRC"], min_length=1)
     trials: int = Field(5, ge=1, description="trials per task and condition")
     seed: int = Field(0, ge=0, description="trial k of task t uses the seed (seed, t, k) in every condition")
+    ablation: bool = Field(True, description="also run HRC with the ground-truth oracle (a pipeline ablation)")

@@ -33,7 +33,8 @@ Shape features (57, all in metres or dimensionless, independent of the viewing d
 * ``12``   depth span of the cluster along the viewing direction [m];
 * ``13-23`` D2 shape distribution: histogram of the distances between point pairs, 11 bins on [0, 0.33] m;
 * ``24-56`` mean FPFH descriptor (33 bins, normals of radius ``normal_radius`` oriented to the camera, features of
-  radius ``fpfh_radius``), each of its three 11-bin parts summing to 1.
+  radius ``fpfh_radius``; clusters above :data:`FPFH_POINTS` points strided down to that size for speed), each of
+  its three 11-bin parts summing to 1.
 
 The SVM (RBF kernel on standardized features) is fitted from the shipped dataset
 (``isot_cli/perception/data/detector_dataset.npz``, written by ``isot train detector``) on first use.
@@ -64,6 +65,9 @@ from isot_cli.perception.object_library import object_class
 D2_EDGES = np.linspace(0.0, 0.33, 12)
 #: Point pairs of the D2 histogram are drawn from at most this many points (evenly strided, deterministic).
 D2_POINTS = 160
+#: FPFH is computed on at most about this many points of a cluster (evenly strided, deterministic): it costs
+#: about 12 us per point and neighbour.
+FPFH_POINTS = 300
 N_FEATURES = 3 + 3 + 2 + 3 + 1 + 1 + (len(D2_EDGES) - 1) + 33
 
 
@@ -189,7 +193,7 @@ def cluster_features(points: np.ndarray, camera: np.ndarray, focal: float, param
     sample = points[::stride]
     pairs = np.linalg.norm(sample[:, None] - sample[None], axis=-1)[np.triu_indices(len(sample), 1)]
     d2 = np.histogram(np.minimum(pairs, D2_EDGES[-1] - 1e-9), D2_EDGES)[0] / max(len(pairs), 1)
-    cloud = o3d.geometry.PointCloud(o3d.utility.Vector3dVector(points))
+    cloud = o3d.geometry.PointCloud(o3d.utility.Vector3dVector(points[::-(-len(points) // FPFH_POINTS)]))
     cloud.estimate_normals(o3d.geometry.KDTreeSearchParamHybrid(radius=params.normal_radius, max_nn=30))
     cloud.orient_normals_towards_camera_location(camera)
     fpfh = o3d.pipelines.registration.compute_fpfh_feature(

@@ -32,6 +32,7 @@ ELEVATION = (np.deg2rad(20.0), np.deg2rad(90.0))  #: camera elevation above the 
 CENTRE_MARGIN = 0.08  #: the object's centre projects at least this share of the image size from the border
 TABLE_SHARE = 0.5  #: share of samples with the table under the object
 MAX_ATTEMPTS = 4  #: draws per sample before giving up
+PART_SHARE = 0.3  #: a view's cluster is a sample if it holds this share of the object's clustered points
 OBJECT_RADIUS = 0.2  #: clusters whose centroid lies this close to the object's centre are the object's [m]
 FAR = np.array([10.0, 10.0, -10.0])  #: parking place of the unused objects and the table [m]
 CAMERA_NAME = "camera"
@@ -148,9 +149,11 @@ class DatasetRenderer:
         self.renderer.update_scene(d, camera=self.camera)
         depth = self.renderer.render()
         pose = camera_pose(d, self.camera)
-        clusters = self.detector.clusters(self.detector.segment(depth, self.k, pose))
+        clusters = [c for c in self.detector.clusters(self.detector.segment(depth, self.k, pose))
+                    if np.linalg.norm(c.mean(axis=0)) <= OBJECT_RADIUS]
+        total = sum(len(c) for c in clusters)
         return [cluster_features(c, pose.translation, self.k.fy, self.params) for c in clusters
-                if np.linalg.norm(c.mean(axis=0)) <= OBJECT_RADIUS]
+                if len(c) >= PART_SHARE * total]
 
     def close(self) -> None:
         self.renderer.close()

@@ -15,6 +15,10 @@ from typing import NamedTuple
 DEFAULT_DIR = Path(__file__).resolve().parent / "data"
 DETECTOR_DATASET = "detector_dataset.npz"
 TACTILE_DATASET = "tactile_dataset.npz"
+#: The last training run's summary (the printed JSON line), read by the report.
+DETECTOR_SUMMARY = "detector_summary.json"
+TACTILE_SUMMARY = "tactile_summary.json"
+DETECTOR_CONFUSION = "detector_confusion.png"
 
 
 class TrainingResult(NamedTuple):

@@ -2,9 +2,12 @@
 
 from __future__ import annotations
 
+import json
+import shutil
 from pathlib import Path
 
 from isot_cli.metrics.table1 import CUES
+from isot_cli.perception import models as trained
 from isot_cli.report.figures import write_figures
 from isot_cli.trial.runner import load_run
 
@@ -49,11 +52,62 @@ def _cell(summary: dict | None, paper: dict, row: str) -> str:
     return f"{ours} *(paper: {paper[paper_key]})*"
 
 
+def _perception_section(directory: Path, runs: dict, oracle: dict) -> list[str]:
+    """Detector and tactile-map accuracy (the last training runs), tracking and localization errors against the
+    simulator's truth, the states each pipeline ran in, and the ablation: HRC rows with the ground-truth oracle."""
+    pipeline = {k: v for k, v in runs.items() if v[1].get("perception") == "pipeline"}
+    if not pipeline:
+        return []
+    lines = ["## Perception", ""]
+    detector, tactile = (trained.DEFAULT_DIR / trained.DETECTOR_SUMMARY, trained.DEFAULT_DIR / trained.TACTILE_SUMMARY)
+    if detector.exists():
+        d = json.loads(detector.read_text())
+        lines.append(f"- Object detector (SVM, {d.get('classes')} classes, {d.get('test')} held-out views): "
+                     f"accuracy **{_f(d.get('accuracy'), 3)}** (paper: 0.843).")
+        confusion = trained.DEFAULT_DIR / trained.DETECTOR_CONFUSION
+        if confusion.exists():
+            (directory / "figures").mkdir(parents=True, exist_ok=True)
+            shutil.copy(confusion, directory / "figures" / confusion.name)
+            lines += ["", f"![normalized confusion matrix](figures/{confusion.name})", ""]
+    if tactile.exists():
+        t = json.loads(tactile.read_text())
+        lines.append(f"- Tactile force map (MLP, 5 hidden neurons, {t.get('train')} training / {t.get('test')} "
+                     f"held-out grasps): R² **{_f(t.get('r2'), 3)}**, RMSE **{_f(t.get('rmse_n'), 2)} N** "
+                     f"(per component R²: {_f(t.get('r2_fx'), 2)}, {_f(t.get('r2_fy'), 2)}, "
+                     f"{_f(t.get('r2_fz'), 2)}; see docs/tactile.md).")
+    lines += ["", "| run | wrist tracking error (mm, median) | object localization error (mm, median) | "
+              "pipelines active in |", "|---|---|---|---|"]
+    for (condition, task), (_, manifest, metrics, _) in pipeline.items():
+        active = "; ".join(f"{name}: {', '.join(states)}" for name, states in manifest.get("perception_active",
+                                                                                          {}).items())
+        summary = metrics["summary"]
+        lines.append(f"| {condition} {task} | {_f(summary.get('wrist_tracking_error_mm'), 1)} | "
+                     f"{_f(summary.get('object_localization_error_mm'), 1)} | {active} |")
+    if oracle:
+        lines += ["", "### Ablation: HRC with the pipelines vs. the ground-truth oracle", "",
+                  "| task | perception | success rate | Δr (m) | latency (s) | grasp correction (mm) | "
+                  "posture deviation (%) | C |", "|---|---|---|---|---|---|---|---|"]
+        for (condition, task), (_, _, metrics, _) in pipeline.items():
+            for mode, m in (("pipeline", metrics), ("ground_truth", oracle.get(task, (None, None, None))[2])):
+                if m is None:
+                    continue
+                s = m["summary"]
+                lines.append(f"| {TASK_LABELS.get(task, task)} | {mode} | {s['success_rate']:.2f} | "
+                             f"{_f(s['approach_dr_mean_m'])} | {_f(s['latency_s'], 2)} | "
+                             f"{_f(s['grasp_correction_mm'], 3)} | {_f(s['posture_deviation_pct'], 4)} | "
+                             f"{_f(s['repeatability_C'], 4)} |")
+    return lines + [""]
+
+
 def render(directory: Path) -> str:
-    runs = {}
+    runs, oracle = {}, {}
     for run in find_runs(directory):
         manifest, metrics, trials = load_run(run)
-        runs[(manifest["condition"], manifest["task"])] = (run, manifest, metrics, trials)
+        entry = (run, manifest, metrics, trials)
+        if manifest.get("ablation"):  # the HRC condition re-run with the ground-truth oracle
+            oracle[manifest["task"]] = entry
+        else:
+            runs[(manifest["condition"], manifest["task"])] = entry
     figures = write_figures(directory / "figures", {k: v[3] for k, v in runs.items()})
     lines = ["# isot report", "",
              f"Runs: {', '.join(f'{c} {t} ({len(v[3])} trials)' for (c, t), v in runs.items())}. "
@@ -81,7 +135,8 @@ def render(directory: Path) -> str:
     for (condition, task), (_, _, metrics, _) in runs.items():
         cues = metrics["summary"]["latency_cues_s"]
         lines.append(f"| {condition} {task} | " + " | ".join(_f(cues[name], 2) for name, _, _ in CUES) + " |")
-    lines += ["", "## Figures", ""]
+    lines += [""] + _perception_section(directory, runs, oracle)
+    lines += ["## Figures", ""]
     for caption, path in figures:
         lines += [f"![{caption}](figures/{path.name})", "", f"*{caption}*", ""]
     lines += ["## Timing", "", "| run | wall time (s) | real-time factor per trial |", "|---|---|---|"]

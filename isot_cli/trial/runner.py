@@ -123,7 +123,8 @@ def perception_active(task: TaskFile, condition: str) -> dict[str, list[str]]:
 
 
 def run_condition(task: TaskFile, condition: str, trials: int, seed: int, out: Path, jobs: int | None = None,
-                  task_number: int = 0, progress: Callable[[int], None] | None = None) -> dict:
+                  task_number: int = 0, progress: Callable[[int], None] | None = None, ablation: bool = False
+                  ) -> dict:
     """Run ``trials`` trials, write the run directory, return ``metrics.json``'s content. Each finished trial is
     written as soon as it arrives, so an interrupted run keeps them."""
     if condition not in CONDITIONS:
@@ -135,7 +136,7 @@ def run_condition(task: TaskFile, condition: str, trials: int, seed: int, out: P
     started = time.perf_counter()
     manifest = {"command": sys.argv, "task": task.name, "condition": condition.upper(), "seed": seed,
                 "trials": trials, "perception": perception_mode(task, condition),
-                "perception_active": perception_active(task, condition), "config": task.model_dump(mode="json", by_alias=True),
+                "perception_active": perception_active(task, condition), "ablation": ablation, "config": task.model_dump(mode="json", by_alias=True),
                 "config_hash": config_hash(task),
                 "versions": {"isot": __version__, **{p: metadata.version(p) for p in ("mujoco", "placo", "numpy")}},
                 "jobs": jobs}
