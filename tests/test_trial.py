@@ -19,9 +19,10 @@ runner = CliRunner()
 
 
 @pytest.mark.slow
+@pytest.mark.parametrize("mode", ["pipeline", "ground_truth"])
 @pytest.mark.parametrize("name", ["bolt_nut", "marker_cap"])
-def test_hrc_trial_reaches_release_and_home(robot, name):
-    task = load_task(C.TASKS_DIR / f"{name}.yaml")
+def test_hrc_trial_reaches_release_and_home(robot, name, mode):
+    task = load_task(C.TASKS_DIR / f"{name}.yaml", [f"perception.mode={mode}"])
     stacks = {s: compile_stack(load(StackSpec, p), robot) for s, p in stack_files(task).items()}
     result = run_trial(task, trial_setup(task, 0, 0), "hrc", stacks, robot)
     assert result.success, result.failure
@@ -30,6 +31,14 @@ def test_hrc_trial_reaches_release_and_home(robot, name):
     for event in ("left_home", "at_pregrasp", "grasp_established", "lift_done", "released", "follower_home"):
         assert event in result.events
     assert result.log["t"][-1] < task.timeout
+    if mode == "pipeline":  # the robot perceived through the pipelines, and they were close to the truth
+        assert set(result.perception_seconds) >= {"tracking", "detection", "tactile"}
+        wrist = np.linalg.norm(result.log["tracked_wrist"] - result.log["leader_wrist"], axis=1)
+        assert np.nanmedian(wrist) < 0.05
+        seen = np.all(np.isfinite(result.log["object_estimate"]), axis=1)
+        assert seen.any()
+        assert np.median(np.linalg.norm(result.log["object_estimate"][seen] - result.log["grasp_site"][seen],
+                                        axis=1)) < 0.015
 
 
 def test_unknown_condition_exit_2(tmp_path):
@@ -67,7 +76,8 @@ def test_run_is_deterministic_and_reports(tmp_path):
     metrics = json.loads(outputs[0])
     assert metrics["trials"][0]["success"] and metrics["summary"]["success_rate"] == 1.0
     manifest = json.loads((tmp_path / "a" / "manifest.json").read_text())
-    assert manifest["perception"] == "ground_truth" and len(manifest["config_hash"]) == 64
+    assert manifest["perception"] == "pipeline" and len(manifest["config_hash"]) == 64
+    assert manifest["perception_active"]["detection"] == ["pregrasp", "grasp"]
     (tmp_path / "a" / "report.md").unlink()
     result = runner.invoke(app, ["report", str(tmp_path / "a")])
     assert result.exit_code == 0
@@ -82,8 +92,8 @@ def test_compare_hhc_hrc_one_trial(tmp_path):
     assert result.exit_code == 0, result.output
     table = json.loads((tmp_path / "c" / "table.json").read_text())
     assert table["protocol"] == "katyara2022_table1"
-    assert set(table["conditions"]) == {"HHC", "HRC"}
-    for condition in ("HHC", "HRC"):
+    assert set(table["conditions"]) == {"HHC", "HRC", "HRC-oracle"}
+    for condition in ("HHC", "HRC", "HRC-oracle"):
         assert set(table["conditions"][condition]) == {"bolt_nut", "marker_cap"}
         assert table["conditions"][condition]["bolt_nut"]["trials"] == 1
     report = (tmp_path / "c" / "report.md").read_text()
@@ -92,12 +102,19 @@ def test_compare_hhc_hrc_one_trial(tmp_path):
     hhc = json.loads((tmp_path / "c" / "HHC_bolt_nut" / "manifest.json").read_text())
     hrc = json.loads((tmp_path / "c" / "HRC_bolt_nut" / "manifest.json").read_text())
     assert hhc["seed"] == hrc["seed"] and hhc["config_hash"] == hrc["config_hash"]
+    assert "### Ablation" in report and "| Task 1 | ground_truth |" in report
 
 
 @pytest.mark.slow
 def test_weak_grip_triggers_contact_recovery(robot):
-    task = load_task(C.TASKS_DIR / "bolt_nut.yaml", ["states.grasp.squeeze=0.004"])  # 40 % of the bundled grip
-    stacks = {s: compile_stack(load(StackSpec, p), robot) for s, p in stack_files(task).items()}
+    task = load_task(C.TASKS_DIR / "bolt_nut.yaml", ["perception.mode=ground_truth"])
+    stacks = {}
+    for name, path in stack_files(task).items():
+        spec = load(StackSpec, path)
+        if spec.grip_force is not None:  # a grip-force task that holds too lightly and ignores the shear
+            spec = spec.model_copy(update={"grip_force": spec.grip_force.model_copy(
+                update={"min_force": 8.0, "safety": 1.0, "mu": 10.0})})
+        stacks[name] = compile_stack(spec, robot)
     result = run_trial(task, trial_setup(task, 0, 0), "hrc", stacks, robot)
     recoveries = [t for t in result.transitions if t["from"] == "manipulate" and t["to"] == "grasp"]
     assert recoveries and "contact recovery" in recoveries[0]["cause"]

@@ -20,7 +20,7 @@ Stages of :meth:`ObjectDetector.detect` (their wall time accumulates in :attr:`O
 ``classify``
     shape features per cluster (:func:`cluster_features`), the SVM and the pose: centroid, PCA axis, extents, top.
 
-Shape features (57, all in metres or dimensionless, independent of the viewing distance):
+Shape features (78, all in metres or dimensionless, independent of the viewing distance):
 
 * ``0-2``  extents of the cluster along its PCA axes, sorted :math:`e_1 \ge e_2 \ge e_3` [m];
 * ``3-5``  square roots of the covariance eigenvalues :math:`\sqrt{\lambda_1} \ge \sqrt{\lambda_2} \ge
@@ -34,7 +34,14 @@ Shape features (57, all in metres or dimensionless, independent of the viewing d
 * ``13-23`` D2 shape distribution: histogram of the distances between point pairs, 11 bins on [0, 0.33] m;
 * ``24-56`` mean FPFH descriptor (33 bins, normals of radius ``normal_radius`` oriented to the camera, features of
   radius ``fpfh_radius``; clusters above :data:`FPFH_POINTS` points strided down to that size for speed), each of
-  its three 11-bin parts summing to 1.
+  its three 11-bin parts summing to 1;
+* ``57-68`` for each PCA axis :math:`u_i`, the histogram (4 bins on [0, 1], shares) of :math:`|n \cdot u_i|` over
+  the FPFH normals: flat faces, cylinders and spheres differ;
+* ``69-74`` width profile: the largest distance of the points from the principal axis in 6 equal slices along it
+  [m], the wider end first (a bottle's neck, a hammer's head, the nut on the bolt);
+* ``75-76`` radius and RMS residual of a circle fitted (Kasa) to the points projected across the principal axis
+  [m], clipped at 0.2 m: the radius of a cylindrical part;
+* ``77``   share of the points within 2 px of the image border: the extents of a cut object are lower bounds.
 
 The SVM (RBF kernel on standardized features) is fitted from the shipped dataset
 (``isot_cli/perception/data/detector_dataset.npz``, written by ``isot train detector``) on first use.
@@ -58,7 +65,7 @@ from sklearn.svm import SVC
 
 from isot_cli.errors import IsotError
 from isot_cli.perception import models
-from isot_cli.perception.camera import CameraPose, Intrinsics, depth_image_points, to_base
+from isot_cli.perception.camera import CameraPose, Intrinsics, depth_image_points, project, to_base, to_camera
 from isot_cli.perception.object_library import object_class
 
 #: D2 histogram bin edges [m].
@@ -68,7 +75,15 @@ D2_POINTS = 160
 #: FPFH is computed on at most about this many points of a cluster (evenly strided, deterministic): it costs
 #: about 12 us per point and neighbour.
 FPFH_POINTS = 300
-N_FEATURES = 3 + 3 + 2 + 3 + 1 + 1 + (len(D2_EDGES) - 1) + 33
+#: Bin edges of the normal-to-axis alignment histograms, :math:`|n \cdot u_i|`.
+NORMAL_EDGES = np.linspace(0.0, 1.0 + 1e-9, 5)
+#: Bins of the width profile along the principal axis.
+PROFILE_BINS = 6
+#: Pixels this close to the image border count as on the border [px].
+BORDER = 2.0
+#: Circle-fit radius and residual are clipped here [m] (a straight section fits a huge circle).
+MAX_RADIUS = 0.2
+N_FEATURES = 3 + 3 + 2 + 3 + 1 + 1 + (len(D2_EDGES) - 1) + 33 + 3 * (len(NORMAL_EDGES) - 1) + PROFILE_BINS + 3
 
 
 class DetectorError(IsotError):
@@ -179,9 +194,10 @@ def cluster_shape(points: np.ndarray) -> Shape:
     return Shape(centroid, axis, np.ptp(projected, axis=0), centroid + along.max() * axis)
 
 
-def cluster_features(points: np.ndarray, camera: np.ndarray, focal: float, params: DetectionParams) -> np.ndarray:
-    """The 57 shape features (module docstring) of a cluster (N, 3) [m] seen from ``camera`` (3,) [m] with focal
-    length ``focal`` [px]."""
+def cluster_features(points: np.ndarray, k: Intrinsics, pose: CameraPose, params: DetectionParams) -> np.ndarray:
+    """The 78 shape features (module docstring) of a base-frame cluster (N, 3) [m] seen by a camera ``k`` at
+    ``pose``."""
+    camera, focal = pose.translation, k.fy
     centroid, values, vectors = principal_axes(points)
     extent = np.ptp((points - centroid) @ vectors, axis=0)
     l1 = max(values[0], 1e-12)
@@ -199,10 +215,28 @@ def cluster_features(points: np.ndarray, camera: np.ndarray, focal: float, param
     fpfh = o3d.pipelines.registration.compute_fpfh_feature(
         cloud, o3d.geometry.KDTreeSearchParamHybrid(radius=params.fpfh_radius, max_nn=60))
     fpfh = np.asarray(fpfh.data).mean(axis=1) / 100.0
+    alignment = np.abs(np.asarray(cloud.normals) @ vectors)  # |cos| of the normals with the PCA axes
+    normals = np.concatenate([np.histogram(alignment[:, i], NORMAL_EDGES)[0] for i in range(3)]) / len(alignment)
+    along = (points - centroid) @ vectors[:, 0]
+    radial = np.linalg.norm((points - centroid) @ vectors[:, 1:], axis=1)
+    bins = np.minimum(((along - along.min()) / max(np.ptp(along), 1e-9) * PROFILE_BINS).astype(int),
+                      PROFILE_BINS - 1)
+    profile = np.array([radial[bins == b].max(initial=0.0) for b in range(PROFILE_BINS)])
+    if profile[: PROFILE_BINS // 2].sum() < profile[PROFILE_BINS // 2:].sum():
+        profile = profile[::-1]  # the wider end first: independent of the axis' sign
+    pixels = project(k, to_camera(pose, points))
+    border = np.mean((pixels[:, 0] < BORDER) | (pixels[:, 0] > k.width - BORDER) | (pixels[:, 1] < BORDER)
+                     | (pixels[:, 1] > k.height - BORDER))
+    section = (points - centroid) @ vectors[:, 1:]  # Kasa circle fit across the principal axis
+    solution = np.linalg.lstsq(np.column_stack([2 * section, np.ones(len(section))]), (section ** 2).sum(axis=1),
+                               rcond=None)[0]
+    radius = np.sqrt(max(solution[2] + solution[:2] @ solution[:2], 0.0))
+    residual = np.sqrt(np.mean((np.linalg.norm(section - solution[:2], axis=1) - radius) ** 2))
     return np.concatenate([extent, np.sqrt(values), [extent[1] / max(extent[0], 1e-9),
                            extent[2] / max(extent[0], 1e-9), (values[0] - values[1]) / l1,
                            (values[1] - values[2]) / l1, values[2] / l1, np.sqrt(len(points)) * spacing,
-                           depth_span], d2, fpfh])
+                           depth_span], d2, fpfh, normals, profile,
+                           [min(radius, MAX_RADIUS), min(residual, MAX_RADIUS), border]])
 
 
 def grasp_point(label: str, shape: Shape, camera: np.ndarray) -> np.ndarray:
@@ -299,7 +333,7 @@ class ObjectDetector:
         detections = []
         if clusters:
             camera = pose.translation
-            features = np.array([cluster_features(c, camera, k.fy, self.params) for c in clusters])
+            features = np.array([cluster_features(c, k, pose, self.params) for c in clusters])
             labels, scores = classify(self.classifier.pipeline, features)
             for points, index, score in zip(clusters, labels, scores):
                 label = self.classifier.class_names[int(index)]

@@ -6,8 +6,10 @@ Protocol (deterministic from ``seed``): one MuJoCo model holds all 24 objects of
 intrinsics (``fovy`` 58 deg, 160 x 120 px). For each class and each of ``orientations`` samples: a uniformly random
 rotation of the object, a camera at a uniform distance in [0.25, 0.6] m from the object's centre, elevation in
 [20, 90] deg above the horizontal, random azimuth and roll, shifted sideways so that the centre falls on a uniform
-pixel of the central 84 % of the image (objects may be cut by the image border); in half the samples the table top
-touches the object's lowest point. The others are moved 10 m away. The depth image goes through exactly the
+pixel of the central 84 % of the image (objects may be cut by the image border); in 30 % of the samples the object
+is upright instead (tilted by at most 30 deg, as a partner offers it); in half the samples the table top touches the
+object's lowest point; in 40 % the pixels of the lower 20-60 % of the object (along its +z) are blanked, as the
+partner's hand hides the part it holds. Each orientation is seen from 3 such camera placements. The others are moved 10 m away. The depth image goes through exactly the
 runtime stages of :class:`~isot_cli.perception.detection.ObjectDetector` (no workspace crop); the sample is the
 cluster nearest to the object's centre (skipped, and redrawn, if none lies within 0.1 m). A stratified split
 (``test_fraction`` held out) trains the RBF SVM; the accuracy is measured on the held-out orientations.
@@ -23,14 +25,20 @@ import mujoco
 import numpy as np
 
 from isot_cli.perception import models
-from isot_cli.perception.camera import camera_pose, intrinsics
-from isot_cli.perception.detection import DetectionParams, ObjectDetector, classify, cluster_features, fit_classifier
+from isot_cli.perception.camera import camera_pose, deproject, intrinsics, to_base
+from isot_cli.perception.detection import (DetectionParams, ObjectDetector, classify, cluster_features,
+                                           fit_classifier)
 from isot_cli.perception.object_library import CLASSES, CYLINDER, BOX, SPHERE, CAPSULE, ObjectClass, add_object
 
 DISTANCE = (0.18, 0.6)  #: camera distance to the object's centre [m]
 ELEVATION = (np.deg2rad(20.0), np.deg2rad(90.0))  #: camera elevation above the horizontal [rad]
 CENTRE_MARGIN = 0.08  #: the object's centre projects at least this share of the image size from the border
-TABLE_SHARE = 0.5  #: share of samples with the table under the object
+UPRIGHT_SHARE = 0.3  #: share of samples with the object upright
+UPRIGHT_TILT = np.deg2rad(30.0)  #: largest tilt of an upright object [rad]
+TABLE_SHARE = 0.5
+HELD_SHARE = 0.4  #: share of samples with the object's lower part hidden, as by the partner's hand
+HELD_CUT = (0.2, 0.6)  #: ... hidden up to this share of the object's height along its +z  #: share of samples with the table under the object
+VIEWS_PER_ORIENTATION = 3  #: camera placements per object orientation
 MAX_ATTEMPTS = 4  #: draws per sample before giving up
 PART_SHARE = 0.3  #: a view's cluster is a sample if it holds this share of the object's clustered points
 OBJECT_RADIUS = 0.2  #: clusters whose centroid lies this close to the object's centre are the object's [m]
@@ -83,9 +91,17 @@ def support_points(cls: ObjectClass, n: int = 24) -> np.ndarray:
 
 
 def _random_rotation(rng: np.random.Generator) -> np.ndarray:
-    """Uniform random rotation as a unit quaternion (w, x, y, z)."""
-    q = rng.normal(size=4)
-    return q / np.linalg.norm(q)
+    """A unit quaternion (w, x, y, z): uniformly random, or with probability UPRIGHT_SHARE upright (the object's
+    +z tilted by at most UPRIGHT_TILT from the vertical, any yaw) as a hand-held object is offered."""
+    if rng.uniform() >= UPRIGHT_SHARE:
+        q = rng.normal(size=4)
+        return q / np.linalg.norm(q)
+    yaw, heading, tilt = rng.uniform(0, 2 * np.pi), rng.uniform(0, 2 * np.pi), rng.uniform(0, UPRIGHT_TILT)
+    q_yaw = np.array([np.cos(yaw / 2), 0.0, 0.0, np.sin(yaw / 2)])
+    q_tilt = np.concatenate([[np.cos(tilt / 2)], np.sin(tilt / 2) * np.array([np.cos(heading), np.sin(heading), 0])])
+    q = np.zeros(4)
+    mujoco.mju_mulQuat(q, q_tilt, q_yaw)
+    return q
 
 
 def _look_at(forward: np.ndarray, roll: float) -> np.ndarray:
@@ -119,12 +135,12 @@ class DatasetRenderer:
         self.support = {c.name: support_points(c) for c in CLASSES}
         self.centre = {c.name: 0.5 * (self.support[c.name].min(0) + self.support[c.name].max(0)) for c in CLASSES}
 
-    def sample(self, cls: ObjectClass, rng: np.random.Generator) -> list[np.ndarray]:
-        """Features of every cluster of one random view of ``cls`` (a view may break an object into parts:
-        self-occlusion, grazing surfaces); empty if no cluster was found at the object."""
+    def sample(self, cls: ObjectClass, quat: np.ndarray, rng: np.random.Generator) -> list[np.ndarray]:
+        """Features of every cluster of one random view of ``cls`` in orientation ``quat`` (a view may break an
+        object into parts: self-occlusion, grazing surfaces, the hand); empty if no cluster was found at the
+        object."""
         d = self.data
         d.mocap_pos[:] = FAR
-        quat = _random_rotation(rng)
         rot = np.zeros(9)
         mujoco.mju_quat2Mat(rot, quat)
         rot = rot.reshape(3, 3)
@@ -149,10 +165,18 @@ class DatasetRenderer:
         self.renderer.update_scene(d, camera=self.camera)
         depth = self.renderer.render()
         pose = camera_pose(d, self.camera)
+        if rng.uniform() < HELD_SHARE:  # a hand hides the object's lower part: those pixels see nothing
+            v, u = np.nonzero(depth < self.params.max_depth)
+            world = to_base(pose, deproject(self.k, np.column_stack([u + 0.5, v + 0.5]), depth[v, u]))
+            height = (world - d.mocap_pos[obj]) @ rot[:, 2]  # along the object's +z
+            low, high = self.support[cls.name][:, 2].min(), self.support[cls.name][:, 2].max()
+            hidden = height < low + rng.uniform(*HELD_CUT) * (high - low)
+            depth = depth.copy()
+            depth[v[hidden], u[hidden]] = 0.0
         clusters = [c for c in self.detector.clusters(self.detector.segment(depth, self.k, pose))
                     if np.linalg.norm(c.mean(axis=0)) <= OBJECT_RADIUS]
         total = sum(len(c) for c in clusters)
-        return [cluster_features(c, pose.translation, self.k.fy, self.params) for c in clusters
+        return [cluster_features(c, self.k, pose, self.params) for c in clusters
                 if len(c) >= PART_SHARE * total]
 
     def close(self) -> None:
@@ -161,22 +185,23 @@ class DatasetRenderer:
 
 def build_dataset(orientations: int, seed: int, params: DetectionParams
                   ) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
-    """Features (N, F), labels (N,) and view index (N,) of the clusters of ``orientations`` views per class (at
-    most MAX_ATTEMPTS draws each)."""
+    """Features (N, F), labels (N,) and orientation index (N,) of the clusters of ``orientations`` orientations
+    per class, VIEWS_PER_ORIENTATION views each (a view that finds no cluster is redrawn, MAX_ATTEMPTS times)."""
     rng = np.random.default_rng(seed)
     renderer = DatasetRenderer(params)
     features, labels, views = [], [], []
     try:
         for label, cls in enumerate(CLASSES):
-            for _ in range(orientations):
-                for _ in range(MAX_ATTEMPTS):
-                    rows = renderer.sample(cls, rng)
-                    if rows:
-                        view = len(set(views))
-                        features += rows
-                        labels += [label] * len(rows)
-                        views += [view] * len(rows)
-                        break
+            for index in range(orientations):
+                quat, view = _random_rotation(rng), label * orientations + index
+                for _ in range(VIEWS_PER_ORIENTATION):
+                    for _ in range(MAX_ATTEMPTS):
+                        rows = renderer.sample(cls, quat, rng)
+                        if rows:
+                            features += rows
+                            labels += [label] * len(rows)
+                            views += [view] * len(rows)
+                            break
     finally:
         renderer.close()
     return np.array(features), np.array(labels), np.array(views)
@@ -218,7 +243,7 @@ def train_detector(out: Path, seed: int = 0, orientations: int = 60, test_fracti
     features, labels, views = build_dataset(orientations, seed, params)
     view_ids, first = np.unique(views, return_index=True)
     train_views = train_test_split(view_ids, test_size=test_fraction, stratify=labels[first], random_state=seed)[0]
-    train_mask = np.isin(views, train_views)  # every cluster of a view on the same side
+    train_mask = np.isin(views, train_views)  # held-out orientations: all their views and clusters
     train, test = np.flatnonzero(train_mask), np.flatnonzero(~train_mask)
     pipeline = fit_classifier(features[train], labels[train], seed)
     predicted = classify(pipeline, features[test])[0]
@@ -237,6 +262,8 @@ def train_detector(out: Path, seed: int = 0, orientations: int = 60, test_fracti
     confusion_figure(matrix, names, accuracy, figure)
     recall = {n: round(float(matrix[i, i]), 3) for i, n in enumerate(names) if n in ("nut_bolt", "marker_cap")}
     summary = {"model": "detector", "accuracy": round(accuracy, 4), "classes": len(names), "train": int(len(train)),
-               "test": int(len(test)), "views": len(view_ids), "seed": seed, "orientations": orientations, "features": features.shape[1],
-               "task_recall": recall, "seconds": round(time.perf_counter() - start, 1)}
+               "test": int(len(test)), "seed": seed, "orientations": orientations,
+               "views_per_orientation": VIEWS_PER_ORIENTATION, "held_out_orientations": int(len(view_ids) - len(train_views)),
+               "features": int(features.shape[1]), "task_recall": recall,
+               "seconds": round(time.perf_counter() - start, 1)}
     return models.TrainingResult(summary, [dataset, figure])
