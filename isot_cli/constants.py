@@ -41,6 +41,19 @@ TACTILE_MESH = "tactile_plate"
 #: Taxel grid per pad (the paper's sensors have 16 measuring points).
 TACTILE_GRID = (4, 4)
 
+# --- compliant finger skin (added to the compiled scene, robot only; see docs/tactile.md) -------------------------
+#: Each finger body sits on a mount (which carries the finger joint) through three stiff slide joints: the skin.
+FINGER_MOUNTS = tuple(f"{finger}_mount" for finger in FINGER_BODIES)
+SKIN_JOINTS = tuple(tuple(f"{finger}_skin_{axis}" for axis in "xyz") for finger in FINGER_BODIES)
+#: Skin stiffness [N/m] and damping [N s/m] per axis: 1 N deflects the skin by 5 um.
+SKIN_STIFFNESS = 2.0e5
+SKIN_DAMPING = 400.0
+#: Non-colliding marker sphere on each finger, the probe box and the tactile plate on the mount that read it.
+MARKER_GEOMS = tuple(f"{finger}_marker" for finger in FINGER_BODIES)
+MARKER_PROBES = tuple(f"{finger}_marker_probe" for finger in FINGER_BODIES)
+MARKER_PLATES = tuple(f"{finger}_marker_plate" for finger in FINGER_BODIES)
+MARKER_SENSORS = tuple(f"{finger}_marker" for finger in FINGER_BODIES)
+
 # --- cameras ------------------------------------------------------------------------------------------------------
 DETECTION_CAMERA = "detection_camera"
 TRACKING_CAMERA = "tracking_camera"

@@ -11,8 +11,8 @@ import pytest
 from isot_cli.models.scene import build_spec, load_scene
 from isot_cli.perception import models
 from isot_cli.perception.camera import DepthCamera
-from isot_cli.perception.detection import (DetectionParams, ObjectDetector, classify, fit_classifier,
-                                           load_classifier, locate)
+from isot_cli.perception.detection import (DetectionParams, DetectorError, ObjectDetector, classify,
+                                           fit_classifier, load_classifier, locate)
 from isot_cli.perception.detection_training import _look_at
 from isot_cli.perception.object_library import BOX, CLASS_NAMES, add_object, object_class
 
@@ -58,7 +58,7 @@ def two_objects_scene():
         cls = object_class(name)
         add_object(spec.worldbody.add_body(name=name, pos=[x, 0.0, 0.04]), cls)
         truth[name] = np.array([x, 0.0])
-    add_camera(spec, [0.0, -0.15, 0.42], [0.0, 0.0, 0.0])
+    add_camera(spec, [0.0, 0.0, 0.42], [0.0, 0.0, 0.0])
     model = spec.compile()
     data = mujoco.MjData(model)
     mujoco.mj_forward(model, data)
@@ -72,7 +72,7 @@ def test_clustering_separates_two_objects_on_a_table():
     cloud = detector.segment(depth, k, pose)
     clusters = detector.clusters(cloud)
     assert len(clusters) == 2  # the table plane went with RANSAC
-    centres = sorted(c.mean(axis=0) for c in clusters)  # by x: the sponge first
+    centres = sorted((c.mean(axis=0) for c in clusters), key=lambda c: c[0])  # by x: the sponge first
     for centre, name in zip(centres, ("sponge", "apple")):
         assert np.linalg.norm(centre[:2] - truth[name]) < 0.01
     assert all(v >= 0 for v in detector.stage_seconds.values()) and detector.frames == 1
@@ -88,7 +88,7 @@ def test_classifier_beats_the_goal_on_held_out_views():
         features, labels, train = data["features"], data["labels"], data["train_mask"]
         pipeline = fit_classifier(features[train], labels[train], int(data["seed"]))
     accuracy = np.mean(classify(pipeline, features[~train])[0] == labels[~train])
-    assert accuracy >= 0.85
+    assert accuracy >= 0.9
 
 
 def test_detect_is_deterministic(classifier):
@@ -111,7 +111,9 @@ def test_finds_the_task_object_on_the_table(classifier, task, label, site, body)
     data = mujoco.MjData(model)
     mujoco.mj_forward(model, data)
     target = data.site(site).xpos.copy()
-    add_camera(spec, target + 0.3 * np.array([-0.4, -0.4, 0.82]) / np.linalg.norm([-0.4, -0.4, 0.82]), target)
+    elevation = np.deg2rad(35.0)  # the whole object in view: an elongated cluster
+    direction = np.array([-np.cos(elevation) * np.sqrt(0.5), -np.cos(elevation) * np.sqrt(0.5), np.sin(elevation)])
+    add_camera(spec, target + 0.3 * direction, target)
     model = spec.compile()
     data = mujoco.MjData(model)
     mujoco.mj_forward(model, data)
@@ -120,3 +122,10 @@ def test_finds_the_task_object_on_the_table(classifier, task, label, site, body)
     assert found is not None
     assert np.linalg.norm(found.grasp - data.site(site).xpos) < 0.01
     assert abs(found.axis @ data.body(body).xmat.reshape(3, 3)[:, 2]) > np.cos(np.deg2rad(10))
+
+
+def test_missing_dataset_and_foreign_parameters_are_errors(tmp_path, classifier):
+    with pytest.raises(DetectorError, match="isot train detector"):
+        load_classifier(tmp_path / "none.npz")
+    with pytest.raises(DetectorError, match="voxel_size"):
+        ObjectDetector(dataclasses.replace(DetectionParams(), voxel_size=0.01), classifier)

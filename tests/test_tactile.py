@@ -66,16 +66,62 @@ def test_shipped_dataset_normal_force_fit():
     assert r2[2] >= 0.6  # the normal force is observable through the pad's compression
 
 
-@pytest.mark.xfail(reason="shear is not observable at rest from MuJoCo's tactile output (noslip, unsigned slip "
-                          "speeds, rigid pad): see docs/tactile.md", strict=False)
 def test_shipped_dataset_heldout_r2_goal():
     from sklearn.metrics import r2_score
 
     data = T.load_dataset()
     n = int(data["train"])
-    pred = T.load_tactile_model()(data["deformation"][n:])
+    pred = T.load_tactile_model()(T.force_features(data["deformation"][n:]))
     pred[:, :2] = np.abs(pred[:, :2])
     assert r2_score(data["force"][n:], pred) >= 0.9
+    assert np.all(r2_score(data["force"][n:], pred, multioutput="raw_values") >= 0.8)
+
+
+def test_skin_deflection_recovers_the_skin_joints():
+    """The marker fit returns the finger's displacement on its mount, in the sensor frame, sign-flipped."""
+    grasp = Grasp(OBJECTS[5], 0.004)
+    model, data = grasp.model, grasp.data
+    skin = T.SkinDeflection(model)
+    assert np.allclose(skin.read(data), 0.0, atol=1e-12)
+    rng = np.random.default_rng(3)
+    for _ in range(3):
+        q = rng.uniform(-5e-4, 5e-4, (2, 3))
+        for p, joints in enumerate(C.SKIN_JOINTS):
+            for k, joint in enumerate(joints):
+                data.qpos[model.jnt_qposadr[model.joint(joint).id]] = q[p, k]
+        mujoco.mj_forward(model, data)
+        for p, (finger, surface) in enumerate(zip(C.FINGER_BODIES, C.TACTILE_SURFACES)):
+            mount = model.body(C.FINGER_MOUNTS[p]).id
+            shift = data.xmat[mount].reshape(3, 3).T @ (data.xpos[model.body(finger).id] - data.xpos[mount])
+            rot_s = (data.xmat[mount].reshape(3, 3).T @ data.geom_xmat[model.geom(surface).id].reshape(3, 3)
+                     @ T.SENSOR_IN_GEOM)
+            assert np.allclose(skin.read(data)[p], -rot_s.T @ shift, atol=1e-10)
+
+
+def test_skin_deflection_of_an_empty_delayed_reading_is_zero():
+    from isot_cli.models import scene
+
+    model = scene.build_spec("bolt_nut", timing=scene.SensorTiming(1 / 30, 0.05, 0.005, 0.002)).compile()
+    data = mujoco.MjData(model)
+    scene.reset_home(model, data)
+    estimates = T.TactilePerception(model).estimate(data)
+    assert all(np.all(e.deformation == 0.0) for e in estimates)
+    assert all(e.normal < T.MIN_NORMAL for e in estimates)
+
+
+def test_skin_deflection_is_force_over_stiffness_at_rest():
+    """At rest D = f^s / k: the marker contact is generated but never active, so only the pad loads the skin."""
+    grasp = Grasp(OBJECTS[5], 0.004)
+    grasp.step(300)
+    model, data = grasp.model, grasp.data
+    for i in range(data.ncon):
+        c = data.contact[i]
+        if {model.geom(c.geom1).name, model.geom(c.geom2).name} & set(C.MARKER_GEOMS):
+            assert c.exclude and c.efc_address < 0
+    label = grasp.labels()
+    d = T.SkinDeflection(model).read(data)
+    assert np.allclose(C.SKIN_STIFFNESS * np.abs(d[:, :2]), label[:, :2], atol=0.05)
+    assert np.allclose(C.SKIN_STIFFNESS * d[:, 2], label[:, 2], rtol=0.01)
 
 
 def test_friction_cone_guard_flips_on_injected_slip():
@@ -134,4 +180,4 @@ def test_estimate_is_cheap():
     t = time.perf_counter()
     for _ in range(2000):
         perception.estimate(grasp.data)
-    assert (time.perf_counter() - t) / 2000 < 200e-6  # generous for CI; ~20 us measured
+    assert (time.perf_counter() - t) / 2000 < 200e-6  # generous for CI; ~15 us measured

@@ -54,20 +54,108 @@ def scene_path(name: str):
     return C.SCENES_DIR / f"{name}.xml"
 
 
-def add_tactile_pads(spec: mujoco.MjSpec, bodies=C.FINGER_BODIES, surfaces=C.TACTILE_SURFACES,
-                     sensors=C.TACTILE_SENSORS) -> None:
-    """Give each finger pad a 4x4 tactile sensor: 16 taxels, outputs depth [m] then two slip speeds [m/s] each.
-    The pad bodies share the Panda finger's layout (pad box at (0, 0.004, 0.045), inner face towards -y)."""
+def _add_tactile_mesh(spec: mujoco.MjSpec) -> None:
+    """The builtin 4x4 plate mesh shared by every tactile sensor (once per spec)."""
     if spec.mesh(C.TACTILE_MESH) is None:
         mesh = spec.add_mesh(name=C.TACTILE_MESH)
         mesh.make_plate(list(C.TACTILE_GRID))
         mesh.scale = _PAD_FACE_SCALE
+
+
+def add_tactile_pads(spec: mujoco.MjSpec, bodies=C.FINGER_BODIES, surfaces=C.TACTILE_SURFACES,
+                     sensors=C.TACTILE_SENSORS) -> None:
+    """Give each finger pad a 4x4 tactile sensor: 16 taxels, outputs depth [m] then two slip speeds [m/s] each.
+    The pad bodies share the Panda finger's layout (pad box at (0, 0.004, 0.045), inner face towards -y)."""
+    _add_tactile_mesh(spec)
     for body, surface, sensor in zip(bodies, surfaces, sensors):
         spec.body(body).add_geom(name=surface, type=mujoco.mjtGeom.mjGEOM_MESH, meshname=C.TACTILE_MESH,
                                  pos=_PAD_FACE_POS, quat=_PAD_FACE_QUAT, contype=0, conaffinity=0, group=4,
                                  rgba=[0.9, 0.2, 0.2, 0.6])
         spec.add_sensor(name=sensor, type=mujoco.mjtSensor.mjSENS_TACTILE, objtype=mujoco.mjtObj.mjOBJ_MESH,
                         objname=C.TACTILE_MESH, reftype=mujoco.mjtObj.mjOBJ_GEOM, refname=surface)
+
+
+#: Marker sphere radius [m] and its penetration below the marker plate at rest [m]: every marker taxel touches the
+#: sphere (cap radius 15 mm over a 13.5 x 18 mm grid), and the taxel depths change with any deflection of the skin.
+_MARKER_RADIUS = 0.03
+_MARKER_PENETRATION = 0.004
+#: The marker plate's taxels lie in the finger-frame plane y = _MARKER_PLATE_Y [m] (behind the finger, away from the
+#: object) at the pad's height; the plate normal points along +y, into the sphere.
+_MARKER_PLATE_Y = 0.03
+_MARKER_Z = 0.045
+_MARKER_PLATE_QUAT = (np.sqrt(0.5), -np.sqrt(0.5), 0.0, 0.0)
+#: The probe box (half size [m]) sits 5 mm short of the sphere. The explicit pair probe-sphere has margin 0 and gap
+#: _MARKER_PAIR_GAP [m]: MuJoCo (4.x) generates a contact up to margin + gap but makes it active only within margin,
+#: so the contact exists (the marker sensor needs it) and never acts; probe and sphere never overlap.
+_MARKER_PROBE_HALF = 0.001
+_MARKER_PROBE_Y = 0.02
+_MARKER_PAIR_GAP = 0.1
+#: A tactile sensor needs a collision geom on its body: the probe collides only with collision bit 5, which no other
+#: geom of the scenes uses (robot, furniture and objects use bits 0-1, the follower's pads bit 1).
+_MARKER_PROBE_BIT = 1 << 5
+#: Mass [kg] and inertia [kg m^2] of the finger mount (the finger's own inertial stays on the finger).
+_MOUNT_MASS, _MOUNT_INERTIA = 0.001, (1e-8, 1e-8, 1e-8)
+_GEOM_ATTRIBUTES = ("type", "size", "pos", "quat", "rgba", "condim", "friction", "solref", "solimp", "priority",
+                    "group", "contype", "conaffinity", "margin", "gap", "solmix")
+
+
+def _copy(value):
+    return value if isinstance(value, str) else (np.array(value).copy() if hasattr(value, "__len__") else value)
+
+
+def add_compliant_skin(spec: mujoco.MjSpec, tactile_delay: float = 0.0) -> None:
+    """Make the Panda's finger skins compliant and their deflection observable by a tactile sensor (robot only:
+    PlaCo reads ``panda.xml``, where these joints would become robot joints).
+
+    Each finger body (``C.FINGER_BODIES``) is renamed ``<finger>_mount`` and keeps the finger joint; a new body of
+    the finger's name (with the finger's inertial and all its geoms, the pad included) sits on it through three
+    slide joints ``<finger>_skin_x/y/z`` (stiffness :data:`~isot_cli.constants.SKIN_STIFFNESS` [N/m], damping
+    :data:`~isot_cli.constants.SKIN_DAMPING` [N s/m], rest at 0). The gripper tendon, coupling and actuator refer to
+    the finger joints, so they are untouched. At rest a contact force f on the pad deflects the finger by f / k.
+
+    The deflection is read with a second tactile sensor per finger (``C.MARKER_SENSORS``, delayed by
+    ``tactile_delay`` [s] like the pad sensors): a non-colliding marker sphere on the finger (``C.MARKER_GEOMS``)
+    presses into a 4x4 plate on the mount (``C.MARKER_PLATES``); an explicit contact pair between a probe box on the
+    mount and the sphere, with margin 0 and a gap (generated, never active), makes the sensor see the sphere. The sphere
+    centre, fitted from the 16 taxel depths, moves with the finger: :class:`~isot_cli.perception.tactile.
+    SkinDeflection`. The hand and the finger no longer are parent and child, so their contacts are excluded."""
+    _add_tactile_mesh(spec)
+    dt = spec.option.timestep
+    for finger, mount_name, joints, marker, probe, plate, sensor in zip(
+            C.FINGER_BODIES, C.FINGER_MOUNTS, C.SKIN_JOINTS, C.MARKER_GEOMS, C.MARKER_PROBES, C.MARKER_PLATES,
+            C.MARKER_SENSORS):
+        mount = spec.body(finger)
+        geoms = [dict(name=g.name, **{a: _copy(getattr(g, a)) for a in _GEOM_ATTRIBUTES}) for g in mount.geoms]
+        inertial = dict(mass=mount.mass, ipos=_copy(mount.ipos), iquat=_copy(mount.iquat),
+                        inertia=_copy(mount.inertia))
+        for g in list(mount.geoms):
+            spec.delete(g)
+        mount.name = mount_name
+        mount.mass, mount.ipos, mount.iquat, mount.inertia = _MOUNT_MASS, [0, 0, 0], [1, 0, 0, 0], _MOUNT_INERTIA
+        body = mount.add_body(name=finger, gravcomp=mount.gravcomp, explicitinertial=True, **inertial)
+        for axis, joint in zip(np.eye(3), joints):
+            body.add_joint(name=joint, type=mujoco.mjtJoint.mjJNT_SLIDE, axis=axis, stiffness=[C.SKIN_STIFFNESS, 0, 0],
+                           damping=C.SKIN_DAMPING, springref=0.0)
+        for g in geoms:
+            body.add_geom(**g)
+        body.add_geom(name=marker, type=mujoco.mjtGeom.mjGEOM_SPHERE, size=[_MARKER_RADIUS, 0, 0],
+                      pos=[0, _MARKER_PLATE_Y + _MARKER_RADIUS - _MARKER_PENETRATION, _MARKER_Z],
+                      contype=0, conaffinity=0, group=5, mass=0)
+        mount.add_geom(name=probe, type=mujoco.mjtGeom.mjGEOM_BOX, size=[_MARKER_PROBE_HALF] * 3,
+                       pos=[0, _MARKER_PROBE_Y, _MARKER_Z], contype=_MARKER_PROBE_BIT, conaffinity=_MARKER_PROBE_BIT,
+                       group=5, mass=0)
+        # the plate vertices sit at mesh z = -scale_z, i.e. at finger y = _MARKER_PLATE_Y
+        mount.add_geom(name=plate, type=mujoco.mjtGeom.mjGEOM_MESH, meshname=C.TACTILE_MESH,
+                       pos=[0, _MARKER_PLATE_Y + _PAD_FACE_SCALE[2], _MARKER_Z], quat=_MARKER_PLATE_QUAT,
+                       contype=0, conaffinity=0, group=5)
+        spec.add_pair(geomname1=probe, geomname2=marker, margin=0.0, gap=_MARKER_PAIR_GAP,
+                      condim=1)
+        spec.add_exclude(bodyname1=C.HAND_BODY, bodyname2=finger)
+        s = spec.add_sensor(name=sensor, type=mujoco.mjtSensor.mjSENS_TACTILE, objtype=mujoco.mjtObj.mjOBJ_MESH,
+                            objname=C.TACTILE_MESH, reftype=mujoco.mjtObj.mjOBJ_GEOM, refname=plate)
+        if tactile_delay > 0:
+            s.delay = tactile_delay
+            s.nsample = _history(tactile_delay, dt)
 
 
 def strip_pinch(spec: mujoco.MjSpec, sides: tuple[str, ...] = ("r", "l")) -> None:
@@ -160,6 +248,7 @@ def build_spec(name: str, humans: tuple[HumanPlacement, ...] = LEADER_ONLY, huma
         remove_robot(spec)
         add_human_follower(spec)
     else:
+        add_compliant_skin(spec, timing.tactile_delay if timing is not None else 0.0)
         add_tactile_pads(spec)
         if timing is not None:
             add_timing(spec, timing)

@@ -5,13 +5,13 @@ Stages of :meth:`ObjectDetector.detect` (their wall time accumulates in :attr:`O
 ``cloud``
     every valid pixel deprojected (Eq. 40) and moved to the robot base frame, Eq. 11
     :math:`P_o^b = T_e^b T_c^e P_o^c` (the camera pose already composes the hand pose and the hand-eye offset), then
-    cropped to the workspace box and to ``max_depth``.
+    cropped to the workspace box, to ``max_depth`` and optionally to a ball around a focus point.
 ``filter``
     Open3D voxel down-sampling and statistical outlier removal.
 ``ransac``
-    RANSAC plane fit; the plane is removed only when it is the table, i.e. when it holds at least
-    ``plane_min_share`` of the points *and* its inliers span at least ``plane_min_size`` (no face of a hand-held
-    object is that large).
+    RANSAC plane fit (:func:`ransac_plane`); the plane is removed only when it is the table, i.e. when it holds
+    at least ``plane_min_share`` of the points *and* its inliers span at least ``plane_min_size`` (no face of a
+    hand-held object is that large).
 ``cluster``
     Euclidean clustering (Eq. 10, DBSCAN): a point is a core point when at least ``cluster_min_points`` (MinPts)
     points lie within :math:`\xi` = ``cluster_eps``; clusters are the connected sets of core points and their
@@ -72,13 +72,15 @@ from isot_cli.perception.object_library import object_class
 D2_EDGES = np.linspace(0.0, 0.33, 12)
 #: Point pairs of the D2 histogram are drawn from at most this many points (evenly strided, deterministic).
 D2_POINTS = 160
-#: FPFH is computed on at most about this many points of a cluster (evenly strided, deterministic): it costs
-#: about 12 us per point and neighbour.
+#: Normals and FPFH are computed on at most about this many points of a cluster (evenly strided, deterministic):
+#: FPFH dominates the cost of the features.
 FPFH_POINTS = 300
 #: Bin edges of the normal-to-axis alignment histograms, :math:`|n \cdot u_i|`.
 NORMAL_EDGES = np.linspace(0.0, 1.0 + 1e-9, 5)
 #: Bins of the width profile along the principal axis.
 PROFILE_BINS = 6
+#: Clusters of the same class this close to each other are parts of one object (:func:`locate`) [m].
+PART_RADIUS = 0.1
 #: Pixels this close to the image border count as on the border [px].
 BORDER = 2.0
 #: Circle-fit radius and residual are clipped here [m] (a straight section fits a huge circle).
@@ -97,6 +99,7 @@ class DetectionParams:
     crop_min: tuple[float, float, float] = (-0.2, -0.6, 0.01)  #: workspace box, base frame, lower corner [m]
     crop_max: tuple[float, float, float] = (0.9, 0.9, 0.8)  #: workspace box, base frame, upper corner [m]
     max_depth: float = 1.0  #: farthest depth kept [m]
+    focus_radius: float = 0.2  #: with a focus point (detect(..., focus=)), points farther from it are dropped [m]
     voxel_size: float = 0.003  #: voxel down-sampling edge [m]
     outlier_neighbors: int = 8  #: statistical outlier removal: neighbours of the mean distance
     outlier_std_ratio: float = 3.0  #: ... points beyond mean + ratio * std of that distance are removed
@@ -105,18 +108,19 @@ class DetectionParams:
     ransac_iterations: int = 60  #: RANSAC hypotheses
     plane_min_share: float = 0.2  #: remove the plane only if it holds this share of the points [-]
     plane_min_size: float = 0.3  #: ... and its inliers' bounding-box diagonal is at least this [m]
-    cluster_eps: float = 0.007  #: DBSCAN neighbourhood radius xi [m]
+    cluster_eps: float = 0.009  #: DBSCAN neighbourhood radius xi [m]
     cluster_min_points: int = 4  #: DBSCAN MinPts (the point itself included)
     min_cluster_points: int = 15  #: smaller clusters are dropped
     max_cluster_points: int = 4000  #: larger clusters are dropped (background)
     max_cluster_size: float = 0.4  #: clusters whose bounding-box diagonal exceeds this are dropped [m]
     normal_radius: float = 0.01  #: normal estimation radius for FPFH [m]
     fpfh_radius: float = 0.02  #: FPFH feature radius [m]
-    seed: int = 0  #: Open3D RNG seed (RANSAC)
+    seed: int = 0  #: RANSAC RNG seed
 
 
 #: Fields that change the features: the runtime values must equal those the dataset was built with.
-FEATURE_FIELDS = ("voxel_size", "outlier_neighbors", "outlier_std_ratio", "normal_radius", "fpfh_radius")
+FEATURE_FIELDS = ("voxel_size", "outlier_neighbors", "outlier_std_ratio", "cluster_eps", "cluster_min_points",
+                  "normal_radius", "fpfh_radius")
 
 
 class Shape(NamedTuple):
@@ -148,9 +152,9 @@ class DetectorModel(NamedTuple):
 
 
 def make_classifier(seed: int) -> Pipeline:
-    """Standardization and an RBF-kernel SVM (C = 10, :math:`\gamma` = 1 / (F var)) whose decision values are
+    r"""Standardization and an RBF-kernel SVM (C = 30, :math:`\gamma` = 1 / (F var)) whose decision values are
     mapped to probabilities by sigmoids fitted on 5-fold cross-validated decisions (Platt scaling)."""
-    svm = SVC(kernel="rbf", C=10.0, gamma="scale", random_state=seed)
+    svm = SVC(kernel="rbf", C=30.0, gamma="scale", random_state=seed)
     return make_pipeline(StandardScaler(), CalibratedClassifierCV(svm, cv=5, ensemble=False))
 
 
@@ -172,6 +176,9 @@ def load_classifier(path: Path | None = None) -> DetectorModel:
     if not path.is_file():
         raise DetectorError(f"no detector dataset at {path}: run `isot train detector`")
     with np.load(path, allow_pickle=False) as data:
+        if data["features"].shape[1] != N_FEATURES:
+            raise DetectorError(f"the detector dataset at {path} has {data['features'].shape[1]} features, this "
+                                f"version computes {N_FEATURES}: run `isot train detector`")
         train = data["train_mask"]
         pipeline = fit_classifier(data["features"][train], data["labels"][train], int(data["seed"]))
         names = tuple(str(n) for n in data["class_names"])
@@ -186,12 +193,22 @@ def principal_axes(points: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarr
     return centroid, np.maximum(values[::-1], 0.0), vectors[:, ::-1]
 
 
+def surface_normals(points: np.ndarray, camera: np.ndarray, params: DetectionParams) -> o3d.geometry.PointCloud:
+    """At most about :data:`FPFH_POINTS` of ``points`` (evenly strided) with normals oriented to the camera."""
+    cloud = o3d.geometry.PointCloud(o3d.utility.Vector3dVector(points[::-(-len(points) // FPFH_POINTS)]))
+    cloud.estimate_normals(o3d.geometry.KDTreeSearchParamHybrid(radius=params.normal_radius, max_nn=30))
+    cloud.orient_normals_towards_camera_location(camera)
+    return cloud
+
+
 def cluster_shape(points: np.ndarray) -> Shape:
+    """Centroid, principal axis (z >= 0), extents and top of a cluster. The principal axis is only meaningful for an
+    elongated cluster (say :math:`e_1 > 1.5\\,e_2`); a squat one (a nut seen with a stub of its bolt) has none."""
     centroid, _, vectors = principal_axes(points)
-    projected = (points - centroid) @ vectors
+    extent = np.ptp((points - centroid) @ vectors, axis=0)
     axis = vectors[:, 0] if vectors[2, 0] >= 0 else -vectors[:, 0]
     along = (points - centroid) @ axis
-    return Shape(centroid, axis, np.ptp(projected, axis=0), centroid + along.max() * axis)
+    return Shape(centroid, axis, extent, centroid + along.max() * axis)
 
 
 def cluster_features(points: np.ndarray, k: Intrinsics, pose: CameraPose, params: DetectionParams) -> np.ndarray:
@@ -209,9 +226,7 @@ def cluster_features(points: np.ndarray, k: Intrinsics, pose: CameraPose, params
     sample = points[::stride]
     pairs = np.linalg.norm(sample[:, None] - sample[None], axis=-1)[np.triu_indices(len(sample), 1)]
     d2 = np.histogram(np.minimum(pairs, D2_EDGES[-1] - 1e-9), D2_EDGES)[0] / max(len(pairs), 1)
-    cloud = o3d.geometry.PointCloud(o3d.utility.Vector3dVector(points[::-(-len(points) // FPFH_POINTS)]))
-    cloud.estimate_normals(o3d.geometry.KDTreeSearchParamHybrid(radius=params.normal_radius, max_nn=30))
-    cloud.orient_normals_towards_camera_location(camera)
+    cloud = surface_normals(points, camera, params)
     fpfh = o3d.pipelines.registration.compute_fpfh_feature(
         cloud, o3d.geometry.KDTreeSearchParamHybrid(radius=params.fpfh_radius, max_nn=60))
     fpfh = np.asarray(fpfh.data).mean(axis=1) / 100.0
@@ -257,6 +272,24 @@ def grasp_point(label: str, shape: Shape, camera: np.ndarray) -> np.ndarray:
     return point
 
 
+def ransac_plane(points: np.ndarray, distance: float, n: int, iterations: int, seed: int) -> np.ndarray:
+    r"""Standard RANSAC plane fit, vectorized over the hypotheses: ``iterations`` planes through ``n`` random points
+    each (least squares for ``n`` > 3), the one with most points within ``distance`` [m] wins and is refitted to its
+    inliers. Returns the inlier mask (N,). Seeded with ``np.random.default_rng(seed)``: Open3D's
+    ``segment_plane`` draws its hypotheses in parallel threads and is not reproducible even with its RNG seeded."""
+    rng = np.random.default_rng(seed)
+    samples = points[rng.integers(0, len(points), size=(iterations, n))]  # (I, n, 3)
+    centres = samples.mean(axis=1)
+    normals = np.linalg.svd(samples - centres[:, None])[2][:, -1]  # (I, 3)
+    offsets = np.einsum("ij,ij->i", normals, centres)
+    counts = (np.abs(points @ normals.T - offsets) <= distance).sum(axis=0)
+    best = int(np.argmax(counts))
+    inliers = np.abs(points @ normals[best] - offsets[best]) <= distance
+    centre = points[inliers].mean(axis=0)
+    normal = np.linalg.svd(points[inliers] - centre, full_matrices=False)[2][-1]
+    return np.abs((points - centre) @ normal) <= distance
+
+
 class Cloud(NamedTuple):
     """The processed cloud of one frame: base-frame points after plane removal and their cluster labels (-1 is
     noise)."""
@@ -288,28 +321,30 @@ class ObjectDetector:
         self.stage_seconds[stage] += now - start
         return now
 
-    def segment(self, depth: np.ndarray, k: Intrinsics, pose: CameraPose) -> Cloud:
-        """Stages ``cloud`` to ``cluster``: the processed base-frame cloud and its DBSCAN labels."""
+    def segment(self, depth: np.ndarray, k: Intrinsics, pose: CameraPose, focus: np.ndarray | None = None) -> Cloud:
+        """Stages ``cloud`` to ``cluster``: the processed base-frame cloud and its DBSCAN labels. With ``focus``
+        (3,) [m] only points within ``focus_radius`` of it are kept."""
         p = self.params
         self.frames += 1
         start = time.perf_counter()
         points = to_base(pose, depth_image_points(k, depth, p.max_depth))
         inside = np.all((points >= p.crop_min) & (points <= p.crop_max), axis=1)
+        if focus is not None:
+            inside &= ((points - focus) ** 2).sum(axis=1) <= p.focus_radius ** 2
         cloud = o3d.geometry.PointCloud(o3d.utility.Vector3dVector(points[inside]))
         start = self._lap("cloud", start)
         cloud = cloud.voxel_down_sample(p.voxel_size)
         if len(cloud.points) > p.outlier_neighbors:
             cloud, _ = cloud.remove_statistical_outlier(p.outlier_neighbors, p.outlier_std_ratio)
         start = self._lap("filter", start)
-        n = len(cloud.points)
-        if n >= max(p.ransac_n, 10):
-            o3d.utility.random.seed(p.seed)
-            _, inliers = cloud.segment_plane(p.plane_distance, p.ransac_n, p.ransac_iterations)
-            plane = np.asarray(cloud.points)[inliers]
-            if len(inliers) >= p.plane_min_share * n and np.linalg.norm(np.ptp(plane, axis=0)) >= p.plane_min_size:
-                cloud = cloud.select_by_index(inliers, invert=True)
-        start = self._lap("ransac", start)
         points = np.asarray(cloud.points)
+        if len(points) >= max(p.ransac_n, 10):
+            inliers = ransac_plane(points, p.plane_distance, p.ransac_n, p.ransac_iterations, p.seed)
+            if (inliers.sum() >= p.plane_min_share * len(points)
+                    and np.linalg.norm(np.ptp(points[inliers], axis=0)) >= p.plane_min_size):
+                cloud = cloud.select_by_index(np.flatnonzero(inliers).tolist(), invert=True)
+                points = np.asarray(cloud.points)
+        start = self._lap("ransac", start)
         labels = (np.asarray(cloud.cluster_dbscan(p.cluster_eps, p.cluster_min_points)) if len(points)
                   else np.zeros(0, dtype=int))
         self._lap("cluster", start)
@@ -323,12 +358,14 @@ class ObjectDetector:
         clusters = [cloud.points[cloud.labels == i] for _, i in sorted(keep, key=lambda t: (-t[0], t[1]))]
         return [c for c in clusters if np.linalg.norm(np.ptp(c, axis=0)) <= p.max_cluster_size]
 
-    def detect(self, depth: np.ndarray, k: Intrinsics, pose: CameraPose) -> list[Detection]:
+    def detect(self, depth: np.ndarray, k: Intrinsics, pose: CameraPose, focus: np.ndarray | None = None
+               ) -> list[Detection]:
         """Every candidate object of a depth image (H, W) [m], classified, with its pose in the base frame; most
-        probable first."""
+        probable first. ``focus`` (3,) [m], e.g. the tracked hand of the partner, restricts the search to a ball
+        of ``focus_radius`` around it (fewer clusters: faster, fewer false candidates)."""
         if self.classifier is None:
             raise DetectorError("ObjectDetector.detect needs a classifier (load_classifier())")
-        clusters = self.clusters(self.segment(depth, k, pose))
+        clusters = self.clusters(self.segment(depth, k, pose, focus))
         start = time.perf_counter()
         detections = []
         if clusters:
@@ -345,7 +382,15 @@ class ObjectDetector:
         return detections
 
 
-def locate(detections: list[Detection], label: str, min_score: float = 0.0) -> Detection | None:
-    """The most probable detection of class ``label`` with at least ``min_score``, or None."""
+def locate(detections: list[Detection], label: str, min_score: float = 0.0, part_radius: float = PART_RADIUS
+           ) -> Detection | None:
+    """The detection of class ``label`` to grasp, or None: the most probable one with at least ``min_score``, or,
+    when the object fell apart into several clusters of that class (a hand or the nut's rim hides a band of it),
+    the part with the highest top among those whose centroids lie within ``part_radius`` [m] of the most probable:
+    the grasp sites are defined from the object's top."""
     wanted = [d for d in detections if d.label == label and d.score >= min_score]
-    return max(wanted, key=lambda d: d.score) if wanted else None
+    if not wanted:
+        return None
+    best = max(wanted, key=lambda d: d.score)
+    parts = [d for d in wanted if np.linalg.norm(d.centroid - best.centroid) <= part_radius]
+    return max(parts, key=lambda d: d.top[2])

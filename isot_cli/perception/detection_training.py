@@ -3,16 +3,21 @@ held-out orientations.
 
 Protocol (deterministic from ``seed``): one MuJoCo model holds all 24 objects of
 :mod:`~isot_cli.perception.object_library` on mocap bodies, a table top and a camera with the detection camera's
-intrinsics (``fovy`` 58 deg, 160 x 120 px). For each class and each of ``orientations`` samples: a uniformly random
-rotation of the object, a camera at a uniform distance in [0.25, 0.6] m from the object's centre, elevation in
-[20, 90] deg above the horizontal, random azimuth and roll, shifted sideways so that the centre falls on a uniform
-pixel of the central 84 % of the image (objects may be cut by the image border); in 30 % of the samples the object
-is upright instead (tilted by at most 30 deg, as a partner offers it); in half the samples the table top touches the
-object's lowest point; in 40 % the pixels of the lower 20-60 % of the object (along its +z) are blanked, as the
-partner's hand hides the part it holds. Each orientation is seen from 3 such camera placements. The others are moved 10 m away. The depth image goes through exactly the
-runtime stages of :class:`~isot_cli.perception.detection.ObjectDetector` (no workspace crop); the sample is the
-cluster nearest to the object's centre (skipped, and redrawn, if none lies within 0.1 m). A stratified split
-(``test_fraction`` held out) trains the RBF SVM; the accuracy is measured on the held-out orientations.
+intrinsics (``fovy`` 58 deg, 160 x 120 px); the objects not shown are parked 10 m away.
+
+* ``orientations`` orientations per class: uniformly random rotations, or (30 %) upright ones (the object's +z
+  tilted by at most 30 deg, any yaw), as a partner offers an object;
+* :data:`VIEWS_PER_ORIENTATION` camera placements per orientation: distance uniform in [0.18, 0.6] m from the
+  object's centre, elevation in [20, 90] deg, random azimuth and roll, shifted sideways so that the centre falls on
+  a uniform pixel of the central 84 % of the image (objects may be cut by the image border); in half the views the
+  table top touches the object's lowest point; in 40 % the pixels of the lower 20-60 % of the object (along its
+  +z) are blanked, as the partner's hand hides the part it holds;
+* the depth image goes through exactly the runtime stages of :class:`~isot_cli.perception.detection.ObjectDetector`
+  (without the workspace crop). Every cluster whose centroid lies within 0.2 m of the object's centre and that holds
+  at least 30 % of the object's clustered points is a sample of the class (a view may break an object into parts:
+  self-occlusion, grazing surfaces, the hand);
+* a split stratified by class holds out ``test_fraction`` of the *orientations* (all their views and clusters);
+  the SVM is fitted on the rest and its accuracy measured on the held-out clusters.
 """
 
 from __future__ import annotations
@@ -28,18 +33,18 @@ from isot_cli.perception import models
 from isot_cli.perception.camera import camera_pose, deproject, intrinsics, to_base
 from isot_cli.perception.detection import (DetectionParams, ObjectDetector, classify, cluster_features,
                                            fit_classifier)
-from isot_cli.perception.object_library import CLASSES, CYLINDER, BOX, SPHERE, CAPSULE, ObjectClass, add_object
+from isot_cli.perception.object_library import BOX, CAPSULE, CLASSES, CYLINDER, SPHERE, ObjectClass, add_object
 
 DISTANCE = (0.18, 0.6)  #: camera distance to the object's centre [m]
 ELEVATION = (np.deg2rad(20.0), np.deg2rad(90.0))  #: camera elevation above the horizontal [rad]
 CENTRE_MARGIN = 0.08  #: the object's centre projects at least this share of the image size from the border
 UPRIGHT_SHARE = 0.3  #: share of samples with the object upright
 UPRIGHT_TILT = np.deg2rad(30.0)  #: largest tilt of an upright object [rad]
-TABLE_SHARE = 0.5
-HELD_SHARE = 0.4  #: share of samples with the object's lower part hidden, as by the partner's hand
-HELD_CUT = (0.2, 0.6)  #: ... hidden up to this share of the object's height along its +z  #: share of samples with the table under the object
-VIEWS_PER_ORIENTATION = 3  #: camera placements per object orientation
-MAX_ATTEMPTS = 4  #: draws per sample before giving up
+TABLE_SHARE = 0.5  #: share of views with the table under the object
+HELD_SHARE = 0.4  #: share of views with the object's lower part hidden, as by the partner's hand
+HELD_CUT = (0.2, 0.6)  #: ... hidden up to this share of the object's height along its +z
+VIEWS_PER_ORIENTATION = 5  #: camera placements per object orientation
+MAX_ATTEMPTS = 4  #: draws per view before giving up
 PART_SHARE = 0.3  #: a view's cluster is a sample if it holds this share of the object's clustered points
 OBJECT_RADIUS = 0.2  #: clusters whose centroid lies this close to the object's centre are the object's [m]
 FAR = np.array([10.0, 10.0, -10.0])  #: parking place of the unused objects and the table [m]
@@ -256,14 +261,16 @@ def train_detector(out: Path, seed: int = 0, orientations: int = 60, test_fracti
     scalars = {f.name: getattr(params, f.name) for f in dataclasses.fields(params)
                if isinstance(getattr(params, f.name), (int, float))}
     np.savez_compressed(dataset, features=features, labels=labels, class_names=np.array(names),
-                        views=views, train_mask=train_mask, seed=seed, orientations=orientations, test_fraction=test_fraction,
+                        views=views, train_mask=train_mask, seed=seed, orientations=orientations,
+                        test_fraction=test_fraction,
                         param_names=np.array(list(scalars)), param_values=np.array(list(scalars.values()), float))
     figure = out / "detector_confusion.png"
     confusion_figure(matrix, names, accuracy, figure)
     recall = {n: round(float(matrix[i, i]), 3) for i, n in enumerate(names) if n in ("nut_bolt", "marker_cap")}
     summary = {"model": "detector", "accuracy": round(accuracy, 4), "classes": len(names), "train": int(len(train)),
                "test": int(len(test)), "seed": seed, "orientations": orientations,
-               "views_per_orientation": VIEWS_PER_ORIENTATION, "held_out_orientations": int(len(view_ids) - len(train_views)),
+               "views_per_orientation": VIEWS_PER_ORIENTATION,
+               "held_out_orientations": int(len(view_ids) - len(train_views)),
                "features": int(features.shape[1]), "task_recall": recall,
                "seconds": round(time.perf_counter() - start, 1)}
     return models.TrainingResult(summary, [dataset, figure])

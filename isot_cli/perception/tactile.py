@@ -1,27 +1,26 @@
 """Tactile force estimation from MuJoCo ``tactile`` sensors (paper Section III-D, Eq. 12).
 
-Each finger pad carries a 4x4-taxel tactile sensor. Its output (48 values) is three blocks of 16: the penetration
-depth ``d`` [m] and two unsigned tangential slip speeds ``|v_1|, |v_2|`` [m/s] per taxel. This module turns one pad's
-reading into
+Each Panda finger pad carries a 4x4-taxel tactile sensor. Its output (48 values) is three blocks of 16: the penetration
+depth ``d`` [m] and two unsigned tangential slip speeds ``|v_1|, |v_2|`` [m/s] per taxel. A rigid pad's depth image
+does not change under shear at rest (and the slip speeds are ~0 until the object slides), so the fingers carry a
+compliant skin (:func:`~isot_cli.models.scene.add_compliant_skin`): each finger sits on its mount through three stiff
+slide joints, and a second tactile sensor per finger (the *marker* sensor) reads a marker sphere on the finger from a
+plate on the mount. This module turns the readings into
 
-* the 3D deformation ``D = (D_x, D_y, D_z)`` [m] (:class:`TactileFeatures`): bicubic-spline interpolation of the
-  taxel fields to a dense surface, ``D_z`` the peak interpolated depth, ``D_x, D_y`` the lateral deformation of a
-  viscoelastic skin driven by the interpolated slip speeds (steady state ``D = tau |v|``, peak); the Laplacian
-  post-processing of MuJoCo's documentation (Poisson equation with zero Dirichlet boundary) gives the lateral
-  displacement field of the elastomer as a diagnostic;
-* the contact force in the pad's sensor frame ``f^s = Neural(D_x, D_y, D_z)`` (:class:`TactileForceMap`, an MLP
-  with 5 hidden neurons evaluated with numpy);
+* the 3D skin deformation ``D = (D_x, D_y, D_z)`` [m] (:class:`SkinDeflection`): the marker sphere's centre,
+  least-squares fitted from the 16 marker taxel depths (a precomputed 3x16 matrix), minus its rest centre, in the
+  pad's sensor frame, signed so that at rest ``D = f^s / k`` (``k`` = :data:`~isot_cli.constants.SKIN_STIFFNESS`);
+* the contact force in the pad's sensor frame ``f^s = Neural(|D_x|, |D_y|, D_z)`` (:class:`TactileForceMap`, an MLP
+  with 5 hidden neurons evaluated with numpy), the shear signs taken from ``D``;
 * the force in the robot base frame ``f^b = R_s^b f^s`` (Eq. 12) and the friction-cone ratio
   (:func:`slip_ratio`).
 
-All interpolation and Poisson operators are linear in the taxel values, so they are precomputed once as matrices and
-an estimate is a handful of small matrix products. See ``docs/tactile.md`` for the math and the frames.
+:class:`TactileFeatures` (bicubic-spline interpolation of the pad's taxel fields, the Laplacian post-processing of
+MuJoCo's documentation) describes the pad's own depth image; it is kept as a diagnostic. See ``docs/tactile.md``.
 
 **Sensor frame ``s``** (per pad, right-handed): ``z_s`` the plate normal pointing from the pad towards the grasped
 object (the finger's closing direction), ``y_s`` along the finger (the compiled plate geom's z axis), ``x_s =
-y_s x z_s`` across the finger. ``f^s`` is the force the pad exerts on the object: ``f_z >= 0`` the squeeze. MuJoCo's
-slip speeds are unsigned, so the direction of shear along ``x_s``/``y_s`` is unobservable: the tangential components
-of ``f^s`` are magnitudes ``|f_x|, |f_y| >= 0`` (enough for the friction cone, not for the sign of the shear).
+y_s x z_s`` across the finger. ``f^s`` is the force the pad exerts on the object: ``f_z >= 0`` the squeeze.
 """
 
 from __future__ import annotations
@@ -118,11 +117,12 @@ def laplacian_displacement(surface: np.ndarray, alpha: float = LAPLACIAN_ALPHA) 
 class TactileFeatures:
     """The linear operators of one pad's taxel grid, precomputed from scipy's spline applied to unit vectors.
 
-    ``deformation(reading)`` maps a 48-value sensor reading to D = (D_x, D_y, D_z) [m]:
-    D_z = peak of the dense depth surface, D_x = tau * peak of the dense |v_2| surface, D_y = tau * peak of the
-    dense |v_1| surface (the peak, not the mean: the mean scales with the contact area, i.e. with the object's
-    shape, the peak with the pad's compression, i.e. with the force). ``surface`` (dense x dense, 16) interpolates a taxel field; ``lateral_x``/``lateral_y``
-    (dense^2, 16) give the Laplacian displacement field of the depth.
+    A diagnostic of the pad's own sensor (the force map reads :class:`SkinDeflection`). ``deformation(reading)``
+    maps a 48-value pad reading to its features (D_x, D_y, D_z) [m]: D_z = peak of the dense depth surface, D_x =
+    tau * peak of the dense |v_2| surface, D_y = tau * peak of the dense |v_1| surface (the peak, not the mean: the
+    mean scales with the contact area, i.e. with the object's shape, the peak with the pad's compression).
+    ``surface`` (dense x dense, 16) interpolates a taxel field; ``lateral_x``/``lateral_y`` (dense^2, 16) give the
+    Laplacian displacement field of the depth.
     """
 
     def __init__(self, grid: TaxelGrid, dense: int = DENSE, tau: float = SKIN_TAU, alpha: float = LAPLACIAN_ALPHA):
@@ -227,18 +227,103 @@ def load_dataset(path=None) -> dict:
 
 @functools.lru_cache(maxsize=4)
 def load_tactile_model(path=None) -> TactileForceMap:
-    """The force map fitted on the training part of the shipped dataset (deterministic, cached per process)."""
+    """The force map fitted on the training part of the shipped dataset (deterministic, cached per process): inputs
+    :func:`force_features` of the dataset's skin deflections D [m], outputs the labels f^s [N]."""
     data = load_dataset(path)
     n = int(data["train"])
-    return fit_force_map(data["deformation"][:n], data["force"][:n], seed=int(data["seed"]))
+    return fit_force_map(force_features(data["deformation"][:n]), data["force"][:n], seed=int(data["seed"]))
+
+
+class SkinDeflection:
+    """The finger skins' 3D deflection from the marker sensors (see :func:`~isot_cli.models.scene.
+    add_compliant_skin`), per pad.
+
+    A marker taxel at ``p_k`` (marker plate geom frame: on the plane ``x = v_0``, at ``(y_k, z_k)``) reports the
+    sphere's depth ``d_k = R - |p_k - c|`` for a sphere of radius ``R`` centred at ``c``. So ``(R - d_k)^2 - y_k^2 -
+    z_k^2 = -2 y_k c_y - 2 z_k c_z + w`` with ``w = (v_0 - c_x)^2 + c_y^2 + c_z^2``: linear in ``(c_y, c_z, w)``,
+    solved by a precomputed pseudo-inverse (3x16); ``c_x = v_0 - sigma sqrt(w - c_y^2 - c_z^2)``, ``sigma`` the side
+    of the plate the sphere is on. The rest centre comes from the model's geometry (skin joints at 0).
+
+    ``D = M (c - c_rest)`` [m]: the sphere moves with the finger relative to its mount, and the finger moves against
+    the force the pad exerts on the object, so ``M = -R_s^T R_plate`` (both in the finger frame) gives ``D`` in the
+    pad's sensor frame with ``D = f^s / k`` at rest."""
+
+    def __init__(self, model: mujoco.MjModel, sensors=C.MARKER_SENSORS, markers=C.MARKER_GEOMS,
+                 plates=C.MARKER_PLATES, surfaces=C.TACTILE_SURFACES, mesh: str = C.TACTILE_MESH):
+        mid = model.mesh(mesh).id
+        adr, n = model.mesh_vertadr[mid], model.mesh_vertnum[mid]
+        vert = np.asarray(model.mesh_vert[adr:adr + n], dtype=float)
+        if np.ptp(vert[:, 0]) > 1e-9:
+            raise IsotError(f"tactile mesh {mesh!r} is not planar in its compiled frame")
+        self.v0 = float(vert[0, 0])
+        self.taxels = vert[:, 1:]  # (n, 2): (y_k, z_k) in the plate geom frame, in sensordata order
+        a = np.column_stack([-2.0 * self.taxels, np.ones(n)])
+        self.pinv = np.linalg.pinv(a)  # (3, n)
+        self._pinv_t = self.pinv.T.copy()
+        self.q = (self.taxels ** 2).sum(axis=1)  # (n,)
+        self.radius = np.array([float(model.geom_size[model.geom(g).id, 0]) for g in markers])[:, None]  # (pads, 1)
+        idx, rest, side, transform = [], [], [], []
+        for sensor, marker, plate, surface in zip(sensors, markers, plates, surfaces):
+            sid = model.sensor(sensor).id
+            idx.append(np.arange(model.sensor_adr[sid], model.sensor_adr[sid] + n))
+            g_m, g_p, g_s = model.geom(marker).id, model.geom(plate).id, model.geom(surface).id
+            rot_p, rot_s = _quat_mat(model.geom_quat[g_p]), _quat_mat(model.geom_quat[g_s]) @ SENSOR_IN_GEOM
+            # at rest the finger frame coincides with its mount's frame (skin joints at 0, finger at the mount origin)
+            c = rot_p.T @ (model.geom_pos[g_m] - model.geom_pos[g_p])
+            rest.append(c)
+            side.append(np.sign(self.v0 - c[0]))
+            transform.append(-rot_s.T @ rot_p)
+        self._idx = np.stack(idx)  # (pads, n)
+        self.rest = np.stack(rest)  # (pads, 3) rest centres, plate geom frame [m]
+        self.side = np.array(side)  # (pads,)
+        self.transform = np.stack(transform)  # (pads, 3, 3)
+        self._transform_t = np.ascontiguousarray(self.transform.transpose(0, 2, 1))
+
+    def centres(self, depths: np.ndarray) -> np.ndarray:
+        """Sphere centres [m] in the plate geom frame from marker depths (..., pads, n) -> (..., pads, 3)."""
+        r = self.radius - depths
+        sol = (r * r - self.q) @ self._pinv_t  # (..., pads, 3): c_y, c_z, w
+        c = sol.copy()
+        c[..., 1:] = sol[..., :2]
+        w = sol[..., 2] - sol[..., 0] * sol[..., 0] - sol[..., 1] * sol[..., 1]
+        c[..., 0] = self.v0 - self.side * np.sqrt(np.maximum(w, 0.0, out=w), out=w)
+        return c
+
+    def __call__(self, depths: np.ndarray) -> np.ndarray:
+        """D [m] in each pad's sensor frame from marker depths (..., pads, n) -> (..., pads, 3). A reading of zeros
+        (a delayed sensor before its history fills: the sphere always touches every marker taxel) gives D = 0."""
+        delta = self.centres(depths) - self.rest
+        deflection = (delta[..., None, :] @ self._transform_t)[..., 0, :]
+        return deflection * (depths.max(axis=-1, keepdims=True) > 0.0)
+
+    def read(self, data: mujoco.MjData) -> np.ndarray:
+        """D [m] of both pads (pads, 3) from ``data.sensordata``."""
+        return self(data.sensordata[self._idx])
+
+    def depths(self, data: mujoco.MjData) -> np.ndarray:
+        """The marker taxel depths (pads, n) [m]."""
+        return data.sensordata[self._idx].copy()
+
+
+def _quat_mat(quat: np.ndarray) -> np.ndarray:
+    mat = np.zeros(9)
+    mujoco.mju_quat2Mat(mat, np.asarray(quat, dtype=float))
+    return mat.reshape(3, 3)
+
+
+def force_features(deformation: np.ndarray) -> np.ndarray:
+    """The force map's input (|D_x|, |D_y|, D_z) [m] of D (..., 3): the labels' shear components are magnitudes."""
+    x = np.array(deformation, dtype=float)
+    x[..., :2] = np.abs(x[..., :2])
+    return x
 
 
 class TactileEstimate(NamedTuple):
     """One pad's estimate."""
 
-    deformation: np.ndarray  #: D = (D_x, D_y, D_z) [m]
-    force_sensor: np.ndarray  #: f^s = (|f_x|, |f_y|, f_z), sensor frame [N]
-    force_base: np.ndarray  #: f^b = R_s^b f^s, base (world) frame [N] (tangential sign unobservable)
+    deformation: np.ndarray  #: D = (D_x, D_y, D_z), the skin deflection in the sensor frame [m]
+    force_sensor: np.ndarray  #: f^s = (f_x, f_y, f_z), sensor frame [N] (shear magnitudes signed as D)
+    force_base: np.ndarray  #: f^b = R_s^b f^s, base (world) frame [N]
     normal: float  #: f_z [N]
     tangential: np.ndarray  #: tangential part of f^b, base frame (3,) [N]
 
@@ -248,21 +333,20 @@ SENSOR_IN_GEOM = np.array([[0.0, 0.0, 1.0], [1.0, 0.0, 0.0], [0.0, 1.0, 0.0]])
 
 
 class TactilePerception:
-    """Both pads' estimates from the tactile sensors only (sensordata and the surface geoms' poses)."""
+    """Both pads' estimates from the tactile sensors only (the marker sensors' sensordata and the pad surface geoms'
+    poses)."""
 
     def __init__(self, model: mujoco.MjModel, sensor_names=C.TACTILE_SENSORS, surface_geoms=C.TACTILE_SURFACES,
-                 force_map: TactileForceMap | None = None, mesh: str = C.TACTILE_MESH):
+                 force_map: TactileForceMap | None = None, mesh: str = C.TACTILE_MESH,
+                 marker_sensors=C.MARKER_SENSORS):
         self.model = model
-        self.features = TactileFeatures(taxel_grid(model, mesh))
         self.force_map = load_tactile_model() if force_map is None else force_map
-        idx = []
         for name in sensor_names:
-            sid = model.sensor(name).id
-            adr, dim = int(model.sensor_adr[sid]), int(model.sensor_dim[sid])
-            if dim != 3 * self.features.n:
-                raise IsotError(f"tactile sensor {name!r} has {dim} values, expected {3 * self.features.n}")
-            idx.append(np.arange(adr, adr + dim))
-        self._idx = np.stack(idx)  # (pads, 48)
+            n = 3 * int(np.prod(C.TACTILE_GRID))
+            if int(model.sensor_dim[model.sensor(name).id]) != n:
+                raise IsotError(f"tactile sensor {name!r} has {model.sensor_dim[model.sensor(name).id]} values, "
+                                f"expected {n}")
+        self.skin = SkinDeflection(model, marker_sensors, surfaces=surface_geoms, mesh=mesh)
         self._geoms = np.array([model.geom(g).id for g in surface_geoms])
 
     def sensor_rotations(self, data: mujoco.MjData) -> np.ndarray:
@@ -270,16 +354,20 @@ class TactilePerception:
         return data.geom_xmat[self._geoms].reshape(-1, 3, 3) @ SENSOR_IN_GEOM
 
     def estimate(self, data: mujoco.MjData) -> list[TactileEstimate]:
-        f = self.features
-        deformation = (data.sensordata[self._idx].reshape(-1, 3, f.n) @ f._st).max(axis=-1)[:, f.order] * f.gain
-        fs = self.force_map(deformation)
-        fs[:, :2] = np.abs(fs[:, :2])  # shear magnitudes
-        fs[:, 2] = np.maximum(fs[:, 2], 0.0)
+        """Per pad: D [m], f^s [N] (shear signed as D), f^b [N], f_n [N] and the tangential part of f^b [N]."""
+        deformation = self.skin.read(data)
+        features = np.abs(deformation)
+        features[:, 2] = deformation[:, 2]
+        fs = self.force_map(features)
+        np.copysign(fs[:, :2], deformation[:, :2], out=fs[:, :2])  # shear magnitudes, signed by the deflection
+        np.maximum(fs[:, 2], 0.0, out=fs[:, 2])
         rot = data.geom_xmat[self._geoms].reshape(-1, 3, 3)  # columns: geom x (= z_s), geom y (= x_s), geom z (= y_s)
-        # f^b = R_s^b f^s with R_s^b = [col1, col2, col0] of the geom rotation
-        tang = rot[:, :, 1] * fs[:, 0:1] + rot[:, :, 2] * fs[:, 1:2]
-        fb = tang + rot[:, :, 0] * fs[:, 2:3]
-        return [TactileEstimate(deformation[i], fs[i], fb[i], float(fs[i, 2]), tang[i]) for i in range(len(fs))]
+        # f^b = R_s^b f^s = R_geom^b (SENSOR_IN_GEOM f^s); its normal part is f_z times geom x
+        fb = (rot @ (fs @ SENSOR_IN_GEOM.T)[:, :, None])[:, :, 0]
+        tang = fb - rot[:, :, 0] * fs[:, 2:3]
+        return [TactileEstimate(deformation[0], fs[0], fb[0], float(fs[0, 2]), tang[0]),
+                TactileEstimate(deformation[1], fs[1], fb[1], float(fs[1, 2]), tang[1])] if len(fs) == 2 else \
+            [TactileEstimate(deformation[i], fs[i], fb[i], float(fs[i, 2]), tang[i]) for i in range(len(fs))]
 
 
 def friction_cone_ratio(estimate: TactileEstimate, form: str = "coulomb") -> float:

@@ -1,13 +1,15 @@
 """``isot train tactile``: grasp daily-life objects with the simulated Panda hand, record the tactile readings and the
 contact forces (``mj_contactForce``, the labels), fit the tactile force map and evaluate it on held-out grasps.
 
-The rig is the Panda alone (home pose, arm position-held) with the tactile pads and one free object between the
-fingers, with the work cell's solver options (1 ms, implicitfast, elliptic cone, impratio 10, 3 noslip iterations).
-A grasp: the object starts centred between the open pads (random offset in the pad plane), the gripper squeezes it
-with a random command, gravity acts, then an external wrench (``xfrc_applied``: a pull in the pad plane, a push
+The rig is the Panda alone (home pose, arm position-held) with the compliant finger skins, the tactile pads and the
+marker sensors (:func:`~isot_cli.models.scene.add_compliant_skin`) and one free object between the fingers, with
+the work cell's solver options (1 ms, implicitfast, elliptic cone, impratio 10, 3 noslip iterations). A grasp:
+the object starts centred between the open pads (random offset in the pad plane), the gripper squeezes it with a
+random command, gravity acts, then an external wrench (``xfrc_applied``: a pull in the pad plane, a push
 along the closing axis, a twist) is ramped in over 0.1 s and held for 0.1 s; the last step is recorded. The pull
 is drawn as a fraction of the grasp's friction capacity so that the set spans resting, loaded, near-slip and
-slipping grasps. Each grasp gives two rows (one per pad); the split is by grasp.
+slipping grasps. Each grasp gives two rows (one per pad); the split is by grasp. The force map's input is the skin
+deflection D (:class:`~isot_cli.perception.tactile.SkinDeflection`) from the marker sensors.
 """
 
 from __future__ import annotations
@@ -20,10 +22,10 @@ import mujoco
 import numpy as np
 
 from isot_cli import constants as C
-from isot_cli.models.scene import add_tactile_pads, reset_home
+from isot_cli.models.scene import add_compliant_skin, add_tactile_pads, reset_home
 from isot_cli.perception import models as trained
 from isot_cli.perception.contacts import GraspContacts
-from isot_cli.perception.tactile import (SENSOR_IN_GEOM, TactileFeatures, fit_force_map, taxel_grid)
+from isot_cli.perception.tactile import SENSOR_IN_GEOM, SkinDeflection, fit_force_map, force_features
 
 G = mujoco.mjtGeom
 _HORIZONTAL = (np.sqrt(0.5), 0.0, np.sqrt(0.5), 0.0)  # cylinder axis along the tcp x axis (across the fingers)
@@ -60,7 +62,7 @@ SETTLE_STEPS, RAMP_STEPS, HOLD_STEPS = 250, 100, 100
 
 
 def rig_spec() -> mujoco.MjSpec:
-    """The Panda with tactile pads and the work cell's solver options."""
+    """The Panda with the compliant finger skins, the tactile pads and the work cell's solver options."""
     spec = mujoco.MjSpec.from_file(str(C.PANDA_XML))
     option = spec.option
     option.timestep = 0.001
@@ -68,6 +70,7 @@ def rig_spec() -> mujoco.MjSpec:
     option.cone = mujoco.mjtCone.mjCONE_ELLIPTIC
     option.impratio = 10
     option.noslip_iterations = 3
+    add_compliant_skin(spec)
     add_tactile_pads(spec)
     return spec
 
@@ -120,6 +123,7 @@ class Grasp:
         self.sensors = np.stack([np.arange(m.sensor_adr[m.sensor(s).id], m.sensor_adr[m.sensor(s).id] + 48)
                                  for s in C.TACTILE_SENSORS])
         self.surfaces = [m.geom(g).id for g in C.TACTILE_SURFACES]
+        self.skin = SkinDeflection(m)
         self.pad_geoms = [set(np.flatnonzero(m.geom_bodyid == m.body(b).id)) for b in C.FINGER_BODIES]
 
     def step(self, n: int = 1, wrench: np.ndarray | None = None) -> None:
@@ -129,8 +133,12 @@ class Grasp:
             mujoco.mj_step(self.model, self.data)
 
     def readings(self) -> np.ndarray:
-        """(2, 48) tactile sensordata."""
+        """(2, 48) pad tactile sensordata."""
         return self.data.sensordata[self.sensors].copy()
+
+    def marker_depths(self) -> np.ndarray:
+        """(2, 16) marker taxel depths [m]."""
+        return self.skin.depths(self.data)
 
     def labels(self) -> np.ndarray:
         """(2, 3) per pad: the force the pad exerts on the object in the sensor frame, (|f_x|, |f_y|, f_z) [N],
@@ -182,13 +190,14 @@ def _sample(rng: np.random.Generator) -> tuple[np.ndarray, np.ndarray, dict] | N
     grasp.step(HOLD_STEPS)
     if grasp.normal_forces().min() < 0.5:
         return None
-    return grasp.readings(), grasp.labels(), {"object": obj.name, "squeeze": squeeze, "share": share}
+    return (grasp.readings(), grasp.marker_depths()), grasp.labels(), {"object": obj.name, "squeeze": squeeze,
+                                                                         "share": share}
 
 
 def collect(grasps: int, seed: int = 0) -> dict:
     """``grasps`` successful grasps (both pads touching after the load), deterministic from ``seed``."""
     rng = np.random.default_rng(seed)
-    readings, labels, objects, shares, squeezes = [], [], [], [], []
+    readings, markers, labels, objects, shares, squeezes = [], [], [], [], [], []
     attempts = 0
     while len(readings) < grasps:
         attempts += 1
@@ -197,14 +206,16 @@ def collect(grasps: int, seed: int = 0) -> dict:
         sample = _sample(rng)
         if sample is None:
             continue
-        r, f, info = sample
+        (r, marker), f, info = sample
         readings.append(r)
+        markers.append(marker)
         labels.append(f)
         objects.append(info["object"])
         shares.append(info["share"])
         squeezes.append(info["squeeze"])
-    return {"readings": np.array(readings), "labels": np.array(labels), "objects": np.array(objects),
-            "share": np.array(shares), "squeeze": np.array(squeezes), "attempts": attempts}
+    return {"readings": np.array(readings), "markers": np.array(markers), "labels": np.array(labels),
+            "objects": np.array(objects), "share": np.array(shares), "squeeze": np.array(squeezes),
+            "attempts": attempts}
 
 
 def _parity_plot(path: Path, truth: np.ndarray, pred: np.ndarray) -> None:
@@ -233,14 +244,14 @@ def train_tactile(out: Path = trained.DEFAULT_DIR, seed: int = 0, train_samples:
     out = Path(out)
     out.mkdir(parents=True, exist_ok=True)
     raw = collect(train_samples + test_samples, seed)
-    model = rig_model(OBJECTS[0])
-    features = TactileFeatures(taxel_grid(model))
+    skin = SkinDeflection(rig_model(OBJECTS[0]))
     reading = raw["readings"].reshape(-1, raw["readings"].shape[-1])  # rows: grasp 0 left, grasp 0 right, ...
+    marker = raw["markers"].reshape(-1, raw["markers"].shape[-1])
     force = raw["labels"].reshape(-1, 3)
-    deformation = features.deformation(reading)
+    deformation = skin(raw["markers"]).reshape(-1, 3)  # (grasps, pads, 16) -> (grasps, pads, 3) -> rows
     n = 2 * train_samples
-    force_map = fit_force_map(deformation[:n], force[:n], seed=seed)
-    pred = force_map(deformation[n:])
+    force_map = fit_force_map(force_features(deformation[:n]), force[:n], seed=seed)
+    pred = force_map(force_features(deformation[n:]))
     pred[:, :2] = np.abs(pred[:, :2])
     pred[:, 2] = np.maximum(pred[:, 2], 0.0)
     truth = force[n:]
@@ -254,7 +265,7 @@ def train_tactile(out: Path = trained.DEFAULT_DIR, seed: int = 0, train_samples:
                "train": train_samples, "test": test_samples, "pad_rows": int(len(force)), "seed": seed,
                "attempts": int(raw["attempts"])}
     dataset = out / trained.TACTILE_DATASET
-    np.savez_compressed(dataset, reading=reading, deformation=deformation, force=force,
+    np.savez_compressed(dataset, reading=reading, marker=marker, deformation=deformation, force=force,
                         objects=np.repeat(raw["objects"], 2), share=np.repeat(raw["share"], 2),
                         squeeze=np.repeat(raw["squeeze"], 2), train=n, seed=seed)
     files = [dataset]
