@@ -2,7 +2,6 @@
 
 from __future__ import annotations
 
-import dataclasses
 
 import mujoco
 import numpy as np
@@ -16,7 +15,7 @@ from isot_cli.perception.detection import (DetectionParams, DetectorError, Objec
 from isot_cli.perception.detection_training import _look_at
 from isot_cli.perception.object_library import BOX, CLASS_NAMES, add_object, object_class
 
-OPEN = dataclasses.replace(DetectionParams(), crop_min=(-5.0, -5.0, -5.0), crop_max=(5.0, 5.0, 5.0))
+OPEN = DetectionParams(crop_min=(-5.0, -5.0, -5.0), crop_max=(5.0, 5.0, 5.0))
 
 
 def add_camera(spec: mujoco.MjSpec, position, target, name: str = "test_camera") -> None:
@@ -128,4 +127,4 @@ def test_missing_dataset_and_foreign_parameters_are_errors(tmp_path, classifier)
     with pytest.raises(DetectorError, match="isot train detector"):
         load_classifier(tmp_path / "none.npz")
     with pytest.raises(DetectorError, match="voxel_size"):
-        ObjectDetector(dataclasses.replace(DetectionParams(), voxel_size=0.01), classifier)
+        ObjectDetector(DetectionParams(voxel_size=0.01), classifier)

@@ -157,28 +157,51 @@ class TrackingSpec(StrictModel):
     active: ActiveStates = Field("all", description="states that run the pipeline ('all' or a list)")
 
 
-class DetectionSpec(StrictModel):
+class DetectorSettings(StrictModel):
+    """The detection pipeline's parameters (paper III-C; ``docs/detection.md``). Those that change the features
+    (FEATURE_FIELDS in ``perception/detection.py``) must equal the shipped dataset's, or retrain."""
+
+    crop_min: tuple[float, float, float] = Field((-0.2, -0.6, 0.01), description="workspace box, base frame, "
+                                                                                  "lower corner [m]")
+    crop_max: tuple[float, float, float] = Field((0.9, 0.9, 0.8), description="workspace box, upper corner [m]")
+    max_depth: float = Field(1.0, gt=0, description="farthest depth kept [m]")
+    focus_radius: float = Field(0.2, gt=0, description="with a focus point, points farther from it are "
+                                                       "dropped [m]")
+    voxel_size: float = Field(0.003, gt=0, description="voxel down-sampling edge [m]")
+    outlier_neighbors: int = Field(8, ge=1, description="statistical outlier removal: neighbours [-]")
+    outlier_std_ratio: float = Field(3.0, gt=0, description="statistical outlier removal: SD ratio [-]")
+    plane_distance: float = Field(0.005, gt=0, description="RANSAC inlier distance to the plane [m]")
+    ransac_n: int = Field(3, ge=3, description="points per RANSAC hypothesis [-]")
+    ransac_iterations: int = Field(60, ge=1, description="RANSAC hypotheses [-]")
+    plane_min_share: float = Field(0.2, gt=0, le=1, description="remove the plane only if it holds this share of "
+                                                                "the points [-]")
+    plane_min_size: float = Field(0.3, gt=0, description="... and its inliers span at least this diagonal [m]")
+    cluster_eps: float = Field(0.009, gt=0, description="Eq. 10 xi: DBSCAN neighbourhood radius [m]")
+    cluster_min_points: int = Field(4, ge=1, description="Eq. 10 MinPts, the point itself included [-]")
+    min_cluster_points: int = Field(15, ge=1, description="smaller clusters are dropped [-]")
+    max_cluster_points: int = Field(4000, ge=1, description="larger clusters are dropped (background) [-]")
+    max_cluster_size: float = Field(0.4, gt=0, description="clusters with a larger bounding-box diagonal are "
+                                                           "dropped [m]")
+    normal_radius: float = Field(0.01, gt=0, description="normal estimation radius (FPFH) [m]")
+    fpfh_radius: float = Field(0.02, gt=0, description="FPFH feature radius [m]")
+    seed: int = Field(0, ge=0, description="RANSAC random seed [-]")
+
+
+class DetectionSpec(DetectorSettings):
     """The eye-in-hand detection camera (paper III-C): depth render -> point cloud -> crop, voxel grid, outlier
-    removal, RANSAC plane, Euclidean clustering (Eq. 10) -> SVM class -> centroid (Eq. 11)."""
+    removal, RANSAC plane, Euclidean clustering (Eq. 10) -> SVM class -> grasp point (Eq. 11)."""
 
     rate: float = Field(25.0, gt=0, le=100, description="frame rate [Hz]")
     delay: float = Field(0.04, ge=0, le=1, description="processing latency from capture to signal [s]")
     depth_noise: float = Field(0.001, ge=0, description="SD of the depth reading [m]")
-    max_depth: float = Field(1.2, gt=0, description="far limit of the depth sensor [m]")
-    crop_min: tuple[float, float, float] = Field((-0.2, -0.4, -0.05), description="workspace box, base frame [m]")
-    crop_max: tuple[float, float, float] = Field((0.9, 0.9, 0.8), description="workspace box, base frame [m]")
-    voxel: float = Field(0.004, gt=0, description="voxel down-sampling size [m]")
-    outlier_neighbors: int = Field(12, ge=1, description="statistical outlier removal: neighbours [-]")
-    outlier_std: float = Field(2.0, gt=0, description="statistical outlier removal: SD ratio [-]")
-    plane_distance: float = Field(0.006, gt=0, description="RANSAC plane inlier distance [m]")
-    plane_min_share: float = Field(0.2, gt=0, le=1, description="remove the plane only if it holds this share "
-                                                                "of the points (the table) [-]")
-    cluster_distance: float = Field(0.012, gt=0, description="Eq. 10 xi: neighbour distance [m]")
-    cluster_min_points: int = Field(10, ge=1, description="Eq. 10 MinPts [-]")
     object_class: str | None = Field(None, description="the detector class of the task object (required in "
-                                                       "pipeline mode; `isot train detector` lists the classes)")
-    grasp_from_top: float = Field(0.0, ge=0, description="grasp point: this far below the cluster's top along "
-                                                         "its axis [m]; 0 grasps at the centroid")
+                                                       "pipeline mode; docs/detection.md lists the classes)")
+    min_score: float = Field(0.3, ge=0, le=1, description="a detection of the class counts from this "
+                                                          "probability [-]")
+    focus_on_wrist: bool = Field(True, description="keep only points within focus_radius of the tracked wrist")
+    axis_min_elongation: float = Field(1.5, ge=1, description="the cluster's principal axis is the object's axis "
+                                                              "only if its extent exceeds the next by this "
+                                                              "factor; otherwise the axis is vertical [-]")
     active: ActiveStates = Field("all", description="states that run the pipeline")
 
 

@@ -49,10 +49,8 @@ The SVM (RBF kernel on standardized features) is fitted from the shipped dataset
 
 from __future__ import annotations
 
-import dataclasses
 import functools
 import time
-from dataclasses import dataclass
 from pathlib import Path
 from typing import NamedTuple
 
@@ -63,6 +61,7 @@ from sklearn.pipeline import Pipeline, make_pipeline
 from sklearn.preprocessing import StandardScaler
 from sklearn.svm import SVC
 
+from isot_cli.config.experiment import DetectorSettings
 from isot_cli.errors import IsotError
 from isot_cli.perception import models
 from isot_cli.perception.camera import CameraPose, Intrinsics, depth_image_points, project, to_base, to_camera
@@ -92,30 +91,8 @@ class DetectorError(IsotError):
     """The detector cannot run (no dataset, or a dataset built with other feature parameters)."""
 
 
-@dataclass(frozen=True)
-class DetectionParams:
-    """Parameters of the detection pipeline (units in brackets)."""
-
-    crop_min: tuple[float, float, float] = (-0.2, -0.6, 0.01)  #: workspace box, base frame, lower corner [m]
-    crop_max: tuple[float, float, float] = (0.9, 0.9, 0.8)  #: workspace box, base frame, upper corner [m]
-    max_depth: float = 1.0  #: farthest depth kept [m]
-    focus_radius: float = 0.2  #: with a focus point (detect(..., focus=)), points farther from it are dropped [m]
-    voxel_size: float = 0.003  #: voxel down-sampling edge [m]
-    outlier_neighbors: int = 8  #: statistical outlier removal: neighbours of the mean distance
-    outlier_std_ratio: float = 3.0  #: ... points beyond mean + ratio * std of that distance are removed
-    plane_distance: float = 0.005  #: RANSAC inlier distance to the plane [m]
-    ransac_n: int = 3  #: points per RANSAC hypothesis
-    ransac_iterations: int = 60  #: RANSAC hypotheses
-    plane_min_share: float = 0.2  #: remove the plane only if it holds this share of the points [-]
-    plane_min_size: float = 0.3  #: ... and its inliers' bounding-box diagonal is at least this [m]
-    cluster_eps: float = 0.009  #: DBSCAN neighbourhood radius xi [m]
-    cluster_min_points: int = 4  #: DBSCAN MinPts (the point itself included)
-    min_cluster_points: int = 15  #: smaller clusters are dropped
-    max_cluster_points: int = 4000  #: larger clusters are dropped (background)
-    max_cluster_size: float = 0.4  #: clusters whose bounding-box diagonal exceeds this are dropped [m]
-    normal_radius: float = 0.01  #: normal estimation radius for FPFH [m]
-    fpfh_radius: float = 0.02  #: FPFH feature radius [m]
-    seed: int = 0  #: RANSAC RNG seed
+#: The pipeline's parameters: the ``detection`` section of a task file without its scheduling keys.
+DetectionParams = DetectorSettings
 
 
 #: Fields that change the features: the runtime values must equal those the dataset was built with.
@@ -305,7 +282,7 @@ class ObjectDetector:
 
     def __init__(self, params: DetectionParams, classifier: DetectorModel | None):
         if classifier is not None:
-            ours = dataclasses.asdict(params)
+            ours = params.model_dump()
             mismatch = [f"{k}={ours[k]} (dataset: {classifier.feature_params[k]})" for k in FEATURE_FIELDS
                         if k in classifier.feature_params and not np.isclose(ours[k], classifier.feature_params[k])]
             if mismatch:

@@ -22,7 +22,6 @@ intrinsics (``fovy`` 58 deg, 160 x 120 px); the objects not shown are parked 10 
 
 from __future__ import annotations
 
-import dataclasses
 import time
 from pathlib import Path
 
@@ -133,7 +132,7 @@ class DatasetRenderer:
         self.renderer = mujoco.Renderer(self.model, self.k.height, self.k.width)
         self.renderer.enable_depth_rendering()
         inf = (np.inf, np.inf, np.inf)
-        self.params = dataclasses.replace(params, crop_min=tuple(-np.array(inf)), crop_max=inf)
+        self.params = params.model_copy(update={"crop_min": tuple(-np.array(inf)), "crop_max": inf})
         self.detector = ObjectDetector(self.params, None)
         self.mocap = {name: self.model.body_mocapid[self.model.body(name).id]
                       for name in ["camera_body", "table"] + [f"obj_{c.name}" for c in CLASSES]}
@@ -258,8 +257,7 @@ def train_detector(out: Path, seed: int = 0, orientations: int = 60, test_fracti
     out = Path(out)
     out.mkdir(parents=True, exist_ok=True)
     dataset = out / models.DETECTOR_DATASET
-    scalars = {f.name: getattr(params, f.name) for f in dataclasses.fields(params)
-               if isinstance(getattr(params, f.name), (int, float))}
+    scalars = {name: value for name, value in params.model_dump().items() if isinstance(value, (int, float))}
     np.savez_compressed(dataset, features=features, labels=labels, class_names=np.array(names),
                         views=views, train_mask=train_mask, seed=seed, orientations=orientations,
                         test_fraction=test_fraction,

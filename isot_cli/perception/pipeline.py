@@ -21,9 +21,10 @@ import mujoco
 import numpy as np
 
 from isot_cli import constants as C
-from isot_cli.config.experiment import DetectionSpec, TaskFile
+from isot_cli.config.experiment import DetectionSpec, DetectorSettings, TaskFile
+from isot_cli.errors import InputError, Problem
 from isot_cli.perception.camera import DepthCamera
-from isot_cli.perception.detection import Detection, DetectionParams, ObjectDetector, load_classifier, locate
+from isot_cli.perception.detection import Detection, ObjectDetector, load_classifier, locate
 from isot_cli.perception.ground_truth import GroundTruthPerception
 from isot_cli.perception.tactile import TactilePerception, load_tactile_model, slip_ratio
 from isot_cli.perception.tracking import SkeletonTracker, gestures
@@ -36,12 +37,8 @@ def active_in(active, state: str) -> bool:
     return active == "all" or state in active
 
 
-def detection_params(spec: DetectionSpec, seed: int) -> DetectionParams:
-    return DetectionParams(crop_min=np.array(spec.crop_min), crop_max=np.array(spec.crop_max),
-                           max_depth=spec.max_depth, voxel=spec.voxel, outlier_neighbors=spec.outlier_neighbors,
-                           outlier_std=spec.outlier_std, plane_distance=spec.plane_distance,
-                           plane_min_share=spec.plane_min_share, cluster_distance=spec.cluster_distance,
-                           cluster_min_points=spec.cluster_min_points, seed=seed)
+def detector_settings(spec: DetectionSpec) -> DetectorSettings:
+    return DetectorSettings(**spec.model_dump(include=set(DetectorSettings.model_fields)))
 
 
 class ObjectSighting(NamedTuple):
@@ -54,10 +51,15 @@ class DetectionStage:
     """Renders the eye-in-hand depth image at ``rate``, runs the detector, and publishes the task object's
     sighting ``delay`` after the capture."""
 
-    def __init__(self, model: mujoco.MjModel, spec: DetectionSpec, rng: np.random.Generator, seed: int):
+    def __init__(self, model: mujoco.MjModel, spec: DetectionSpec, rng: np.random.Generator):
         self.spec, self.rng = spec, rng
+        classifier = load_classifier()
+        if spec.object_class not in classifier.class_names:
+            raise InputError([Problem("<task>", None, "perception.detection.object_class",
+                                      f"{spec.object_class!r} is not a detector class (valid: "
+                                      f"{', '.join(classifier.class_names)})")])
         self.camera = DepthCamera(model, C.DETECTION_CAMERA)
-        self.detector = ObjectDetector(detection_params(spec, seed), load_classifier())
+        self.detector = ObjectDetector(detector_settings(spec), classifier)
         self.period = 1.0 / spec.rate
         self.timestep = model.opt.timestep
         self.queue: deque[tuple[float, ObjectSighting | None]] = deque()
@@ -69,7 +71,8 @@ class DetectionStage:
         self.queue.clear()
         self.current = None
 
-    def step(self, data: mujoco.MjData) -> None:
+    def step(self, data: mujoco.MjData, focus: np.ndarray | None = None) -> None:
+        """At a capture instant, detect (only near ``focus``, the tracked wrist, if given); publish what is due."""
         t = data.time
         k = round(t / self.period)
         if abs(t - k * self.period) < 0.5 * self.timestep:
@@ -78,8 +81,9 @@ class DetectionStage:
             if self.spec.depth_noise > 0:
                 depth = depth + self.rng.normal(0.0, self.spec.depth_noise, depth.shape).astype(depth.dtype)
             middle = time.perf_counter()
-            found = locate(self.detector.detect(depth, self.camera.intrinsics, self.camera.pose(data)),
-                           self.spec.object_class)
+            focus = focus if self.spec.focus_on_wrist and focus is not None and np.all(np.isfinite(focus)) else None
+            found = locate(self.detector.detect(depth, self.camera.intrinsics, self.camera.pose(data), focus=focus),
+                           self.spec.object_class, self.spec.min_score)
             self.seconds["detection_render"] += middle - start
             self.seconds["detection"] += time.perf_counter() - middle
             self.frames += 1
@@ -88,24 +92,21 @@ class DetectionStage:
             self.current = self.queue.popleft()[1]
 
     def _sighting(self, found: Detection) -> ObjectSighting:
-        axis = np.asarray(found.axis, dtype=float)
-        axis = axis if axis[2] >= 0 else -axis
-        if self.spec.grasp_from_top > 0:
-            point = np.asarray(found.top) - self.spec.grasp_from_top * axis
-        else:
-            point = np.asarray(found.centroid)
-        return ObjectSighting(point, axis, found)
+        """The class's grasp point; the principal axis if the cluster is elongated enough, else vertical."""
+        elongated = found.extent[0] >= self.spec.axis_min_elongation * found.extent[1]
+        axis = np.asarray(found.axis, dtype=float) if elongated else np.array([0.0, 0.0, 1.0])
+        return ObjectSighting(np.asarray(found.grasp, dtype=float), axis if axis[2] >= 0 else -axis, found)
 
 
 class PipelinePerception:
     """All guard signals from the three pipelines (see the module docstring); same interface as the oracle."""
 
     def __init__(self, model: mujoco.MjModel, data: mujoco.MjData, leader, task: TaskFile,
-                 truth: GroundTruthPerception, rng: np.random.Generator, seed: int):
+                 truth: GroundTruthPerception, rng: np.random.Generator):
         spec = task.perception
         self.spec, self.truth, self.leader = spec, truth, leader
         self.tracker = SkeletonTracker(model, spec.tracking, rng)
-        self.detection = DetectionStage(model, spec.detection, rng, seed)
+        self.detection = DetectionStage(model, spec.detection, rng)
         self.tactile = TactilePerception(model, force_map=load_tactile_model())
         self.side = "r" if task.leader.arm == "right" else "l"
         self.wrist_home: np.ndarray | None = None
@@ -149,7 +150,7 @@ class PipelinePerception:
                 "leader_wrist_x": float(wrist[0]), "leader_wrist_y": float(wrist[1]),
                 "leader_wrist_z": float(wrist[2])}
         if active_in(spec.detection.active, state):
-            self.detection.step(data)
+            self.detection.step(data, focus=wrist)
         else:
             self.detection.reset()
         seen = self.detection.current

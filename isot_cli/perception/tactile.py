@@ -341,6 +341,7 @@ class TactilePerception:
                  marker_sensors=C.MARKER_SENSORS):
         self.model = model
         self.force_map = load_tactile_model() if force_map is None else force_map
+        self.tare = self.force_map(np.zeros((1, 3)))[0]  #: the map's output for an undeformed skin, subtracted [N]
         for name in sensor_names:
             n = 3 * int(np.prod(C.TACTILE_GRID))
             if int(model.sensor_dim[model.sensor(name).id]) != n:
@@ -358,7 +359,7 @@ class TactilePerception:
         deformation = self.skin.read(data)
         features = np.abs(deformation)
         features[:, 2] = deformation[:, 2]
-        fs = self.force_map(features)
+        fs = self.force_map(features) - self.tare
         np.copysign(fs[:, :2], deformation[:, :2], out=fs[:, :2])  # shear magnitudes, signed by the deflection
         np.maximum(fs[:, 2], 0.0, out=fs[:, 2])
         rot = data.geom_xmat[self._geoms].reshape(-1, 3, 3)  # columns: geom x (= z_s), geom y (= x_s), geom z (= y_s)

@@ -95,8 +95,8 @@ def run_trial(task: TaskFile, setup: TrialSetup, condition: str, stacks: dict[st
                                   pad_bodies=C.FOLLOWER_PAD_BODIES if human else C.FINGER_BODIES, **view)
     if pipeline:
         from isot_cli.perception.pipeline import PipelinePerception  # imports Open3D and scikit-learn
-    perception = (PipelinePerception(model, data, leader, task, truth, np.random.default_rng(list(setup.seed) + [3]),
-                                     seed=setup.seed[0]) if pipeline else truth)
+    perception = (PipelinePerception(model, data, leader, task, truth, np.random.default_rng(list(setup.seed) + [3]))
+                  if pipeline else truth)
     if human:
         follower = HumanFollower(model, data, task, np.random.default_rng(list(setup.seed) + [2]))
     else:

@@ -147,7 +147,7 @@
     <position name="actuator7" class="wrist" joint="joint7" ctrlrange="-2.8973 2.8973"/>
     <!-- Gripper: commanded opening per finger [m]; 70 N continuous grasp force (Franka Hand), i.e. 140 N on the
          tendon of coefficient 0.5. The grip force is set by commanding a width below the object's. -->
-    <position name="gripper" tendon="finger_split" kp="10000" kv="100" ctrlrange="0 0.04" forcerange="-140 140"/>
+    <position name="gripper" tendon="finger_split" kp="10000" kv="40" ctrlrange="0 0.04" forcerange="-140 140"/>
   </actuator>
 
 </mujoco>
