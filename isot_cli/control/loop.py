@@ -30,8 +30,10 @@ class ArmIO:
 
 
 class ControlLoop:
-    r"""One tick: :math:`\dot q` from the stack, :math:`q_d = q + \dot q\,\Delta t` to the position actuators
-    (paper, end of III-A), then ``mj_step``. :math:`\Delta t` is the model's timestep (1 ms)."""
+    r"""One tick: :math:`\dot q` from the stack, :math:`q_d = q + \dot q\,(\Delta t + \tau)` to the position
+    actuators (paper, end of III-A), then ``mj_step``. :math:`\Delta t` is the model's timestep (1 ms) and
+    :math:`\tau` the arm actuators' delay: a command reaches the joints :math:`\tau` late, so it aims where the
+    arm will be then (without this a 1 ms latency slows the arm about threefold)."""
 
     def __init__(self, model: mujoco.MjModel, data: mujoco.MjData, controller: StackController,
                  obstacles: Callable[[mujoco.MjData], list[Capsule]] | None = None):
@@ -42,6 +44,7 @@ class ControlLoop:
         self._obstacle_stack = None
         self.io = ArmIO(model)
         self.dt = model.opt.timestep
+        self.lead = self.dt + float(model.actuator_delay[self.io.ctrl].max())  #: Delta t + tau [s]
         self.qdot_command = np.zeros(len(C.ARM_JOINTS))
 
     @property
@@ -62,7 +65,7 @@ class ControlLoop:
         self._ticks += 1
         solution = self.controller.command(self.q, self.data.time)
         self.qdot_command = solution.qdot
-        self.data.ctrl[self.io.ctrl] = self.q + solution.qdot * self.dt
+        self.data.ctrl[self.io.ctrl] = self.q + solution.qdot * self.lead
         mujoco.mj_step(self.model, self.data)
         return solution
 

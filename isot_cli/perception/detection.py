@@ -118,6 +118,7 @@ class Detection(NamedTuple):
     top: np.ndarray  #: (3,) end of the cluster along +axis, on the axis line through the centroid [m]
     n_points: int  #: points of the cluster after down-sampling
     grasp: np.ndarray  #: (3,) grasp point estimate of the class (:func:`grasp_point`) [m]
+    points: np.ndarray  #: (N, 3) the cluster's points, base frame [m]
 
 
 class DetectorModel(NamedTuple):
@@ -353,7 +354,7 @@ class ObjectDetector:
                 label = self.classifier.class_names[int(index)]
                 shape = cluster_shape(points)
                 detections.append(Detection(label, float(score), shape.centroid, shape.axis, shape.extent,
-                                            shape.top, len(points), grasp_point(label, shape, camera)))
+                                            shape.top, len(points), grasp_point(label, shape, camera), points))
             detections.sort(key=lambda d: -d.score)
         self._lap("classify", start)
         return detections
@@ -371,3 +372,31 @@ def locate(detections: list[Detection], label: str, min_score: float = 0.0, part
     best = max(wanted, key=lambda d: d.score)
     parts = [d for d in wanted if np.linalg.norm(d.centroid - best.centroid) <= part_radius]
     return max(parts, key=lambda d: d.top[2])
+
+
+def object_axis(detections: list[Detection], chosen: Detection, part_radius: float = PART_RADIUS,
+                min_elongation: float = 1.5, normal_radius: float = 0.008, side_cos: float = 0.4,
+                max_refinement_deg: float = 30.0) -> np.ndarray | None:
+    r"""The object's axis (unit, z >= 0) from the union of the parts of ``chosen``'s class within ``part_radius``
+    [m] of it (the cap and the barrel of a marker, the nut and the bolt's shank), or None when the union is not
+    elongated (extent ratio below ``min_elongation``: a squat cluster has no axis).
+
+    The principal axis of a partly seen cylinder leans towards its visible end face. It is refined with the
+    surface normals: those of the side (:math:`|n \cdot a| <` ``side_cos``) are orthogonal to the axis, which is
+    then the eigenvector of :math:`\sum n n^T` with the smallest eigenvalue (kept if within ``max_refinement_deg``
+    of the principal axis)."""
+    points = np.concatenate([d.points for d in detections
+                             if d.label == chosen.label and np.linalg.norm(d.centroid - chosen.centroid) <= part_radius])
+    shape = cluster_shape(points)
+    if shape.extent[0] < min_elongation * shape.extent[1]:
+        return None
+    cloud = o3d.geometry.PointCloud(o3d.utility.Vector3dVector(points))
+    cloud.estimate_normals(o3d.geometry.KDTreeSearchParamHybrid(radius=normal_radius, max_nn=20))
+    normals = np.asarray(cloud.normals)
+    side = normals[np.abs(normals @ shape.axis) < side_cos]
+    if len(side) < 20:
+        return shape.axis
+    refined = np.linalg.eigh(side.T @ side)[1][:, 0]
+    refined = refined if refined[2] >= 0 else -refined
+    close = np.degrees(np.arccos(min(1.0, abs(float(refined @ shape.axis))))) <= max_refinement_deg
+    return refined if close else shape.axis

@@ -24,7 +24,7 @@ from isot_cli import constants as C
 from isot_cli.config.experiment import DetectionSpec, DetectorSettings, TaskFile
 from isot_cli.errors import InputError, Problem
 from isot_cli.perception.camera import DepthCamera
-from isot_cli.perception.detection import Detection, ObjectDetector, load_classifier, locate
+from isot_cli.perception.detection import Detection, ObjectDetector, load_classifier, locate, object_axis
 from isot_cli.perception.ground_truth import GroundTruthPerception
 from isot_cli.perception.tactile import TactilePerception, load_tactile_model, slip_ratio
 from isot_cli.perception.tracking import SkeletonTracker, gestures
@@ -64,12 +64,14 @@ class DetectionStage:
         self.timestep = model.opt.timestep
         self.queue: deque[tuple[float, ObjectSighting | None]] = deque()
         self.current: ObjectSighting | None = None
+        self.last_seen = -np.inf  #: when the current sighting was last confirmed [s]
         self.seconds = {"detection_render": 0.0, "detection": 0.0}
         self.frames = 0
 
     def reset(self) -> None:
         self.queue.clear()
         self.current = None
+        self.last_seen = -np.inf
 
     def step(self, data: mujoco.MjData, focus: np.ndarray | None = None) -> None:
         """At a capture instant, detect (only near ``focus``, the tracked wrist, if given); publish what is due."""
@@ -82,20 +84,24 @@ class DetectionStage:
                 depth = depth + self.rng.normal(0.0, self.spec.depth_noise, depth.shape).astype(depth.dtype)
             middle = time.perf_counter()
             focus = focus if self.spec.focus_on_wrist and focus is not None and np.all(np.isfinite(focus)) else None
-            found = locate(self.detector.detect(depth, self.camera.intrinsics, self.camera.pose(data), focus=focus),
-                           self.spec.object_class, self.spec.min_score)
+            detections = self.detector.detect(depth, self.camera.intrinsics, self.camera.pose(data), focus=focus)
+            found = locate(detections, self.spec.object_class, self.spec.min_score)
             self.seconds["detection_render"] += middle - start
             self.seconds["detection"] += time.perf_counter() - middle
             self.frames += 1
-            self.queue.append((t + self.spec.delay, None if found is None else self._sighting(found)))
+            self.queue.append((t + self.spec.delay, None if found is None else self._sighting(found, detections)))
         while self.queue and self.queue[0][0] <= t + 0.5 * self.timestep:
-            self.current = self.queue.popleft()[1]
+            _, sighting = self.queue.popleft()
+            if sighting is not None:
+                self.current, self.last_seen = sighting, t
+            elif self.current is not None and t - self.last_seen > self.spec.hold:
+                self.current = None
 
-    def _sighting(self, found: Detection) -> ObjectSighting:
-        """The class's grasp point; the principal axis if the cluster is elongated enough, else vertical."""
-        elongated = found.extent[0] >= self.spec.axis_min_elongation * found.extent[1]
-        axis = np.asarray(found.axis, dtype=float) if elongated else np.array([0.0, 0.0, 1.0])
-        return ObjectSighting(np.asarray(found.grasp, dtype=float), axis if axis[2] >= 0 else -axis, found)
+    def _sighting(self, found: Detection, detections: list[Detection]) -> ObjectSighting:
+        """The class's grasp point, and the axis of the object's parts (vertical when they are squat)."""
+        axis = object_axis(detections, found, min_elongation=self.spec.axis_min_elongation)
+        return ObjectSighting(np.asarray(found.grasp, dtype=float),
+                              np.array([0.0, 0.0, 1.0]) if axis is None else axis, found)
 
 
 class PipelinePerception:
