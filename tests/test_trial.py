@@ -134,7 +134,7 @@ def test_failing_trial_is_recorded_and_the_run_completes(tmp_path, monkeypatch):
             raise InfeasibleError("injected", "constraint 'joint_limits'")
         return original(self)
 
-    monkeypatch.setattr(RobotFollower, "tick", tick)  # inherited by the forked worker
+    monkeypatch.setattr(RobotFollower, "tick", tick)  # jobs=1 runs the trial in this process
     task = load_task(C.TASKS_DIR / "marker_cap.yaml")
     metrics = run_condition(task, "hrc", 1, 0, tmp_path / "run", jobs=1)
     (trial,) = metrics["trials"]

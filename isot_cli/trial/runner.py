@@ -7,6 +7,7 @@
 
 from __future__ import annotations
 
+import contextlib
 import hashlib
 import json
 import multiprocessing
@@ -142,9 +143,17 @@ def run_condition(task: TaskFile, condition: str, trials: int, seed: int, out: P
                 "jobs": jobs}
     (out / "manifest.json").write_text(json.dumps(manifest, indent=2) + "\n")
     results = []
-    context = multiprocessing.get_context("spawn" if sys.platform == "darwin" else "fork")
-    with context.Pool(jobs, initializer=_worker_init, initargs=(task.model_dump_json(by_alias=True),)) as pool:
-        for result in pool.imap_unordered(_run_one, [(k, seed, task_number, condition) for k in range(trials)]):
+    work = [(k, seed, task_number, condition) for k in range(trials)]
+    with contextlib.ExitStack() as stack:
+        if jobs == 1:  # in this process
+            _worker_init(task.model_dump_json(by_alias=True))
+            finished = map(_run_one, work)
+        else:  # fresh workers: a forked OpenGL (EGL) context can deadlock the child
+            context = multiprocessing.get_context("spawn" if sys.platform == "darwin" else "forkserver")
+            pool = stack.enter_context(context.Pool(jobs, initializer=_worker_init,
+                                                    initargs=(task.model_dump_json(by_alias=True),)))
+            finished = pool.imap_unordered(_run_one, work)
+        for result in finished:
             _write_trial(out, result)
             results.append(result)
             if progress is not None:
