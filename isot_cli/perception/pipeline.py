@@ -43,8 +43,25 @@ def detector_settings(spec: DetectionSpec) -> DetectorSettings:
 
 class ObjectSighting(NamedTuple):
     grasp_point: np.ndarray  #: base frame [m]
-    axis: np.ndarray  #: unit, base frame, z >= 0
+    axis: np.ndarray | None  #: unit, base frame, z >= 0; None when the object's parts are squat
     detection: Detection
+
+
+class SmoothedSighting(NamedTuple):
+    """What the stage publishes: the median grasp point of the last ``window`` sightings, and the mean of their
+    axes (vertical when none of them had one)."""
+
+    grasp_point: np.ndarray  #: [m]
+    axis: np.ndarray  #: unit, z >= 0
+
+
+def smooth(sightings) -> SmoothedSighting:
+    point = np.median([s.grasp_point for s in sightings], axis=0)
+    axes = [s.axis for s in sightings if s.axis is not None]
+    if not axes:
+        return SmoothedSighting(point, np.array([0.0, 0.0, 1.0]))
+    mean = np.sum(axes, axis=0)
+    return SmoothedSighting(point, mean / np.linalg.norm(mean))
 
 
 class DetectionStage:
@@ -63,13 +80,15 @@ class DetectionStage:
         self.period = 1.0 / spec.rate
         self.timestep = model.opt.timestep
         self.queue: deque[tuple[float, ObjectSighting | None]] = deque()
-        self.current: ObjectSighting | None = None
+        self.recent: deque[ObjectSighting] = deque(maxlen=spec.window)
+        self.current: SmoothedSighting | None = None
         self.last_seen = -np.inf  #: when the current sighting was last confirmed [s]
         self.seconds = {"detection_render": 0.0, "detection": 0.0}
         self.frames = 0
 
     def reset(self) -> None:
         self.queue.clear()
+        self.recent.clear()
         self.current = None
         self.last_seen = -np.inf
 
@@ -93,15 +112,16 @@ class DetectionStage:
         while self.queue and self.queue[0][0] <= t + 0.5 * self.timestep:
             _, sighting = self.queue.popleft()
             if sighting is not None:
-                self.current, self.last_seen = sighting, t
+                self.recent.append(sighting)
+                self.current, self.last_seen = smooth(self.recent), t
             elif self.current is not None and t - self.last_seen > self.spec.hold:
                 self.current = None
+                self.recent.clear()
 
     def _sighting(self, found: Detection, detections: list[Detection]) -> ObjectSighting:
-        """The class's grasp point, and the axis of the object's parts (vertical when they are squat)."""
+        """The class's grasp point, and the axis of the object's parts (None when they are squat)."""
         axis = object_axis(detections, found, min_elongation=self.spec.axis_min_elongation)
-        return ObjectSighting(np.asarray(found.grasp, dtype=float),
-                              np.array([0.0, 0.0, 1.0]) if axis is None else axis, found)
+        return ObjectSighting(np.asarray(found.grasp, dtype=float), axis, found)
 
 
 class PipelinePerception:
@@ -138,6 +158,8 @@ class PipelinePerception:
 
     def signals(self, data: mujoco.MjData, state: str | None = None) -> dict[str, float]:
         state = self.state if state is None else state
+        if state != self.state:  # each state localizes afresh (no sighting from the previous approach survives)
+            self.detection.reset()
         self.state = state
         out = self.truth.signals(data)
         spec = self.spec

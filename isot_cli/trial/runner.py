@@ -159,7 +159,7 @@ def run_condition(task: TaskFile, condition: str, trials: int, seed: int, out: P
             if progress is not None:
                 progress(1)
     results.sort(key=lambda r: r.index)
-    metrics = metrics_from_results(results)
+    metrics = metrics_from_results(results, pipeline=perception_mode(task, condition) == "pipeline")
     (out / "metrics.json").write_text(json.dumps(_to_json(metrics), indent=2, sort_keys=True) + "\n")
     manifest["wall_time_s"] = time.perf_counter() - started
     manifest["trial_wall_time_s"] = [r.wall_time_s for r in results]
@@ -179,12 +179,14 @@ def _write_trial(out: Path, result) -> None:
          "transitions": result.transitions}), indent=2) + "\n")
 
 
-def metrics_from_results(results) -> dict:
+def metrics_from_results(results, pipeline: bool = True) -> dict:
+    """Per-trial and summary metrics; the perception errors only for trials that perceived through the pipelines
+    (the oracle's estimates are the truth)."""
     rows, paths = [], []
     for r in results:
         row = {"index": r.index, "success": r.success, "failure": r.failure}
         if r.log:
-            row |= trial_metrics(r.log, r.events) | perception_metrics(r.log)
+            row |= trial_metrics(r.log, r.events) | (perception_metrics(r.log) if pipeline else {})
             path = wrist_path(r.log, r.events) if r.success else None
             if path is not None:
                 paths.append(path)
