@@ -196,7 +196,7 @@ class DetectionSpec(DetectorSettings):
     depth_noise: float = Field(0.001, ge=0, description="SD of the depth reading [m]")
     object_class: str | None = Field(None, description="the detector class of the task object (required in "
                                                        "pipeline mode; docs/detection.md lists the classes)")
-    window: int = Field(6, ge=1, description="the published grasp point and axis smooth this many sightings [-]")
+    window: int = Field(6, ge=1, description="the published grasp point is the median of this many sightings [-]")
     hold: float = Field(0.2, ge=0, description="a sighting persists this long through frames that miss the "
                                                "object [s]")
     min_score: float = Field(0.3, ge=0, le=1, description="a detection of the class counts from this "

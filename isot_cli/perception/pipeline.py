@@ -48,20 +48,17 @@ class ObjectSighting(NamedTuple):
 
 
 class SmoothedSighting(NamedTuple):
-    """What the stage publishes: the median grasp point of the last ``window`` sightings, and the mean of their
-    axes (vertical when none of them had one)."""
+    """What the stage publishes: the median grasp point of the last ``window`` sightings, and the latest axis
+    (vertical when the object's parts were squat in that frame)."""
 
     grasp_point: np.ndarray  #: [m]
     axis: np.ndarray  #: unit, z >= 0
 
 
 def smooth(sightings) -> SmoothedSighting:
-    point = np.median([s.grasp_point for s in sightings], axis=0)
-    axes = [s.axis for s in sightings if s.axis is not None]
-    if not axes:
-        return SmoothedSighting(point, np.array([0.0, 0.0, 1.0]))
-    mean = np.sum(axes, axis=0)
-    return SmoothedSighting(point, mean / np.linalg.norm(mean))
+    axis = sightings[-1].axis
+    return SmoothedSighting(np.median([s.grasp_point for s in sightings], axis=0),
+                            np.array([0.0, 0.0, 1.0]) if axis is None else axis)
 
 
 class DetectionStage:
