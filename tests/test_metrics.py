@@ -69,3 +69,19 @@ def test_summary_ignores_failed_trials():
     assert summary["approach_dr_mean_m"] == pytest.approx(0.6)
     assert summary["approach_dr_std_m"] == pytest.approx(0.1)
     assert summary["posture_deviation_pct"] is None
+
+
+def test_perception_errors_are_the_median_over_published_estimates():
+    from isot_cli.metrics.perception import perception_metrics, summarize_perception
+
+    truth = np.zeros((5, 3))
+    tracked = np.array([[0.01, 0, 0], [0.02, 0, 0], [0.03, 0, 0], [np.nan] * 3, [0.04, 0, 0]])
+    estimate = np.full((5, 3), np.nan)
+    estimate[2] = [0.0, 0.0, 0.005]
+    log = {"tracked_wrist": tracked, "leader_wrist": truth, "object_estimate": estimate, "grasp_site": truth}
+    metrics = perception_metrics(log)
+    assert metrics["wrist_tracking_error_mm"] == pytest.approx(25.0)
+    assert metrics["object_localization_error_mm"] == pytest.approx(5.0)
+    assert perception_metrics({"tracked_wrist": np.full((3, 3), np.nan), "leader_wrist": np.zeros((3, 3))}) == {
+        "wrist_tracking_error_mm": None, "object_localization_error_mm": None}
+    assert summarize_perception([metrics, {"wrist_tracking_error_mm": None}])["wrist_tracking_error_mm"] == 25.0

@@ -1,4 +1,4 @@
-"""Tactile force mapping (paper Section III-D): operators, numpy MLP, shipped dataset, friction-cone guard, Eq. 12."""
+"""Tactile force mapping (paper Section III-D): skin deflection, numpy MLP, shipped dataset, friction-cone guard, Eq. 12."""
 
 from __future__ import annotations
 
@@ -8,38 +8,7 @@ import pytest
 
 from isot_cli import constants as C
 from isot_cli.perception import tactile as T
-from isot_cli.perception.tactile_training import OBJECTS, Grasp, rig_model
-
-
-@pytest.fixture(scope="module")
-def features():
-    return T.TactileFeatures(T.taxel_grid(rig_model(OBJECTS[0])))
-
-
-def test_taxel_grid_is_4x4(features):
-    assert len(features.grid.x) == 4 and len(features.grid.y) == 4
-    assert len({tuple(i) for i in features.grid.index}) == 16
-
-
-def test_spline_and_laplacian_operators_equal_direct_scipy(features):
-    rng = np.random.default_rng(1)
-    for _ in range(5):
-        reading = rng.uniform(0, 1e-3, 48)
-        depth = reading[:16]
-        direct = T.spline_surface(features.grid, depth)
-        assert np.allclose(features.depth_surface(reading), direct, atol=1e-9 * 1e-3, rtol=1e-9)
-        dx, dy = T.laplacian_displacement(direct)
-        fx, fy = features.laplacian_field(reading)
-        assert np.allclose(fx, dx, atol=1e-12, rtol=1e-9) and np.allclose(fy, dy, atol=1e-12, rtol=1e-9)
-        peaks = [T.spline_surface(features.grid, reading[16 * k:16 * (k + 1)]).max() for k in range(3)]
-        expected = np.array([T.SKIN_TAU * peaks[2], T.SKIN_TAU * peaks[1], peaks[0]])
-        assert np.allclose(features.deformation(reading), expected, rtol=1e-9, atol=1e-15)
-
-
-def test_spline_interpolates_the_taxels(features):
-    depth = np.random.default_rng(2).uniform(0, 1, 16)
-    surface = T.spline_surface(features.grid, depth, dense=4)
-    assert np.allclose(surface[features.grid.index[:, 0], features.grid.index[:, 1]], depth, atol=1e-9)
+from isot_cli.perception.tactile_training import OBJECTS, Grasp
 
 
 def test_numpy_mlp_equals_sklearn():

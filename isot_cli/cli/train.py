@@ -29,10 +29,7 @@ def detector(out: OutOption = trained.DEFAULT_DIR, seed: SeedOption = 0,
 
     with error_edge():
         result = train_detector(out, seed=seed, orientations=orientations, test_fraction=test_fraction)
-    _save_summary(out / trained.DETECTOR_SUMMARY, result)
-    for path in result.files:
-        console.print(f"wrote {path}")
-    typer.echo(json.dumps(result.summary))
+    _finish(out / trained.DETECTOR_SUMMARY, result)
 
 
 @train_app.command()
@@ -45,12 +42,12 @@ def tactile(out: OutOption = trained.DEFAULT_DIR, seed: SeedOption = 0,
 
     with error_edge():
         result = train_tactile(out, seed=seed, train_samples=train_samples, test_samples=test_samples)
-    _save_summary(out / trained.TACTILE_SUMMARY, result)
-    for path in result.files:
+    _finish(out / trained.TACTILE_SUMMARY, result)
+
+
+def _finish(summary_path: Path, result: trained.TrainingResult) -> None:
+    """Save the summary for the report, list what was written, print the summary as the last line."""
+    summary_path.write_text(json.dumps(result.summary, indent=2, sort_keys=True) + "\n")
+    for path in [*result.files, summary_path]:
         console.print(f"wrote {path}")
     typer.echo(json.dumps(result.summary))
-
-
-def _save_summary(path: Path, result: trained.TrainingResult) -> None:
-    path.write_text(json.dumps(result.summary, indent=2, sort_keys=True) + "\n")
-    result.files.append(path)

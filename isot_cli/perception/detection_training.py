@@ -262,7 +262,7 @@ def train_detector(out: Path, seed: int = 0, orientations: int = 60, test_fracti
                         views=views, train_mask=train_mask, seed=seed, orientations=orientations,
                         test_fraction=test_fraction,
                         param_names=np.array(list(scalars)), param_values=np.array(list(scalars.values()), float))
-    figure = out / "detector_confusion.png"
+    figure = out / models.DETECTOR_CONFUSION
     confusion_figure(matrix, names, accuracy, figure)
     recall = {n: round(float(matrix[i, i]), 3) for i, n in enumerate(names) if n in ("nut_bolt", "marker_cap")}
     summary = {"model": "detector", "accuracy": round(accuracy, 4), "classes": len(names), "train": int(len(train)),

@@ -2,8 +2,8 @@
 
 The package ships the *datasets* (``isot_cli/perception/data/*.npz``, written by ``isot train``); a model is fitted
 from its dataset on first use, deterministically from the dataset's seed, and cached for the process. Fitting
-takes well under a second, and shipping data rather than pickles keeps the models valid across scikit-learn
-versions.
+takes about 2 s for the SVM and well under a second for the MLP, and shipping data rather than pickles keeps the
+models valid across scikit-learn versions.
 """
 
 from __future__ import annotations

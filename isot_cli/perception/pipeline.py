@@ -44,7 +44,6 @@ def detector_settings(spec: DetectionSpec) -> DetectorSettings:
 class ObjectSighting(NamedTuple):
     grasp_point: np.ndarray  #: base frame [m]
     axis: np.ndarray | None  #: unit, base frame, z >= 0; None when the object's parts are squat
-    detection: Detection
 
 
 class SmoothedSighting(NamedTuple):
@@ -81,7 +80,6 @@ class DetectionStage:
         self.current: SmoothedSighting | None = None
         self.last_seen = -np.inf  #: when the current sighting was last confirmed [s]
         self.seconds = {"detection_render": 0.0, "detection": 0.0}
-        self.frames = 0
 
     def reset(self) -> None:
         self.queue.clear()
@@ -104,7 +102,6 @@ class DetectionStage:
             found = locate(detections, self.spec.object_class, self.spec.min_score)
             self.seconds["detection_render"] += middle - start
             self.seconds["detection"] += time.perf_counter() - middle
-            self.frames += 1
             self.queue.append((t + self.spec.delay, None if found is None else self._sighting(found, detections)))
         while self.queue and self.queue[0][0] <= t + 0.5 * self.timestep:
             _, sighting = self.queue.popleft()
@@ -118,7 +115,7 @@ class DetectionStage:
     def _sighting(self, found: Detection, detections: list[Detection]) -> ObjectSighting:
         """The class's grasp point, and the axis of the object's parts (None when they are squat)."""
         axis = object_axis(detections, found, min_elongation=self.spec.axis_min_elongation)
-        return ObjectSighting(np.asarray(found.grasp, dtype=float), axis, found)
+        return ObjectSighting(np.asarray(found.grasp, dtype=float), axis)
 
 
 class PipelinePerception:
@@ -133,9 +130,15 @@ class PipelinePerception:
         self.tactile = TactilePerception(model, force_map=load_tactile_model())
         self.side = "r" if task.leader.arm == "right" else "l"
         self.wrist_home: np.ndarray | None = None
-        self.seconds = dict.fromkeys(STAGES, 0.0)
+        self._seconds = {"tracking": 0.0, "tactile": 0.0}
         self.state = task.initial
         self.last_estimates = None
+        self._estimated_at = None  # the simulation time of ``last_estimates`` [s]
+
+    @property
+    def seconds(self) -> dict[str, float]:
+        """Wall time spent in each stage of :data:`STAGES` so far [s]."""
+        return self._seconds | self.detection.seconds
 
     @property
     def last_contacts(self):
@@ -143,12 +146,13 @@ class PipelinePerception:
         return self.truth.last_contacts
 
     def pad_forces(self, data: mujoco.MjData):
-        """The tactile estimate of both pads, for the grip-force task (at the control rate)."""
-        start = time.perf_counter()
-        estimates = self.tactile.estimate(data)
-        self.seconds["tactile"] += time.perf_counter() - start
-        self.last_estimates = estimates
-        return estimates
+        """The tactile estimate of both pads, for the grip-force task (at the control rate) and the signals; once
+        per simulation step."""
+        if self._estimated_at != data.time:
+            start = time.perf_counter()
+            self.last_estimates, self._estimated_at = self.tactile.estimate(data), data.time
+            self._seconds["tactile"] += time.perf_counter() - start
+        return self.last_estimates
 
     def tracked_wrist(self) -> np.ndarray:
         return self.tracker.keypoint(f"{self.side}_wrist").copy()
@@ -165,7 +169,7 @@ class PipelinePerception:
             self.tracker.capture(data)
             if self.tracker.update(data) is not None and self.wrist_home is None:
                 self.wrist_home = self.tracked_wrist()
-            self.seconds["tracking"] += time.perf_counter() - start
+            self._seconds["tracking"] += time.perf_counter() - start
         wrist = self.tracked_wrist()
         shoulder = self.tracker.keypoint(f"{self.side}_shoulder")
         home = self.wrist_home if self.wrist_home is not None else np.full(3, np.nan)
@@ -193,8 +197,6 @@ class PipelinePerception:
         else:
             out |= {"contact_left": 0.0, "contact_right": 0.0, "grasp_established": 0.0, "slip_ratio": np.nan,
                     "grip_force": 0.0}
-        for stage in ("detection_render", "detection"):
-            self.seconds[stage] = self.detection.seconds[stage]
         return out
 
     def close(self) -> None:

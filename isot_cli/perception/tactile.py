@@ -15,8 +15,9 @@ plate on the mount. This module turns the readings into
 * the force in the robot base frame ``f^b = R_s^b f^s`` (Eq. 12) and the friction-cone ratio
   (:func:`slip_ratio`).
 
-:class:`TactileFeatures` (bicubic-spline interpolation of the pad's taxel fields, the Laplacian post-processing of
-MuJoCo's documentation) describes the pad's own depth image; it is kept as a diagnostic. See ``docs/tactile.md``.
+The pad sensor's own depth image carries no shear at rest; features built from it (bicubic-spline surfaces and the
+Laplacian post-processing of MuJoCo's documentation) reached a held-out R^2 of 0.32 and were replaced by the skin
+deflection. See ``docs/tactile.md``.
 
 **Sensor frame ``s``** (per pad, right-handed): ``z_s`` the plate normal pointing from the pad towards the grasped
 object (the finger's closing direction), ``y_s`` along the finger (the compiled plate geom's z axis), ``x_s =
@@ -30,18 +31,11 @@ from typing import NamedTuple
 
 import mujoco
 import numpy as np
-from scipy.interpolate import RectBivariateSpline
 
 from isot_cli import constants as C
 from isot_cli.errors import IsotError
 from isot_cli.perception import models as trained
 
-#: Points per axis of the dense interpolated surface (over the taxel hull).
-DENSE = 15
-#: Relaxation time of the viscoelastic skin model dD/dt = |v| - D/tau [s]; the steady state is D = tau |v|.
-SKIN_TAU = 0.05
-#: Gain of the Laplacian lateral displacement (alpha of MuJoCo's docs, grid units).
-LAPLACIAN_ALPHA = 1.0
 #: Friction coefficient of the paper's grasp stability criterion.
 MU = 0.75
 #: Normal force below which a pad counts as not in contact [N] (its slip ratio is then infinite).
@@ -53,114 +47,6 @@ FORMS = ("coulomb", "paper")
 
 class TactileModelMissing(IsotError):
     """The tactile dataset is not where :func:`load_tactile_model` looks for it."""
-
-
-class TaxelGrid(NamedTuple):
-    """Where the taxels are: sensor-frame coordinates of the grid lines and, per taxel, its (row, column)."""
-
-    x: np.ndarray  #: (nx,) increasing x_s coordinates [m]
-    y: np.ndarray  #: (ny,) increasing y_s coordinates [m]
-    index: np.ndarray  #: (16, 2) grid indices (ix, iy) of sensordata taxel k
-
-
-def taxel_grid(model: mujoco.MjModel, mesh: str = C.TACTILE_MESH) -> TaxelGrid:
-    """The taxel grid of the compiled plate mesh: the compiled mesh frame has the plate normal along x (geom x), the
-    sensor frame has x_s = geom y, y_s = geom z."""
-    mid = model.mesh(mesh).id
-    adr, n = model.mesh_vertadr[mid], model.mesh_vertnum[mid]
-    vert = np.asarray(model.mesh_vert[adr:adr + n], dtype=float)
-    xs, ys = vert[:, 1], vert[:, 2]
-    gx, gy = np.unique(np.round(xs, 9)), np.unique(np.round(ys, 9))
-    if len(gx) * len(gy) != n:
-        raise IsotError(f"tactile mesh {mesh!r}: {n} vertices do not form a rectangular grid")
-    index = np.stack([np.searchsorted(gx, np.round(xs, 9)), np.searchsorted(gy, np.round(ys, 9))], axis=1)
-    return TaxelGrid(gx, gy, index)
-
-
-def _grid_values(grid: TaxelGrid, taxels: np.ndarray) -> np.ndarray:
-    z = np.zeros((len(grid.x), len(grid.y)))
-    z[grid.index[:, 0], grid.index[:, 1]] = taxels
-    return z
-
-
-def spline_surface(grid: TaxelGrid, taxels: np.ndarray, dense: int = DENSE) -> np.ndarray:
-    """Direct scipy computation: the bicubic interpolating spline of one taxel field on the dense grid
-    (dense, dense), indexed [x_s, y_s]."""
-    kx, ky = min(3, len(grid.x) - 1), min(3, len(grid.y) - 1)
-    spline = RectBivariateSpline(grid.x, grid.y, _grid_values(grid, taxels), kx=kx, ky=ky, s=0)
-    u = np.linspace(grid.x[0], grid.x[-1], dense)
-    v = np.linspace(grid.y[0], grid.y[-1], dense)
-    return spline(u, v)
-
-
-def laplacian_displacement(surface: np.ndarray, alpha: float = LAPLACIAN_ALPHA) -> tuple[np.ndarray, np.ndarray]:
-    """Direct computation of MuJoCo's Laplacian post-processing on a dense depth surface (nx, ny): solve
-    -lap(phi) = d (5-point stencil, zero Dirichlet boundary) by banded Cholesky, then central differences
-    (dx, dy) = alpha/2 (phi[i+1] - phi[i-1]) with phi = 0 outside. Returns the (nx, ny) fields dx, dy."""
-    from scipy.linalg import cho_solve_banded, cholesky_banded
-
-    nx, ny = surface.shape
-    # flatten with x fastest (k = iy*nx + ix), as in the docs' code; upper banded form, bandwidth nx
-    n = nx * ny
-    band = np.zeros((nx + 1, n))
-    band[nx] = 4.0
-    k = np.arange(n)
-    band[nx - 1, 1:] = np.where(k[1:] % nx != 0, -1.0, 0.0)  # (k-1, k) neighbours in the same row
-    band[0, nx:] = -1.0  # (k-nx, k)
-    phi = cho_solve_banded((cholesky_banded(band), False), surface.T.reshape(-1)).reshape(ny, nx).T
-    pad = np.pad(phi, 1)
-    dx = 0.5 * alpha * (pad[2:, 1:-1] - pad[:-2, 1:-1])
-    dy = 0.5 * alpha * (pad[1:-1, 2:] - pad[1:-1, :-2])
-    return dx, dy
-
-
-class TactileFeatures:
-    """The linear operators of one pad's taxel grid, precomputed from scipy's spline applied to unit vectors.
-
-    A diagnostic of the pad's own sensor (the force map reads :class:`SkinDeflection`). ``deformation(reading)``
-    maps a 48-value pad reading to its features (D_x, D_y, D_z) [m]: D_z = peak of the dense depth surface, D_x =
-    tau * peak of the dense |v_2| surface, D_y = tau * peak of the dense |v_1| surface (the peak, not the mean: the
-    mean scales with the contact area, i.e. with the object's shape, the peak with the pad's compression).
-    ``surface`` (dense x dense, 16) interpolates a taxel field; ``lateral_x``/``lateral_y`` (dense^2, 16) give the
-    Laplacian displacement field of the depth.
-    """
-
-    def __init__(self, grid: TaxelGrid, dense: int = DENSE, tau: float = SKIN_TAU, alpha: float = LAPLACIAN_ALPHA):
-        self.grid, self.dense, self.tau, self.alpha = grid, dense, tau, alpha
-        n = len(grid.index)
-        eye = np.eye(n)
-        cols = [spline_surface(grid, eye[k], dense) for k in range(n)]
-        self.surface = np.stack([c.reshape(-1) for c in cols], axis=1)  # (dense^2, n)
-        lat = [laplacian_displacement(c, alpha) for c in cols]
-        self.lateral_x = np.stack([dx.reshape(-1) for dx, _ in lat], axis=1)
-        self.lateral_y = np.stack([dy.reshape(-1) for _, dy in lat], axis=1)
-        self.lateral_mean = np.stack([self.lateral_x.mean(axis=0), self.lateral_y.mean(axis=0)])  # (2, n)
-        self._st = self.surface.T.copy()  # (n, dense^2)
-        self.n = n
-        #: sensordata blocks [depth, |v_1|, |v_2|] -> D = (D_x, D_y, D_z): v_1 is along y_s (the finger), v_2 along x_s
-        self.order = np.array([2, 1, 0])
-        self.gain = np.array([tau, tau, 1.0])
-
-    def peaks(self, reading: np.ndarray) -> np.ndarray:
-        """Peaks of the three interpolated fields (depth, |v_1|, |v_2|) of readings (..., 48) -> (..., 3)."""
-        r = np.asarray(reading, dtype=float)
-        fields = r.reshape(*r.shape[:-1], 3, self.n) @ self._st  # (..., 3, dense^2)
-        return fields.max(axis=-1)
-
-    def deformation(self, reading: np.ndarray) -> np.ndarray:
-        """D = (D_x, D_y, D_z) [m] of one reading (48,), or of a batch (..., 48): the peaks of the dense surfaces,
-        D_z = max d, D_x = tau max |v_2|, D_y = tau max |v_1|."""
-        return self.peaks(reading)[..., self.order] * self.gain
-
-    def depth_surface(self, reading: np.ndarray) -> np.ndarray:
-        n = len(self.grid.index)
-        return (self.surface @ np.asarray(reading)[:n]).reshape(self.dense, self.dense)
-
-    def laplacian_field(self, reading: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
-        """The elastomer's lateral displacement field (dx, dy), each (dense, dense), from the depth taxels."""
-        d = np.asarray(reading)[:len(self.grid.index)]
-        return ((self.lateral_x @ d).reshape(self.dense, self.dense),
-                (self.lateral_y @ d).reshape(self.dense, self.dense))
 
 
 class TactileForceMap:
