@@ -56,6 +56,7 @@ from typing import NamedTuple
 
 import numpy as np
 import open3d as o3d
+from scipy.spatial.distance import pdist
 from sklearn.calibration import CalibratedClassifierCV
 from sklearn.pipeline import Pipeline, make_pipeline
 from sklearn.preprocessing import StandardScaler
@@ -257,7 +258,7 @@ def cluster_features(points: np.ndarray, k: Intrinsics, pose: CameraPose, params
     spacing = max(params.voxel_size, distance / focal)
     stride = max(1, len(points) // D2_POINTS)
     sample = points[::stride]
-    pairs = np.linalg.norm(sample[:, None] - sample[None], axis=-1)[np.triu_indices(len(sample), 1)]
+    pairs = pdist(sample)
     d2 = np.histogram(np.minimum(pairs, D2_EDGES[-1] - 1e-9), D2_EDGES)[0] / max(len(pairs), 1)
     cloud = surface_normals(points, camera, params)
     fpfh = o3d.pipelines.registration.compute_fpfh_feature(
