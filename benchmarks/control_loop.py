@@ -89,11 +89,28 @@ def bench_placo(ticks: int, dt: float) -> np.ndarray:
     return time_series(step, ticks)
 
 
-def bench_isot(ticks: int, resolution: str) -> np.ndarray:
+class BoundsTimer:
+    """Wraps a compiled stack's ``_box`` and keeps the duration of each call [us]."""
+
+    def __init__(self, stack) -> None:
+        self.box, self.samples = stack._box, []
+        stack._box = self
+
+    def __call__(self, *args):
+        start = time.perf_counter_ns()
+        try:
+            return self.box(*args)
+        finally:
+            self.samples.append((time.perf_counter_ns() - start) / 1000.0)
+
+
+def bench_isot(ticks: int, resolution: str) -> tuple[np.ndarray, np.ndarray]:
+    """Tick durations [us] and, per tick, the time spent on the joint box [us]."""
     robot = RobotKinematics()
     spec = load(StackSpec, STACK)
     spec.resolution = resolution
     stack = compile_stack(spec, robot)
+    bounds = BoundsTimer(stack)
     loop = start_at_home(load_scene("bolt_nut").model, stack, robot)
     data = loop.data
     task = stack.task("ee")
@@ -106,7 +123,8 @@ def bench_isot(ticks: int, resolution: str) -> np.ndarray:
             task.set_target(loop.configuration(), data.time, position=circle(data.time), rotation=rotation)
         loop.tick()
 
-    return time_series(step, ticks)
+    series = time_series(step, ticks)
+    return series, np.array(bounds.samples[-ticks:])
 
 
 def main() -> None:
@@ -117,11 +135,11 @@ def main() -> None:
     dt = 0.001
     mj = bench_mj_step(ticks)
     pl = bench_placo(ticks, dt)
-    weighted = bench_isot(ticks, "weighted")
-    lexicographic = bench_isot(ticks, "lexicographic")
+    weighted, bounds = bench_isot(ticks, "weighted")
+    lexicographic, _ = bench_isot(ticks, "lexicographic")
     medians = {name: float(np.median(series)) for name, series in
                (("mj_step_us", mj), ("placo_solve_us", pl), ("isot_tick_us", weighted),
-                ("isot_tick_lexicographic_us", lexicographic))}
+                ("isot_tick_lexicographic_us", lexicographic), ("bounds_us", bounds))}
     baseline = medians["mj_step_us"] + medians["placo_solve_us"]
     result = {k: round(v, 2) for k, v in medians.items()}
     result |= {"ratio": round(medians["isot_tick_us"] / baseline, 3),
