@@ -136,9 +136,12 @@ def test_failing_trial_is_recorded_and_the_run_completes(tmp_path, monkeypatch):
 
     monkeypatch.setattr(RobotFollower, "tick", tick)  # jobs=1 runs the trial in this process
     task = load_task(C.TASKS_DIR / "marker_cap.yaml")
+    (tmp_path / "run").mkdir()
+    (tmp_path / "run" / "trial_07.json").write_text("{}")  # an earlier run's, in the old naming
     metrics = run_condition(task, "hrc", 1, 0, tmp_path / "run", jobs=1)
     (trial,) = metrics["trials"]
     assert not trial["success"] and "infeasible QP in state 'grasp'" in trial["failure"]
     assert "joint_limits" in trial["failure"]
     assert metrics["summary"]["success_rate"] == 0.0
     assert (tmp_path / "run" / "trial_0000.json").exists() and (tmp_path / "run" / "metrics.json").exists()
+    assert not (tmp_path / "run" / "trial_07.json").exists()

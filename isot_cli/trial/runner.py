@@ -130,8 +130,9 @@ def _manifest(run: RunSpec, jobs: int) -> dict:
 def run_all(runs: list[RunSpec], jobs: int | None = None, progress: Callable[[int], None] | None = None
             ) -> list[dict]:
     """Run every trial of every run on one pool of ``jobs`` processes (default: one per core), longest first;
-    write each run directory and return each ``metrics.json``'s content. Each finished trial is written as soon
-    as it arrives, so an interrupted run keeps them."""
+    write each run directory (replacing the trial files an earlier run left there) and return each
+    ``metrics.json``'s content. Each finished trial is written as soon as it arrives, so an interrupted run keeps
+    them."""
     for run in runs:
         if run.condition not in CONDITIONS:
             raise InputError([Problem("--condition", None, "condition", f"unknown condition {run.condition!r}"
@@ -143,6 +144,8 @@ def run_all(runs: list[RunSpec], jobs: int | None = None, progress: Callable[[in
     manifests = {}
     for run in runs:
         run.out.mkdir(parents=True, exist_ok=True)
+        for stale in [*run.out.glob("trial_*.json"), *run.out.glob("trial_*.npz")]:
+            stale.unlink()  # an earlier run's trials in the same directory are not this run's
         manifests[str(run.out)] = _manifest(run, jobs)
         (run.out / "manifest.json").write_text(json.dumps(manifests[str(run.out)], indent=2) + "\n")
     results: dict[str, list] = {str(run.out): [] for run in runs}
