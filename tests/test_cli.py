@@ -88,8 +88,8 @@ def _write_run(directory, condition, trials, ablation=False):
                            log, 1.0) for meta, log in trials]
     results.append(TrialResult(len(results), False, "error: injected", {}, [], {}, 0.0))  # no .npz
     (directory / "manifest.json").write_text(json.dumps(
-        {"task": "bolt_nut", "condition": condition.upper(), "perception": "ground_truth", "ablation": ablation,
-         "wall_time_s": 1.0, "real_time_factor": [1.0] * len(results)}))
+        {"task": "bolt_nut", "condition": condition.upper(), "perception": "ground_truth", "ablation": ablation}))
+    (directory / "timing.json").write_text(json.dumps({"wall_time_s": 1.0, "real_time_factor": [1.0] * len(results)}))
     for result in results:
         _write_trial(directory, result)
     metrics = metrics_from_results(results, condition, pipeline=False)

@@ -11,7 +11,7 @@ from isot_cli.metrics.table1 import WINDOWS
 from isot_cli.perception import models as trained
 from isot_cli.report.figures import RunData, shown_trial, write_figures
 from isot_cli.report.video import REPORT_GIF_BYTES, report_gif
-from isot_cli.trial.runner import load_run
+from isot_cli.trial.runner import load_run, load_timing
 
 #: Table I of the paper: (condition, task) -> values.
 PAPER = {
@@ -244,9 +244,13 @@ def render(directory: Path) -> str:
     for caption, path in figures:
         lines += [f"![{caption}](figures/{path.name})", "", f"*{caption}*", ""]
     lines += _videos(directory, runs)
-    lines += ["## Timing", "", "| run | wall time (s) | real-time factor per trial |", "|---|---|---|"]
-    for (condition, task), (_, manifest, _, _) in runs.items():
-        factors = ", ".join(_f(x, 2) for x in manifest.get("real_time_factor", []))
-        lines.append(f"| {condition} {task} | {_f(manifest.get('wall_time_s'), 1)} | {factors} |")
+    lines += ["## Timing", "", "From each run's timing.json (machine-dependent; the runs of a comparison share "
+              "one pool of workers, so their wall times overlap).", "",
+              "| run | wall time (s) | workers | real-time factor per trial |", "|---|---|---|---|"]
+    for (condition, task), (run, _, _, _) in runs.items():
+        timing = load_timing(run)
+        factors = ", ".join(_f(x, 2) for x in timing.get("real_time_factor", []))
+        lines.append(f"| {condition} {task} | {_f(timing.get('wall_time_s'), 1)} | {timing.get('jobs', '—')} "
+                     f"| {factors} |")
     lines.append("")
     return "\n".join(lines)

@@ -1,8 +1,9 @@
 """Runs of trials (one task under one condition each) on the trial engine, and their run directories.
 
-``DIR/manifest.json`` (command, resolved config and its hash, versions, seed, wall times), ``DIR/trial_NNNN.npz``
+``DIR/manifest.json`` (command, resolved config and its hash, versions, seed), ``DIR/trial_NNNN.npz``
 (time series) and ``DIR/trial_NNNN.json`` (events, transitions, outcome) per trial, ``DIR/metrics.json``
-(``{"summary", "trials"}``, nothing machine-dependent in it, so that the same config and seed give the same bytes).
+(``{"summary", "trials"}``, nothing machine-dependent in it, so that the same config and seed give the same bytes),
+``DIR/timing.json`` (wall times, workers, real-time factors: the only file that depends on the machine).
 """
 
 from __future__ import annotations
@@ -31,6 +32,9 @@ from isot_cli.trial.engine import Finished, TrialJob, run_jobs
 from isot_cli.trial.replay import manifest_entry
 
 CONDITIONS = ("hrc", "hhc")
+#: A run directory's machine-dependent record (wall times, workers, real-time factors); the manifest and
+#: metrics.json hold nothing that depends on the machine's speed.
+TIMING_FILE = "timing.json"
 
 
 def load_task(path: str | Path, overrides: list[str] = (), protocol: dict | None = None) -> TaskFile:
@@ -116,7 +120,7 @@ def _cost(run: RunSpec) -> float:
     return 3.0 if perception_mode(run.task, run.condition) == "pipeline" else 2.0
 
 
-def _manifest(run: RunSpec, jobs: int) -> dict:
+def _manifest(run: RunSpec) -> dict:
     task, condition = run.task, run.condition
     return {"command": sys.argv, "task": task.name, "condition": condition.upper(), "seed": run.seed,
             "trials": run.trials, "perception": perception_mode(task, condition),
@@ -124,7 +128,7 @@ def _manifest(run: RunSpec, jobs: int) -> dict:
             "config": task.model_dump(mode="json", by_alias=True), "config_hash": config_hash(task),
             "files": task.resolved,
             "versions": {"isot": __version__, **{p: metadata.version(p) for p in ("mujoco", "placo", "numpy")}},
-            "jobs": jobs, "replay": manifest_entry(task, condition)}
+            "replay": manifest_entry(task, condition)}
 
 
 def run_all(runs: list[RunSpec], jobs: int | None = None, progress: Callable[[int], None] | None = None
@@ -146,7 +150,7 @@ def run_all(runs: list[RunSpec], jobs: int | None = None, progress: Callable[[in
         run.out.mkdir(parents=True, exist_ok=True)
         for stale in [*run.out.glob("trial_*.json"), *run.out.glob("trial_*.npz")]:
             stale.unlink()  # an earlier run's trials in the same directory are not this run's
-        manifests[str(run.out)] = _manifest(run, jobs)
+        manifests[str(run.out)] = _manifest(run)
         (run.out / "manifest.json").write_text(json.dumps(manifests[str(run.out)], indent=2) + "\n")
     results: dict[str, list] = {str(run.out): [] for run in runs}
 
@@ -166,13 +170,12 @@ def run_all(runs: list[RunSpec], jobs: int | None = None, progress: Callable[[in
         metrics = metrics_from_results(done, run.condition,
                                        pipeline=perception_mode(run.task, run.condition) == "pipeline")
         (run.out / "metrics.json").write_text(metrics_text(metrics))
-        manifest = manifests[key]
-        manifest["wall_time_s"] = time.perf_counter() - started
-        manifest["trial_wall_time_s"] = [r.wall_time_s for r in done]
-        manifest["perception_seconds"] = [r.perception_seconds for r in done]
-        manifest["real_time_factor"] = [float(r.log["t"][-1] / r.wall_time_s) if r.log and r.wall_time_s else None
-                                        for r in done]
-        (run.out / "manifest.json").write_text(json.dumps(manifest, indent=2) + "\n")
+        timing = {"wall_time_s": time.perf_counter() - started, "jobs": jobs,
+                  "trial_wall_time_s": [r.wall_time_s for r in done],
+                  "perception_seconds": [r.perception_seconds for r in done],
+                  "real_time_factor": [float(r.log["t"][-1] / r.wall_time_s) if r.log and r.wall_time_s else None
+                                       for r in done]}
+        (run.out / TIMING_FILE).write_text(json.dumps(timing, indent=2) + "\n")
         out.append(metrics)
     return out
 
@@ -230,6 +233,12 @@ def recompute_metrics(directory: Path) -> dict:
     """``metrics.json``'s content recomputed from a run directory's saved trials, without simulating."""
     manifest = json.loads((directory / "manifest.json").read_text())
     return run_metrics(load_trials(directory), manifest["condition"], pipeline=manifest["perception"] == "pipeline")
+
+
+def load_timing(directory: Path) -> dict:
+    """A run directory's ``timing.json``, or {} without one."""
+    path = directory / TIMING_FILE
+    return json.loads(path.read_text()) if path.exists() else {}
 
 
 def load_run(directory: Path) -> tuple[dict, dict, list[tuple[dict, dict]]]:
