@@ -2,12 +2,15 @@
 
 A scene (an MJCF file with a ``leader_mount`` site) is checked for the names isot addresses in it
 (:data:`SCENE_NAMES`; docs/experiments.md), then built and compiled as a trial builds it, with the robot and with
-a human follower. A task file's scene is also checked for the names the task and its stacks use.
+a human follower. A task file's scene is also checked for the names the task and its stacks use. A perception
+dataset (``.npz``) is checked for being what ``isot train`` makes from the current models: a stale one is a
+warning (it still loads and works; the models fitted from it lag the simulation).
 """
 
 from __future__ import annotations
 
 import re
+import zipfile
 from pathlib import Path
 from typing import NamedTuple
 
@@ -112,10 +115,26 @@ def check_mjcf(path: Path) -> None:
         raise _mujoco_error(path, exc) from None
 
 
+def check_dataset(path: Path) -> Checked:
+    """A perception dataset: a warning when it was made from other model files, another generated model or
+    another protocol than ``isot train`` would use now (:func:`~isot_cli.perception.models.stale`)."""
+    from isot_cli.perception import models
+
+    try:
+        reason = models.stale(path)
+    except (ValueError, OSError, zipfile.BadZipFile) as exc:  # not an isot dataset, or not a readable npz
+        raise InputError([Problem(str(path), None, "dataset", " ".join(str(exc).split()))]) from None
+    return Checked("dataset", [Problem(str(path), None, "dataset", reason)] if reason else [], [])
+
+
 def check_file(path: str | Path, robot: RobotKinematics) -> Checked:
     """Validate one file of any kind; returns its kind, warnings and resolved references, or raises
     :class:`InputError`."""
     path = Path(path)
+    if path.suffix.lower() == ".npz":
+        if not path.is_file():
+            raise InputError([Problem(str(path), None, "", "no such file")])
+        return check_dataset(path)
     if path.suffix.lower() == ".xml":
         if not path.is_file():
             raise InputError([Problem(str(path), None, "", "no such file")])
@@ -249,7 +268,11 @@ def _check_task(task: TaskFile, robot: RobotKinematics) -> Checked:
 
 
 def bundled_files() -> list[Path]:
-    """Every file the project ships that isot reads (the library, :data:`~isot_cli.constants.LIBRARY_DIR`)."""
+    """Every file the project ships that isot reads (the library, :data:`~isot_cli.constants.LIBRARY_DIR`, and
+    the perception datasets)."""
+    from isot_cli.perception import models
+
     files = sorted(C.STACKS_DIR.glob("*.yaml")) + sorted(C.TASKS_DIR.glob("*.yaml"))
     files += sorted((C.LIBRARY_DIR / "sweeps").glob("*.yaml"))
-    return files + sorted(C.SCENES_DIR.glob("*.xml")) + sorted(C.ROBOTS_DIR.glob("*/*.xml"))
+    files += sorted(C.SCENES_DIR.glob("*.xml")) + sorted(C.ROBOTS_DIR.glob("*/*.xml"))
+    return files + [models.DEFAULT_DIR / name for name in models.DATASETS]

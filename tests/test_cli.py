@@ -1,5 +1,6 @@
 import json
 
+import numpy as np
 from typer.testing import CliRunner
 
 from conftest import write
@@ -19,6 +20,30 @@ def test_validate_bundled_files():
     result = runner.invoke(app, ["validate"])
     assert result.exit_code == 0, result.output
     assert "pregrasp.yaml (stack)" in result.output and "workcell.xml (mjcf)" in result.output
+    assert "tactile_dataset.npz (dataset)" in result.output and "detector_dataset.npz (dataset)" in result.output
+    assert "dataset:" not in result.stderr  # the shipped datasets are made from the current models
+
+
+def test_validate_warns_of_a_stale_dataset_and_refuses_a_foreign_npz(tmp_path):
+    from isot_cli.perception import models
+
+    with np.load(models.DEFAULT_DIR / models.TACTILE_DATASET) as data:
+        arrays = {k: data[k] for k in data.files}
+    made = json.loads(str(arrays[models.PROVENANCE]))
+    now = made["model_files"]["robots/panda/panda.xml"]
+    made["model_files"]["robots/panda/panda.xml"] = "ab" * 32
+    arrays[models.PROVENANCE] = models.provenance_entry(made)
+    stale = tmp_path / "tactile_dataset.npz"
+    np.savez_compressed(stale, **arrays)
+    result = runner.invoke(app, ["validate", str(stale)])
+    assert result.exit_code == 0, result.output  # a warning: the dataset still loads and works
+    assert result.stderr.splitlines() == [f"{stale}: dataset: made from robots/panda/panda.xml sha256 abababababab, "
+                                          f"now {now[:12]}; regenerate with isot train tactile [warning]"]
+    assert f"ok  {stale} (dataset)" in result.stdout
+    foreign = tmp_path / "trial_0000.npz"
+    np.savez_compressed(foreign, time=np.zeros(2))
+    result = runner.invoke(app, ["validate", str(foreign)])
+    assert result.exit_code == 2 and result.stderr.startswith(f"{foreign}: dataset: not a perception dataset")
 
 
 def test_validate_bad_stack_one_line_per_problem_exit_2(tmp_path):

@@ -1,4 +1,5 @@
-"""``isot validate PATH...``: check files of any kind; exit 0 when all are valid, 2 otherwise."""
+"""``isot validate PATH...``: check files of any kind; exit 0 when all are valid, 2 otherwise. Warnings (a stale
+perception dataset among them) go to stderr and do not fail."""
 
 from __future__ import annotations
 
@@ -33,8 +34,9 @@ def shown(path: Path) -> str:
 
 def validate(paths: Annotated[list[Path] | None, typer.Argument(
         help="files or folders; default: every bundled file")] = None) -> None:
-    """Validate stack, task and protocol files and MJCF models: schema, references (printed as they resolved),
-    names, dimensions, rank, compilation. A problem found through several files is printed once."""
+    """Validate stack, task and protocol files, MJCF models and perception datasets (.npz, named explicitly):
+    schema, references (printed as they resolved), names, dimensions, rank, compilation; a dataset made from other
+    models than the current ones is a warning. A problem found through several files is printed once."""
     files = expand(paths) if paths else bundled_files()
     robot = RobotKinematics()
     failed = False

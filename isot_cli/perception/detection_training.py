@@ -48,9 +48,12 @@ PART_SHARE = 0.3  #: a view's cluster is a sample if it holds this share of the 
 OBJECT_RADIUS = 0.2  #: clusters whose centroid lies this close to the object's centre are the object's [m]
 FAR = np.array([10.0, 10.0, -10.0])  #: parking place of the unused objects and the table [m]
 CAMERA_NAME = "camera"
+#: The constants above that shape the dataset (recorded in it, :func:`provenance`).
+PROTOCOL = ("DISTANCE", "ELEVATION", "CENTRE_MARGIN", "UPRIGHT_SHARE", "UPRIGHT_TILT", "TABLE_SHARE", "HELD_SHARE",
+            "HELD_CUT", "VIEWS_PER_ORIENTATION", "MAX_ATTEMPTS", "PART_SHARE", "OBJECT_RADIUS", "FAR")
 
 
-def build_model() -> mujoco.MjModel:
+def build_spec() -> mujoco.MjSpec:
     """All classes on mocap bodies ``obj_<name>``, the ``table`` and the detection-like ``camera``."""
     spec = mujoco.MjSpec()
     spec.visual.map.znear = 0.01
@@ -63,7 +66,23 @@ def build_model() -> mujoco.MjModel:
     table.add_geom(type=BOX, size=[0.6, 0.6, 0.01], pos=[0, 0, -0.01], contype=0, conaffinity=0)
     for cls in CLASSES:
         add_object(world.add_body(name=f"obj_{cls.name}", mocap=True, pos=list(FAR)), cls)
-    return spec.compile()
+    return spec
+
+
+def build_model() -> mujoco.MjModel:
+    return build_spec().compile()
+
+
+def provenance(seed: int = 0, orientations: int = 60, test_fraction: float = 0.25,
+               params: DetectionParams | None = None) -> dict:
+    """What the dataset is made from (:func:`~isot_cli.perception.models.provenance`): no MJCF file (the model is
+    built in Python), the MJCF of :func:`build_spec` (the 24 objects of the object library, the table, the camera),
+    the rendering protocol and the detection parameters."""
+    protocol = {name: globals()[name] for name in PROTOCOL}
+    protocol["DetectionParams"] = (params or DetectionParams()).model_dump()
+    return models.provenance(models.DATASETS[models.DETECTOR_DATASET], {},
+                             {"detection_training.build_spec()": models.mjcf_sha256(build_spec())}, protocol,
+                             {"seed": seed, "orientations": orientations, "test_fraction": test_fraction})
 
 
 def support_points(cls: ObjectClass, n: int = 24) -> np.ndarray:
@@ -243,6 +262,7 @@ def train_detector(out: Path, seed: int = 0, orientations: int = 60, test_fracti
         raise InputError([Problem("<train>", None, "orientations",
                                   f"{orientations} orientations per class; the paper uses over 50")])
     params = params or DetectionParams()
+    record = provenance(seed, orientations, test_fraction, params)
     start = time.perf_counter()
     features, labels, views = build_dataset(orientations, seed, params)
     view_ids, first = np.unique(views, return_index=True)
@@ -261,7 +281,8 @@ def train_detector(out: Path, seed: int = 0, orientations: int = 60, test_fracti
     np.savez_compressed(dataset, features=features, labels=labels, class_names=np.array(names),
                         views=views, train_mask=train_mask, seed=seed, orientations=orientations,
                         test_fraction=test_fraction,
-                        param_names=np.array(list(scalars)), param_values=np.array(list(scalars.values()), float))
+                        param_names=np.array(list(scalars)), param_values=np.array(list(scalars.values()), float),
+                        **{models.PROVENANCE: models.provenance_entry(record)})
     figure = out / models.DETECTOR_CONFUSION
     confusion_figure(matrix, names, accuracy, figure)
     recall = {n: round(float(matrix[i, i]), 3) for i, n in enumerate(names) if n in ("nut_bolt", "marker_cap")}
@@ -270,5 +291,5 @@ def train_detector(out: Path, seed: int = 0, orientations: int = 60, test_fracti
                "views_per_orientation": VIEWS_PER_ORIENTATION,
                "held_out_orientations": int(len(view_ids) - len(train_views)),
                "features": int(features.shape[1]), "task_recall": recall,
-               "seconds": round(time.perf_counter() - start, 1)}
+               "seconds": round(time.perf_counter() - start, 1), models.PROVENANCE: record}
     return models.TrainingResult(summary, [dataset, figure])

@@ -4,12 +4,27 @@ The package ships the *datasets* (``isot_cli/perception/data/*.npz``, written by
 from its dataset on first use, deterministically from the dataset's seed, and cached for the process. Fitting
 takes about 2 s for the SVM and well under a second for the MLP, and shipping data rather than pickles keeps the
 models valid across scikit-learn versions.
+
+Each dataset records what it was made from (:data:`PROVENANCE`, in the ``.npz`` and in the summary JSON): the
+sha256 of every MJCF file its generator compiles and of everything those include (``mju_getXMLDependencies``),
+keyed by the path relative to the library (``robots/panda/panda.xml``); the sha256 of the MJCF text of the model
+the generator builds in Python (``MjSpec.to_xml``: the skin and pads of the tactile rig, the detector's 24 objects
+and camera); the generator's protocol constants; the ``isot train`` options; the MuJoCo version. :func:`stale`
+compares a dataset's record with what ``isot train`` would use now (``isot validate`` warns, a test fails).
 """
 
 from __future__ import annotations
 
+import hashlib
+import json
+import zipfile
 from pathlib import Path
-from typing import NamedTuple
+from typing import Any, NamedTuple
+
+import mujoco
+import numpy as np
+
+from isot_cli import constants as C
 
 #: The bundled datasets; ``isot train ... --out`` defaults here so that a retrained dataset is the one used.
 DEFAULT_DIR = Path(__file__).resolve().parent / "data"
@@ -19,8 +34,138 @@ TACTILE_DATASET = "tactile_dataset.npz"
 DETECTOR_SUMMARY = "detector_summary.json"
 TACTILE_SUMMARY = "tactile_summary.json"
 DETECTOR_CONFUSION = "detector_confusion.png"
+#: The datasets' kinds: file name -> the command that makes it.
+DATASETS = {DETECTOR_DATASET: "isot train detector", TACTILE_DATASET: "isot train tactile"}
+#: The npz entry (JSON text) and the summary key holding what a dataset was made from.
+PROVENANCE = "provenance"
 
 
 class TrainingResult(NamedTuple):
     summary: dict  #: printed as the last JSON line (accuracy, or r2 and rmse_n, and the counts)
     files: list[Path]  #: everything written
+
+
+def sha256(data: bytes | str) -> str:
+    return hashlib.sha256(data.encode() if isinstance(data, str) else data).hexdigest()
+
+
+def library_name(path: Path) -> str:
+    """``path`` relative to the library (the repository's top level in a checkout), as a POSIX path."""
+    path = Path(path).resolve()
+    root = C.LIBRARY_DIR.resolve()
+    return path.relative_to(root).as_posix() if path.is_relative_to(root) else path.name
+
+
+def model_files(*paths: Path) -> dict[str, str]:
+    """sha256 of the contents of the MJCF files ``paths`` and of every file they include or load, recursively
+    (MuJoCo's own ``mju_getXMLDependencies``), keyed by :func:`library_name`, sorted."""
+    files = {Path(f) for path in paths for f in mujoco.mju_getXMLDependencies(str(Path(path).resolve()))}
+    return dict(sorted((library_name(f), sha256(f.read_bytes())) for f in files))
+
+
+def mjcf_sha256(spec: mujoco.MjSpec) -> str:
+    """sha256 of a spec's MJCF text (``to_xml``: canonical, without comments or file paths)."""
+    return sha256(spec.to_xml())
+
+
+def jsonable(value: Any) -> Any:
+    """Tuples, named tuples, numpy scalars and arrays, enums as JSON values (named tuples as objects, enums by
+    name)."""
+    if hasattr(type(value), "__members__"):  # a MuJoCo (pybind11) or Python enum
+        return value.name
+    if hasattr(value, "_asdict"):
+        return {k: jsonable(v) for k, v in value._asdict().items()}
+    if isinstance(value, dict):
+        return {str(k): jsonable(v) for k, v in value.items()}
+    if isinstance(value, (list, tuple, np.ndarray)):
+        return [jsonable(v) for v in value]
+    if isinstance(value, (bool, np.bool_)):
+        return bool(value)
+    if isinstance(value, (int, np.integer)):
+        return int(value)
+    if isinstance(value, (float, np.floating)):
+        return float(value)
+    return value
+
+
+def provenance(generator: str, model_files: dict[str, str], generated_mjcf: dict[str, str], protocol: dict,
+               options: dict) -> dict:
+    """The record of what a dataset is made from (see the module docstring)."""
+    return {"generator": generator, "model_files": model_files, "generated_mjcf": generated_mjcf,
+            "protocol": jsonable(protocol), "options": jsonable(options), "mujoco": mujoco.__version__}
+
+
+def provenance_entry(record: dict) -> np.ndarray:
+    """The record as the dataset's :data:`PROVENANCE` entry: JSON text (a 0-d string array, no pickle)."""
+    return np.array(json.dumps(record, sort_keys=True))
+
+
+def recorded(path: Path) -> dict | None:
+    """The record a dataset holds, or ``None`` when it holds none (made before datasets recorded one); a file that
+    is no npz archive raises ``ValueError``."""
+    try:
+        data = np.load(path, allow_pickle=False)
+    except (ValueError, zipfile.BadZipFile):
+        raise ValueError("not an npz archive") from None
+    if not isinstance(data, np.lib.npyio.NpzFile):
+        raise ValueError("not an npz archive (a single array)")
+    with data:
+        return json.loads(str(data[PROVENANCE])) if PROVENANCE in data.files else None
+
+
+def current(generator: str) -> dict:
+    """What ``generator`` (``isot train detector`` or ``isot train tactile``) would record now, with the options of
+    the shipped datasets (the commands' defaults)."""
+    if generator == DATASETS[DETECTOR_DATASET]:
+        from isot_cli.perception.detection_training import provenance as make
+    elif generator == DATASETS[TACTILE_DATASET]:
+        from isot_cli.perception.tactile_training import provenance as make
+    else:
+        raise ValueError(f"unknown dataset generator {generator!r}")
+    return make()
+
+
+def _short(value: Any) -> str:
+    text = json.dumps(value, sort_keys=True)
+    return text if len(text) <= 40 else f"sha256 {sha256(text)[:12]}"
+
+
+def differences(made: dict, now: dict) -> list[str]:
+    """What differs between a dataset's record and the current one, as ``made from X sha256 a, now b`` clauses:
+    its model files, its generated MJCF, its protocol. The options (seed, sample counts) are not compared - a
+    dataset made with other options is another dataset, not a stale one - and the MuJoCo version is named only
+    beside another difference."""
+    out = []
+    for part, what in (("model_files", "{}"), ("generated_mjcf", "the generated MJCF of {}")):
+        old, new = made.get(part, {}), now[part]
+        for name in sorted(set(old) | set(new)):
+            if name not in old:
+                out.append(f"made without {what.format(name)}, now sha256 {new[name][:12]}")
+            elif name not in new:
+                out.append(f"made from {what.format(name)} sha256 {old[name][:12]}, now not used")
+            elif old[name] != new[name]:
+                out.append(f"made from {what.format(name)} sha256 {old[name][:12]}, now {new[name][:12]}")
+    old, new = made.get("protocol", {}), now["protocol"]
+    for name in sorted(set(old) | set(new)):
+        if old.get(name) != new.get(name):
+            before = _short(old[name]) if name in old else "no value"
+            after = _short(new[name]) if name in new else "no value"
+            out.append(f"made with {name} {before}, now {after}")
+    if out and made.get("mujoco") != now["mujoco"]:
+        out.append(f"made with MuJoCo {made.get('mujoco')}, now {now['mujoco']}")
+    return out
+
+
+def stale(path: Path, generator: str | None = None) -> str | None:
+    """Why the dataset at ``path`` is not what ``isot train`` makes from the current models (one line: what it
+    was made from, what there is now, the command to run), or ``None`` when it is. ``generator`` defaults to the
+    dataset's record, else to its file name."""
+    path = Path(path)
+    made = recorded(path)
+    generator = generator or (made or {}).get("generator") or DATASETS.get(path.name)
+    if generator not in DATASETS.values():
+        raise ValueError(f"not a perception dataset (no record, and not named {' or '.join(DATASETS)})")
+    if made is None:
+        return f"records no model hashes (made before datasets recorded them); regenerate with {generator}"
+    clauses = differences(made, current(generator))
+    return f"{'; '.join(clauses)}; regenerate with {generator}" if clauses else None

@@ -59,6 +59,7 @@ OBJECTS = (
 OBJECT_BODY = "object"
 PAD_FRICTION = 1.2  #: the pads' sliding friction (priority 1: theirs is the contact's)
 SETTLE_STEPS, RAMP_STEPS, HOLD_STEPS = 250, 100, 100
+OBJECT_FRICTION = (0.8, 0.01, 0.0002)  #: the objects' sliding, torsional and rolling friction
 
 
 def rig_spec() -> mujoco.MjSpec:
@@ -94,7 +95,7 @@ def rig_model(obj: GraspObject) -> mujoco.MjModel:
     body = spec.worldbody.add_body(name=OBJECT_BODY, pos=pos, quat=quat)
     body.add_freejoint()
     body.add_geom(name=OBJECT_BODY, type=obj.type, size=list(obj.size) + [0.0] * (3 - len(obj.size)), mass=obj.mass,
-                  quat=obj.quat, condim=4, friction=[0.8, 0.01, 0.0002], rgba=[0.8, 0.6, 0.2, 1])
+                  quat=obj.quat, condim=4, friction=list(OBJECT_FRICTION), rgba=[0.8, 0.6, 0.2, 1])
     return spec.compile()
 
 
@@ -194,6 +195,17 @@ def _sample(rng: np.random.Generator) -> tuple[np.ndarray, np.ndarray, dict] | N
                                                                          "share": share}
 
 
+def provenance(seed: int = 0, train_samples: int = 100, test_samples: int = 20) -> dict:
+    """What the dataset is made from (:func:`~isot_cli.perception.models.provenance`): ``panda.xml`` (and what it
+    includes), the rig's MJCF (:func:`rig_spec`: the skins, the pads, the solver options), the grasp protocol."""
+    return trained.provenance(
+        trained.DATASETS[trained.TACTILE_DATASET], trained.model_files(C.PANDA_XML),
+        {"tactile_training.rig_spec()": trained.mjcf_sha256(rig_spec())},
+        {"OBJECTS": OBJECTS, "OBJECT_FRICTION": OBJECT_FRICTION, "PAD_FRICTION": PAD_FRICTION,
+         "SETTLE_STEPS": SETTLE_STEPS, "RAMP_STEPS": RAMP_STEPS, "HOLD_STEPS": HOLD_STEPS},
+        {"seed": seed, "train_samples": train_samples, "test_samples": test_samples})
+
+
 def collect(grasps: int, seed: int = 0) -> dict:
     """``grasps`` successful grasps (both pads touching after the load), deterministic from ``seed``."""
     rng = np.random.default_rng(seed)
@@ -243,6 +255,7 @@ def train_tactile(out: Path = trained.DEFAULT_DIR, seed: int = 0, train_samples:
 
     out = Path(out)
     out.mkdir(parents=True, exist_ok=True)
+    record = provenance(seed, train_samples, test_samples)
     raw = collect(train_samples + test_samples, seed)
     skin = SkinDeflection(rig_model(OBJECTS[0]))
     reading = raw["readings"].reshape(-1, raw["readings"].shape[-1])  # rows: grasp 0 left, grasp 0 right, ...
@@ -263,11 +276,12 @@ def train_tactile(out: Path = trained.DEFAULT_DIR, seed: int = 0, train_samples:
                "rmse_fx": round(float(rmse[0]), 4), "rmse_fy": round(float(rmse[1]), 4),
                "rmse_fz": round(float(rmse[2]), 4),
                "train": train_samples, "test": test_samples, "pad_rows": int(len(force)), "seed": seed,
-               "attempts": int(raw["attempts"])}
+               "attempts": int(raw["attempts"]), trained.PROVENANCE: record}
     dataset = out / trained.TACTILE_DATASET
     np.savez_compressed(dataset, reading=reading, marker=marker, deformation=deformation, force=force,
                         objects=np.repeat(raw["objects"], 2), share=np.repeat(raw["share"], 2),
-                        squeeze=np.repeat(raw["squeeze"], 2), train=n, seed=seed)
+                        squeeze=np.repeat(raw["squeeze"], 2), train=n, seed=seed,
+                        **{trained.PROVENANCE: trained.provenance_entry(record)})
     files = [dataset]
     try:
         _parity_plot(out / "tactile_parity.png", truth, pred)
