@@ -1,4 +1,6 @@
-"""The named perception signals the state machine's guards read. Every perception mode provides all of them."""
+"""The named perception signals the state machine's guards read. Every perception mode (pipeline, ground truth, the
+human follower's perception) provides all of them in every state but ``at_target`` and ``grasp_failed``, which the
+follower itself reports (the trial adds them); ``tests/test_signals.py`` checks it."""
 
 from __future__ import annotations
 
