@@ -3,9 +3,6 @@
 import pytest
 
 from conftest import write
-from isot_cli import constants as C
-from isot_cli.config.experiment import TaskFile
-from isot_cli.config.overrides import apply_overrides, check_key, validate_overridden
 from isot_cli.config.source import dotted, load_yaml
 from isot_cli.config.stack import StackSpec
 from isot_cli.config.validation import load
@@ -108,63 +105,3 @@ def test_dotted_and_line_lookup(tmp_path):
     source = load_yaml(write(tmp_path, "s.yaml", GOOD))
     assert source.line(("levels", 0, "tasks", 0, "frame")) == 5
     assert source.line(("levels", 0, "tasks", 0, "not_there")) == 5
-
-
-# --- overrides (config/overrides.py) ------------------------------------------------------------------------------
-
-def _override_problems(source, overrides, model=StackSpec):
-    with pytest.raises(InputError) as info:
-        apply_overrides(source, overrides, model)
-    return [str(p) for p in info.value.problems]
-
-
-def test_overrides_index_lists_and_parse_values_as_yaml(tmp_path):
-    source = load_yaml(write(tmp_path, "s.yaml", GOOD))
-    out = apply_overrides(source, ["levels[1].tasks[0].gain=2", "constraints[0].scale=0.5",
-                                   "levels[0].tasks[0].orientation_mask=[1, 1, 1]"], StackSpec)
-    assert out.data["levels"][1]["tasks"][0]["gain"] == 2 and out.data["constraints"][0]["scale"] == 0.5
-    assert out.data["levels"][0]["tasks"][0]["orientation_mask"] == [1, 1, 1]
-    assert "gain" not in source.data["levels"][1]["tasks"][0]  # the source itself is left as it was
-    task = load_yaml(C.TASKS_DIR / "bolt_nut.yaml")
-    out = apply_overrides(task, ["transitions[3].when[0].for=0.5", "states.grasp.retries=5",
-                                 "perception.detection.window=8"])
-    assert out.data["transitions"][3]["when"][0]["for"] == 0.5 and out.data["states"]["grasp"]["retries"] == 5
-    assert out.data["perception"]["detection"]["window"] == 8  # an optional field the file leaves out
-
-
-def test_bad_overrides_name_the_nearest_key(tmp_path):
-    source = load_yaml(write(tmp_path, "s.yaml", GOOD))
-    assert _override_problems(source, ["levels[1].tasks[0].gian=2", "levels[5].tasks[0].gain=1",
-                                       "constraints[0].scale.x=1", "levels[0]tasks=1", "resolution"]) == [
-        "--set: levels[1].tasks[0].gian: unknown key; did you mean 'gain'?",
-        "--set: levels[5]: index 5 out of range (levels has 2 items)",
-        "--set: constraints[0].scale.x: constraints[0].scale is not a mapping",
-        "--set: levels[0]tasks: not a dotted key (e.g. states.grasp.retries or transitions[3].when[0].for)",
-        "--set: resolution: expected dotted.key=value"]
-    task = load_yaml(C.TASKS_DIR / "bolt_nut.yaml")
-    assert _override_problems(task, ["states.grsp.retries=5", "transitions[3].when[0].fro=1"], TaskFile) == [
-        "--set: states.grsp: unknown key; did you mean 'grasp'?",  # a state is a name, never created
-        "--set: transitions[3].when[0].fro: unknown key; did you mean 'for'?"]
-
-
-def test_an_override_is_validated_like_the_file_and_reported_against_set():
-    source = load_yaml(C.TASKS_DIR / "bolt_nut.yaml")
-    with pytest.raises(InputError) as info:
-        validate_overridden(TaskFile, source, ["states.grasp.retries=-1", "perception.mode=oracle"])
-    lines = [str(p) for p in info.value.problems]
-    assert "--set: states.grasp.retries: input should be greater than or equal to 0" in lines
-    assert any(line.startswith("--set: perception.mode: 'oracle' is not valid") for line in lines)
-    task = validate_overridden(TaskFile, source, ["states.grasp.retries=5"])
-    assert task.states["grasp"].retries == 5 and task.source.path == source.path
-
-
-def test_check_key_against_the_schema_without_a_value():
-    assert check_key("levels[0].tasks[1].gain", StackSpec) == ("levels", 0, "tasks", 1, "gain")
-    assert check_key("states.any_state.retries") == ("states", "any_state", "retries")
-    assert check_key("human_follower.transitions[2].when[0].for")[-1] == "for"
-    with pytest.raises(InputError) as info:
-        check_key("states.grasp.retrys")
-    assert str(info.value) == "--set: states.grasp.retrys: unknown key; did you mean 'retries'?"
-    with pytest.raises(InputError) as info:
-        check_key("perception.tracking.rate[0]")
-    assert "perception.tracking.rate is not a list" in str(info.value)

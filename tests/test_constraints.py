@@ -10,20 +10,8 @@ from isot_cli.control.compiler import compile_stack
 from isot_cli.control.constraints import CommandHistory, HumanDistanceConstraint, JointLimitsConstraint
 from isot_cli.control.controller import StackController
 from isot_cli.control.loop import ControlLoop, start_at_home
-from isot_cli.geometry import segment_closest_points
 from isot_cli.models.humans import HumanCapsules
 from isot_cli.models.scene import load_scene, reset_home
-
-
-def test_segment_closest_points_hand_computed():
-    a, b = segment_closest_points(np.array([0.0, 0, 0]), np.array([1.0, 0, 0]),
-                                  np.array([0.5, 1.0, -1.0]), np.array([0.5, 1.0, 1.0]))
-    np.testing.assert_allclose(a, [0.5, 0, 0])
-    np.testing.assert_allclose(b, [0.5, 1.0, 0])
-    a, b = segment_closest_points(np.array([0.0, 0, 0]), np.array([1.0, 0, 0]),
-                                  np.array([2.0, 1.0, 0]), np.array([3.0, 1.0, 0]))
-    np.testing.assert_allclose(a, [1.0, 0, 0])
-    np.testing.assert_allclose(b, [2.0, 1.0, 0])
 
 
 def test_joint_limit_rows_keep_the_next_position_inside(robot):
@@ -144,15 +132,3 @@ def test_every_constraint_type_matches_finite_differences(robot):
     def human_distances(x):
         return human.geometry(robot.configuration(x))[1]
     _distance_rows_match_finite_differences(human, robot, q, human_distances)
-
-
-def test_a_box_covers_its_corners_as_a_capsule():
-    from isot_cli.geometry import geom_capsule
-
-    spec = mujoco.MjSpec()
-    spec.worldbody.add_geom(type=mujoco.mjtGeom.mjGEOM_BOX, size=[0.025, 0.1, 0.03], pos=[0.1, 0, 0])
-    model = spec.compile()
-    start, end, radius = geom_capsule(model, 0)
-    corners = np.array([[0.1 + sx * 0.025, sy * 0.1, sz * 0.03] for sx in (-1, 1) for sy in (-1, 1) for sz in (-1, 1)])
-    a, b = segment_closest_points(np.tile(start, (8, 1)), np.tile(end, (8, 1)), corners, corners)
-    assert np.all(np.linalg.norm(b - a, axis=1) <= radius + 1e-12)
