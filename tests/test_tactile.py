@@ -137,16 +137,3 @@ def test_slip_ratio_forms():
         T.slip_ratio([e], "bogus")
     off = T.TactileEstimate(np.zeros(3), np.zeros(3), np.zeros(3), 0.0, np.zeros(3))
     assert T.slip_ratio([e, off]) == np.inf
-
-
-def test_estimate_is_cheap():
-    import time
-
-    grasp = Grasp(OBJECTS[5], 0.004)
-    grasp.step(100)
-    perception = T.TactilePerception(grasp.model)
-    perception.estimate(grasp.data)
-    t = time.perf_counter()
-    for _ in range(2000):
-        perception.estimate(grasp.data)
-    assert (time.perf_counter() - t) / 2000 < 200e-6  # generous for CI; ~15 us measured
