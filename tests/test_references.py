@@ -99,7 +99,7 @@ def test_loaded_task_holds_the_resolved_files_and_the_manifest_records_them(tmp_
     assert stack_files(task)[str(stack.resolve())] == stack.resolve()
     worker = TaskFile.model_validate_json(task.model_dump_json(by_alias=True))  # what a trial worker gets
     assert stack_files(worker) == stack_files(task)
-    manifest = _manifest(RunSpec(task, "hrc", 1, 0, tmp_path / "run"), 1)
+    manifest = _manifest(RunSpec(task, "hrc", 1, 0, tmp_path / "run"))
     files = manifest["files"]
     assert files["task"]["path"] == str(path.resolve())
     assert files["stacks"]["pregrasp"] == {"reference": "pregrasp", "path": str(stack.resolve()),
