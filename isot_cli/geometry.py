@@ -1,4 +1,4 @@
-"""Capsules and closest points: the geometry shared by the controller's distance constraints and the models."""
+"""Rotations, capsules and closest points: the geometry shared by the controller, the models and perception."""
 
 from __future__ import annotations
 
@@ -6,6 +6,20 @@ from typing import NamedTuple
 
 import mujoco
 import numpy as np
+
+
+def quat_to_matrix(quat: np.ndarray) -> np.ndarray:
+    """The rotation matrix (3, 3) of a unit quaternion (w, x, y, z) (MuJoCo's ``mju_quat2Mat``)."""
+    matrix = np.empty(9)
+    mujoco.mju_quat2Mat(matrix, np.asarray(quat, dtype=float))
+    return matrix.reshape(3, 3)
+
+
+def matrix_to_quat(rotation: np.ndarray) -> np.ndarray:
+    """The unit quaternion (w, x, y, z) of a rotation matrix, (3, 3) or flattened (9,) (``mju_mat2Quat``)."""
+    quat = np.empty(4)
+    mujoco.mju_mat2Quat(quat, np.ascontiguousarray(rotation, dtype=float).ravel())
+    return quat
 
 
 class Capsules(NamedTuple):
@@ -47,9 +61,7 @@ def geom_capsule(model: mujoco.MjModel, geom: int) -> tuple[np.ndarray, np.ndarr
     cylinder is bounded by the capsule of its radius; a box (half-sizes c >= b >= a) becomes the capsule along its
     longest axis with segment half-length c and radius hypot(a, b), which reaches every corner; anything else the
     sphere of its first size."""
-    rotation = np.empty(9)
-    mujoco.mju_quat2Mat(rotation, model.geom_quat[geom])
-    rotation = rotation.reshape(3, 3)
+    rotation = quat_to_matrix(model.geom_quat[geom])
     size = model.geom_size[geom]
     kind = model.geom_type[geom]
     if kind in (mujoco.mjtGeom.mjGEOM_CAPSULE, mujoco.mjtGeom.mjGEOM_CYLINDER):

@@ -8,8 +8,9 @@ from isot_cli.config.stack import (CartesianSpec, JointLimitAvoidanceSpec, Manip
                                    PositionSpec, PostureSpec, RegularizationSpec)
 from isot_cli.control.tasks import (TASK_TYPES, CartesianTask, JointLimitAvoidanceTask, ManipulabilityTask,
                                     PositionTask, PostureTask, RegularizationTask)
-from isot_cli.control.tasks.cartesian import minimum_jerk, orientation_error, quaternion
+from isot_cli.control.tasks.cartesian import minimum_jerk, orientation_error
 from isot_cli.control.tasks.manipulability import jacobian_derivatives
+from isot_cli.geometry import matrix_to_quat
 
 
 def rotation_about(axis, angle):
@@ -75,7 +76,7 @@ def test_every_task_jacobian_matches_finite_differences_away_from_the_target(rob
     numeric = error_fd_jacobian(task, robot, q)
     expected = rows.jacobian
     if getattr(task, "orientation_mask", np.zeros(3, bool)).any():
-        current = quaternion(cfg.pose(task.frame).rotation)
+        current = matrix_to_quat(cfg.pose(task.frame).rotation)
         goal = task.reference.goal_quat
         inverse = np.empty(4)
         mujoco.mju_negQuat(inverse, current)
@@ -98,7 +99,7 @@ def test_orientation_error_is_eq6_and_points_to_the_target():
         np.testing.assert_allclose(e, np.sin(angle / 2) * axis, atol=1e-12)
     # hand-computed: eta eps_d - eta_d eps - S(eps_d) eps
     R1, R2 = rotation_about([1, 0, 0], 0.4), rotation_about([0, 0, 1], 0.9)
-    q1, q2 = quaternion(R1), quaternion(R2)
+    q1, q2 = matrix_to_quat(R1), matrix_to_quat(R2)
     eps, eps_d = q1[1:], q2[1:]
     expected = q1[0] * eps_d - q2[0] * eps - np.cross(eps_d, eps)
     np.testing.assert_allclose(orientation_error(R1, R2), expected, atol=1e-12)

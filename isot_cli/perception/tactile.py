@@ -34,6 +34,7 @@ import numpy as np
 
 from isot_cli import constants as C
 from isot_cli.errors import IsotError
+from isot_cli.geometry import quat_to_matrix
 from isot_cli.perception import models as trained
 
 #: Friction coefficient of the paper's grasp stability criterion.
@@ -153,7 +154,7 @@ class SkinDeflection:
             sid = model.sensor(sensor).id
             idx.append(np.arange(model.sensor_adr[sid], model.sensor_adr[sid] + n))
             g_m, g_p, g_s = model.geom(marker).id, model.geom(plate).id, model.geom(surface).id
-            rot_p, rot_s = _quat_mat(model.geom_quat[g_p]), _quat_mat(model.geom_quat[g_s]) @ SENSOR_IN_GEOM
+            rot_p, rot_s = quat_to_matrix(model.geom_quat[g_p]), quat_to_matrix(model.geom_quat[g_s]) @ SENSOR_IN_GEOM
             # at rest the finger frame coincides with its mount's frame (skin joints at 0, finger at the mount origin)
             c = rot_p.T @ (model.geom_pos[g_m] - model.geom_pos[g_p])
             rest.append(c)
@@ -189,12 +190,6 @@ class SkinDeflection:
     def depths(self, data: mujoco.MjData) -> np.ndarray:
         """The marker taxel depths (pads, n) [m]."""
         return data.sensordata[self._idx].copy()
-
-
-def _quat_mat(quat: np.ndarray) -> np.ndarray:
-    mat = np.zeros(9)
-    mujoco.mju_quat2Mat(mat, np.asarray(quat, dtype=float))
-    return mat.reshape(3, 3)
 
 
 def force_features(deformation: np.ndarray) -> np.ndarray:

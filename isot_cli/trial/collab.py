@@ -20,6 +20,7 @@ from isot_cli.control.kinematics import RobotKinematics
 from isot_cli.control.monitor import report_json
 from isot_cli.errors import InfeasibleError
 from isot_cli.fsm import StateMachine
+from isot_cli.geometry import matrix_to_quat
 from isot_cli.models.couplings import PressFit
 from isot_cli.models.scene import SensorTiming, load_scene, reset_home
 from isot_cli.perception.ground_truth import GroundTruthPerception
@@ -244,9 +245,7 @@ class Recorder:
         r["qdot"].append(follower.qdot)
         r["qdot_command"].append(np.array(follower.qdot_command))
         r["tcp"].append(data.site_xpos[self.tcp].copy())
-        quat = np.empty(4)
-        mujoco.mju_mat2Quat(quat, data.site_xmat[self.tcp])
-        r["tcp_quat"].append(quat)
+        r["tcp_quat"].append(matrix_to_quat(data.site_xmat[self.tcp]))
         r["wrist"].append(follower.wrist)
         r["leader_wrist"].append(data.site_xpos[self.leader_wrist].copy())
         r["object"].append(data.xpos[self.object].copy())

@@ -10,13 +10,7 @@ import numpy as np
 from isot_cli.config.stack import CartesianSpec, OrientationSpec, PositionSpec
 from isot_cli.control.kinematics import Configuration, RobotKinematics
 from isot_cli.control.tasks.base import Task, TaskRows
-
-
-def quaternion(rotation: np.ndarray) -> np.ndarray:
-    """Unit quaternion (w, x, y, z) of a rotation matrix."""
-    quat = np.empty(4)
-    mujoco.mju_mat2Quat(quat, np.ascontiguousarray(rotation, dtype=float).ravel())
-    return quat
+from isot_cli.geometry import matrix_to_quat, quat_to_matrix
 
 
 def quaternion_error(current: np.ndarray, target: np.ndarray) -> np.ndarray:
@@ -39,7 +33,7 @@ def orientation_error(rotation: np.ndarray, desired: np.ndarray) -> np.ndarray:
     desired quaternion's sign is chosen on the current one's hemisphere, so the error is the short way round;
     :math:`\|e_o\| = \sin(\theta/2)` for an error angle :math:`\theta`.
     """
-    return quaternion_error(quaternion(rotation), quaternion(desired))
+    return quaternion_error(matrix_to_quat(rotation), matrix_to_quat(desired))
 
 
 def minimum_jerk(s: float) -> float:
@@ -61,19 +55,19 @@ class _Reference:
         return self._goal_rotation
 
     def hold(self, position: np.ndarray, rotation: np.ndarray, t: float) -> None:
-        self._set(np.array(position, dtype=float), quaternion(rotation), None, None, t, 0.0)
+        self._set(np.array(position, dtype=float), matrix_to_quat(rotation), None, None, t, 0.0)
 
     def move(self, current: tuple[np.ndarray, np.ndarray], position, rotation, t: float, duration: float) -> None:
-        start_position, start_quat = np.array(current[0], dtype=float), quaternion(current[1])
+        start_position, start_quat = np.array(current[0], dtype=float), matrix_to_quat(current[1])
         self._set(start_position, start_quat, None if position is None else np.asarray(position, dtype=float),
-                  None if rotation is None else quaternion(rotation), t, max(duration, 0.0))
+                  None if rotation is None else matrix_to_quat(rotation), t, max(duration, 0.0))
 
     def _set(self, start_position, start_quat, goal_position, goal_quat, t: float, duration: float) -> None:
         self.start_position, self.start_quat = start_position, start_quat
         self.goal_position = start_position if goal_position is None else goal_position
         self.goal_quat = start_quat if goal_quat is None else goal_quat
         self.t0, self.duration = t, duration
-        self._goal_rotation = _rotation(self.goal_quat)
+        self._goal_rotation = quat_to_matrix(self.goal_quat)
         self._delta = np.empty(3)
         mujoco.mju_subQuat(self._delta, self.goal_quat, self.start_quat)  # axis * angle, in the start frame
         omega = np.empty(3)
@@ -91,13 +85,7 @@ class _Reference:
         s_dot = 30.0 * u * u * (1.0 - u) * (1.0 - u) / self.duration
         quat = self.start_quat.copy()
         mujoco.mju_quatIntegrate(quat, self._delta, s)
-        return self.start_position + s * self._displacement, quat, _rotation(quat), s_dot * self._twist
-
-
-def _rotation(quat: np.ndarray) -> np.ndarray:
-    rotation = np.empty(9)
-    mujoco.mju_quat2Mat(rotation, quat)
-    return rotation.reshape(3, 3)
+        return self.start_position + s * self._displacement, quat, quat_to_matrix(quat), s_dot * self._twist
 
 
 _ZERO_TWIST = np.zeros(6)
@@ -151,7 +139,7 @@ class PoseTask(Task):
         position_d, quat_d, rotation_d, twist_d = self.reference.at(t)
         full = np.empty(6)
         full[:3] = position_d - pose.position
-        full[3:] = quaternion_error(quaternion(pose.rotation), quat_d)
+        full[3:] = quaternion_error(matrix_to_quat(pose.rotation), quat_d)
         J = config.jacobian(self.frame)
         if self.in_target_frame:  # error and Jacobian rows on the desired tool axes: rows of diag(I, R_d^T)
             self._axes[3:, 3:] = rotation_d.T
