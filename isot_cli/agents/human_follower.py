@@ -13,6 +13,8 @@ import mujoco
 import numpy as np
 
 from isot_cli import constants as C
+from isot_cli.agents.follower import (MIN_LIFT, REOPEN_TIME, approach_opening, closed_on_nothing, closing_too_long,
+                                      lift_height, pregrasp_goal, seen_object, seen_position)
 from isot_cli.agents.human_arm import HumanArm
 from isot_cli.config.experiment import ExGaussian, Latency, TaskFile
 from isot_cli.control.tasks.cartesian import minimum_jerk
@@ -20,10 +22,6 @@ from isot_cli.perception.human import skin_friction
 
 #: The hand counts as arrived when its reach has ended and it moves slower than this [m/s].
 SETTLED_SPEED = 0.02
-#: Time allowed for the pinch to close on the object before the grasp counts as failed [s].
-CLOSE_TIME = 1.0
-#: Contact recovery re-opens the pinch this long before closing it again [s].
-REOPEN_TIME = 0.3
 #: Start postures of the inverse kinematics besides the current one (left arm, [rad]): reaching forward low and
 #: high, elbow bent.
 READY_POSTURES = (np.array([0.8, 0.2, 0.5, 1.2, 0.5, 0.0, 0.0]), np.array([1.4, 0.3, 0.6, 0.6, 0.6, -0.5, 0.0]))
@@ -33,8 +31,6 @@ IK_TOLERANCE = 0.002
 #: When the approach point seen at the approach's end has moved this far from the one it aimed at, a corrective
 #: submovement precedes the descent, at most MAX_CORRECTIONS times [m] (Meyer et al. 1988).
 CORRECTION_DISTANCE, MAX_CORRECTIONS = 0.005, 2
-#: Lowest lift above the grasp height [m] (as for the robot).
-MIN_LIFT = 0.03
 #: Shortest reach [s].
 MIN_DURATION = 0.2
 
@@ -47,9 +43,9 @@ def draw_latency(spec: Latency, rng: np.random.Generator) -> float:
 
 
 class HumanFollower:
-    """Same interface as :class:`~isot_cli.agents.robot.RobotFollower`: ``enter``, ``update``, ``tick``,
-    ``at_target``, ``grasp_failed``, ``wrist`` and the logged joint state. Every draw comes from ``rng`` in the
-    order of the trial's events, so a seed repeats a trial exactly."""
+    """The HHC :class:`~isot_cli.agents.follower.Follower` (as :class:`~isot_cli.agents.robot.RobotFollower`;
+    without the robot's limits, limits monitor and grip-force task). Every draw comes from ``rng`` in the order of
+    the trial's events, so a seed repeats a trial exactly."""
 
     def __init__(self, model: mujoco.MjModel, data: mujoco.MjData, task: TaskFile, rng: np.random.Generator):
         self.model, self.data, self.task, self.rng = model, data, task, rng
@@ -58,9 +54,11 @@ class HumanFollower:
         self.pinch = model.actuator(C.FOLLOWER_PINCH_ACTUATOR).id
         self.pinch_qpos = model.jnt_qposadr[model.joint(C.FOLLOWER_PINCH_JOINT).id]
         self.tool_site = self.arm.tool_site
-        self.pad_bodies = C.FOLLOWER_PAD_BODIES
         self.tactile_sensors = C.FOLLOWER_TACTILE_SENSORS
         self.limits = None  # the robot's Eq. 7 / Eq. 8 indices are not defined for a human arm
+        self.monitor = None
+        self.aborted = None  # a person does not give up
+        self.grip_log = (np.nan, np.nan)  # no grip-force task
         self.q_home = self.arm.q(data)
         self.home_tool = data.site_xpos[self.arm.tool_site].copy()
         self.arm.command(data, self.q_home)
@@ -111,10 +109,8 @@ class HumanFollower:
     def grasp_failed(self) -> bool:
         """The pinch has been closing for CLOSE_TIME and closed on nothing, or does not feel the object between
         both digits (it closed on another part)."""
-        if self.spec is None or self.spec.kind != "grasp" or self.phase != "closing":
-            return False
-        closed_on_nothing = self.data.qpos[self.pinch_qpos] < 0.5 * self.task.object.width - 0.006
-        return self.data.time - self.phase_time > CLOSE_TIME and (closed_on_nothing or not self.feels_object)
+        return closing_too_long(self.spec, self.phase, self.phase_time, self.data.time) and (
+            closed_on_nothing(self.data.qpos[self.pinch_qpos], self.task.object.width) or not self.feels_object)
 
     # -- timing ----------------------------------------------------------------------------------------------------
     def _seen_response(self) -> float:
@@ -177,7 +173,7 @@ class HumanFollower:
         return self.arm.straight_path(self.data, q, q_goal), float(np.linalg.norm(goal - here))
 
     def _open(self) -> None:
-        self.data.ctrl[self.pinch] = 0.5 * self.task.object.width + 0.012
+        self.data.ctrl[self.pinch] = approach_opening(self.task.object.width)
 
     def _close(self) -> None:
         self.data.ctrl[self.pinch] = 0.0
@@ -214,18 +210,15 @@ class HumanFollower:
             self._reach(None, self._seen_response(), q_goal=self.q_home)
         elif spec.kind == "pregrasp":
             self._open()
-            self.wrist_height = abs(signals["leader_wrist_z"])
-            self.goal = np.array([signals["leader_wrist_x"], signals["leader_wrist_y"],
-                                  spec.height_factor * self.wrist_height])
+            self.wrist_height, self.goal = pregrasp_goal(spec, signals)
             self._reach(self.goal, self._seen_response(), self.axis)
         elif spec.kind == "grasp":
             self._open()
-            seen = np.array([signals[f"object_{c}"] for c in "xyz"])
-            axis = np.array([signals[f"object_axis_{c}"] for c in "xyz"])
-            if np.all(np.isfinite(seen)) and np.all(np.isfinite(axis)):
-                self.axis = axis / np.linalg.norm(axis) * (1.0 if axis[2] >= 0.0 else -1.0)
+            seen = seen_object(signals)
+            if seen is not None:
+                self.axis = seen.axis
                 self.placement = self.rng.normal(0.0, self.h.grasp_noise)
-                self.grasp_point = seen + self.placement * self.axis
+                self.grasp_point = seen.position + self.placement * self.axis
                 self.goal = self.grasp_point + spec.approach_height * self.axis
                 self._reach(self.goal, self._seen_response(), self.axis, over=True)
                 self.phase, self.corrections = "approach", 0
@@ -234,7 +227,7 @@ class HumanFollower:
         elif spec.kind == "manipulate":
             here = self.data.site_xpos[self.tool_site]
             if self.lift_height is None:
-                self.lift_height = max(spec.lift_factor * (self.wrist_height or 0.0), here[2] + MIN_LIFT)
+                self.lift_height = lift_height(spec, self.wrist_height, here[2])
             self.goal = np.array([here[0], here[1], max(self.lift_height, here[2])])
             self._reach(self.goal, self._felt_response(), keep_orientation=True)
         elif spec.kind == "release":  # the hand stays; the pinch opens after the reaction time
@@ -251,14 +244,14 @@ class HumanFollower:
             self._close()
             self.phase, self.phase_time = "closing", t
         elif self.phase == "approach" and self.pending is not None:  # planned on the latest look before its onset
-            seen = np.array([signals[f"object_{c}"] for c in "xyz"])
-            if np.all(np.isfinite(seen)):
+            seen = seen_position(signals)
+            if seen is not None:
                 self.grasp_point = seen + self.placement * self.axis
                 self.goal = self.grasp_point + self.spec.approach_height * self.axis
                 self.pending = (self.pending[0], self.goal, *self.pending[2:])
         elif self.phase == "approach" and self.pending is None and self._settled():
-            seen = np.array([signals[f"object_{c}"] for c in "xyz"])
-            if np.all(np.isfinite(seen)):  # a last look before the final approach
+            seen = seen_position(signals)
+            if seen is not None:  # a last look before the final approach
                 self.grasp_point = seen + self.placement * self.axis
             approach = self.grasp_point + self.spec.approach_height * self.axis
             if np.linalg.norm(approach - self.goal) > CORRECTION_DISTANCE and self.corrections < MAX_CORRECTIONS:

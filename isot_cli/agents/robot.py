@@ -6,6 +6,8 @@ import mujoco
 import numpy as np
 
 from isot_cli import constants as C
+from isot_cli.agents.follower import (REOPEN_TIME, approach_opening, closed_on_nothing, closing_too_long, lift_height,
+                                      pregrasp_goal, seen_object, seen_position)
 from isot_cli.config.experiment import StateSpec, TaskFile
 from isot_cli.control.compiler import CompiledStack
 from isot_cli.control.controller import StackController
@@ -19,24 +21,16 @@ from isot_cli.models.humans import HumanCapsules
 #: The hand counts as at its target within these [m], and the posture within [rad].
 POSITION_TOLERANCE = 0.01
 POSTURE_TOLERANCE = 0.05
-#: Time allowed for the fingers to close on the object before the grasp counts as failed [s].
-CLOSE_TIME = 1.0
-#: A grasp re-seated after closing outside the friction cone opens the fingers for this long [s].
-REOPEN_TIME = 0.3
-#: A grasp outside the friction cone this long after closing is re-seated once [s].
+#: A grasp outside the friction cone this long after closing is re-seated once, its fingers opened to the
+#: object's half width plus RESEAT_CLEARANCE for REOPEN_TIME [s], [m].
 SETTLE_TIME = 0.5
-#: Lowest lift: the object is raised at least this much above its grasp height [m].
-MIN_LIFT = 0.03
-#: Finger clearance beyond the object's half width while approaching it, and while re-seating a grasp [m].
-APPROACH_CLEARANCE = 0.012
 RESEAT_CLEARANCE = 0.004
-#: Fingers closed this far inside the object's half width hold nothing: the grasp failed [m].
-EMPTY_CLOSURE = 0.006
 
 
 class RobotFollower:
-    """Enters states (activates their stack, sets the hand's target and the gripper), ticks the control loop, and
-    reports the follower-side signals (``at_target``, ``grasp_failed``)."""
+    """The HRC :class:`~isot_cli.agents.follower.Follower`: enters states (activates their stack, sets the hand's
+    target and the gripper), ticks the control loop, and reports the follower-side signals (``at_target``,
+    ``grasp_failed``)."""
 
     def __init__(self, model: mujoco.MjModel, data: mujoco.MjData, task: TaskFile,
                  stacks: dict[str, CompiledStack], robot: RobotKinematics, pad_forces=None):
@@ -51,7 +45,6 @@ class RobotFollower:
         self.finger = model.jnt_qposadr[model.joint(C.FINGER_JOINTS[0]).id]
         self.hand = model.body(C.HAND_BODY).id
         self.tool_site = model.site(C.TCP_SITE).id
-        self.pad_bodies = C.FINGER_BODIES
         self.tactile_sensors = C.TACTILE_SENSORS
         self.spec: StateSpec | None = None
         self.goal: np.ndarray | None = None
@@ -113,10 +106,9 @@ class RobotFollower:
         return reference_done and close and self.spec.kind != "grasp"
 
     def grasp_failed(self) -> bool:
-        if self.spec is None or self.spec.kind != "grasp" or self.phase != "closing":
-            return False
-        closed_on_nothing = self.data.qpos[self.finger] < 0.5 * self.task.object.width - EMPTY_CLOSURE
-        return self.data.time - self.phase_time > CLOSE_TIME and closed_on_nothing
+        """The fingers have been closing for CLOSE_TIME and closed on nothing."""
+        return (closing_too_long(self.spec, self.phase, self.phase_time, self.data.time)
+                and closed_on_nothing(self.data.qpos[self.finger], self.task.object.width))
 
     # -- states ----------------------------------------------------------------------------------------------------
     def enter(self, name: str, signals: dict[str, float]) -> None:
@@ -135,20 +127,16 @@ class RobotFollower:
             self.goal = None
         elif spec.kind == "pregrasp":
             self._grip(C.GRIPPER_OPEN)
-            self.wrist_height = abs(signals["leader_wrist_z"])
-            self.goal = np.array([signals["leader_wrist_x"], signals["leader_wrist_y"],
-                                  spec.height_factor * self.wrist_height])
+            self.wrist_height, self.goal = pregrasp_goal(spec, signals)
             self._move(ee, self.goal, rotation, spec.move_time)
         elif spec.kind == "grasp":
-            seen = np.array([signals[f"object_{c}"] for c in "xyz"])
-            axis = np.array([signals[f"object_axis_{c}"] for c in "xyz"])
-            if np.all(np.isfinite(seen)) and np.all(np.isfinite(axis)):  # approach along the object's axis
-                axis = axis / np.linalg.norm(axis) * (1.0 if axis[2] >= 0.0 else -1.0)
-                self._grip(0.5 * self.task.object.width + APPROACH_CLEARANCE)
+            seen = seen_object(signals)
+            if seen is not None:  # approach along the object's axis
+                self._grip(approach_opening(self.task.object.width))
                 self.lift_goal, self.recoveries = None, 0  # a fresh grasp
-                self.grasp_point = seen
-                self.goal = self.grasp_point + spec.approach_height * axis
-                self._move(ee, self.goal, _along(rotation, axis), spec.move_time)
+                self.grasp_point = seen.position
+                self.goal = self.grasp_point + spec.approach_height * seen.axis
+                self._move(ee, self.goal, _along(rotation, seen.axis), spec.move_time)
                 self.phase = "approach"
             else:  # contact recovery: the object slips in the hand - hold the pose and squeeze harder, in place
                 self.goal = tcp.position.copy()
@@ -157,8 +145,7 @@ class RobotFollower:
                 self.recoveries += 1
         elif spec.kind == "manipulate":
             if self.lift_goal is None:  # the first lift of this grasp (a contact recovery keeps its goal)
-                height = max(spec.lift_factor * (self.wrist_height or 0.0), tcp.position[2] + MIN_LIFT)
-                self.lift_goal = np.array([*tcp.position[:2], height])
+                self.lift_goal = np.array([*tcp.position[:2], lift_height(spec, self.wrist_height, tcp.position[2])])
             self.goal = self.lift_goal
             self._move(ee, self.goal, rotation, spec.move_time)
         elif spec.kind == "release":
@@ -187,7 +174,9 @@ class RobotFollower:
             self._grip(0.5 * self.task.object.width + RESEAT_CLEARANCE)
             self.phase, self.phase_time, self.reseated = "reopen", t, True
 
-    def tick(self):
+    def tick(self) -> None:
+        """The grip-force task (in manipulate, and in a grasp while closing, once both pads touch), then the
+        control tick."""
         grip = self.controller.active.grip if self.controller.active is not None else None
         if grip is not None and self.pad_forces is not None and (self.spec.kind == "manipulate"
                                                                   or self.phase == "closing"):
@@ -197,12 +186,12 @@ class RobotFollower:
                                        self.recoveries)
                 self._grip(command.opening)
                 self.grip_log = (command.desired, command.normal)
-        return self.loop.tick()
+        self.loop.tick()
 
     def _count_attempt(self, previous: StateSpec | None, spec: StateSpec, signals: dict[str, float]) -> None:
         """Give up (``aborted``) after the grasp state's ``retries`` failed grasps of a localized object, or the
         pregrasp state's ``retries`` withdrawals without finding it."""
-        if spec.kind == "grasp" and all(np.isfinite(signals[f"object_{c}"]) for c in "xyz"):
+        if spec.kind == "grasp" and seen_position(signals) is not None:
             self.grasps += 1
             if self.grasps > spec.retries + 1:
                 self.aborted = f"gave up: {self.grasps - 1} grasps of the localized object failed"

@@ -19,8 +19,9 @@ HUMAN_SIGHT = 1.5
 
 
 class GroundTruthPerception:
-    """Signals of the leader (keypoint sites), the object (its pose and the detection camera's view frustum) and
-    the grasp (contact forces between the follower's pads and the object)."""
+    """The oracle :class:`~isot_cli.perception.base.Perception`: signals of the leader (keypoint sites), the object
+    (its pose and the detection camera's view frustum) and the grasp (contact forces between the follower's pads
+    and the object). It is its own ``truth``; it has no pipeline stages (``seconds`` empty, no tracked wrist)."""
 
     def __init__(self, model: mujoco.MjModel, data: mujoco.MjData, leader, grasp_body: str, grasp_site: str,
                  pad_bodies=C.FINGER_BODIES, camera: str | None = C.DETECTION_CAMERA, eye_site: str | None = None):
@@ -38,6 +39,20 @@ class GroundTruthPerception:
         self.object_rest_z = float(data.xpos[leader.body][2])  #: the object's height on the table [m]
         self.last_contacts = None
         self.last_signals: dict[str, float] = {}
+
+    @property
+    def truth(self) -> GroundTruthPerception:
+        return self
+
+    @property
+    def seconds(self) -> dict[str, float]:
+        return {}
+
+    def tracked_wrist(self) -> np.ndarray:
+        return np.full(3, np.nan)
+
+    def close(self) -> None:
+        """Nothing to release."""
 
     def object_visible(self, data: mujoco.MjData) -> bool:
         """The grasp point lies in the detection camera's frustum (camera looks along its -z), or, for a person,

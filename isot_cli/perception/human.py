@@ -42,12 +42,13 @@ def felt_grip(contacts: list[PadContact], mu: float) -> dict[str, float]:
 
 
 class HumanPerception:
-    """Same interface as :class:`GroundTruthPerception`: ``signals(data, state)``, ``last_contacts``, ``leader``,
-    ``last_signals``; plus ``truth``, the instrument it wraps. The errors of the seen positions and axis are drawn per
-    fixation, i.e. each time the follower's state changes, and hold during it (a static scene looks static)."""
+    """A person's :class:`~isot_cli.perception.base.Perception`, through ``truth``, the instrument it wraps (no
+    pipeline stages: ``seconds``, ``tracked_wrist`` and ``close`` are the instrument's). The errors of the seen
+    positions and axis are drawn per fixation, i.e. each time the follower's state changes, and hold during it (a
+    static scene looks static)."""
 
     def __init__(self, truth: GroundTruthPerception, spec: HumanFollowerSpec, rng: np.random.Generator):
-        self.truth, self.leader, self.rng = truth, truth.leader, rng
+        self.truth, self.rng = truth, rng
         self.spec, self.skin_friction = spec.perception, skin_friction(truth.model)
         self.history: deque[tuple[float, dict[str, float]]] = deque()
         self.fixation: str | None = None
@@ -57,6 +58,16 @@ class HumanPerception:
     @property
     def last_contacts(self):
         return self.truth.last_contacts
+
+    @property
+    def seconds(self) -> dict[str, float]:
+        return self.truth.seconds
+
+    def tracked_wrist(self) -> np.ndarray:
+        return self.truth.tracked_wrist()
+
+    def close(self) -> None:
+        self.truth.close()
 
     def _at(self, t: float) -> dict[str, float]:
         """The latest state sampled at or before ``t`` (the first one before the history is that long)."""

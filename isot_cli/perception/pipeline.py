@@ -127,12 +127,13 @@ class DetectionStage:
 
 
 class PipelinePerception:
-    """All guard signals from the three pipelines (see the module docstring); same interface as the oracle."""
+    """The :class:`~isot_cli.perception.base.Perception` of ``perception.mode: pipeline``: every guard signal from
+    the three pipelines (see the module docstring), the oracle alongside as ``truth``."""
 
     def __init__(self, model: mujoco.MjModel, data: mujoco.MjData, leader, task: TaskFile,
                  truth: GroundTruthPerception, rng: np.random.Generator):
         spec = task.perception
-        self.spec, self.truth, self.leader = spec, truth, leader
+        self.spec, self.truth = spec, truth
         self.tracker = SkeletonTracker(model, spec.tracking, rng)
         self.detection = DetectionStage(model, spec.detection, rng)
         self.tactile = TactilePerception(model, force_map=load_tactile_model())

@@ -11,6 +11,7 @@ import mujoco
 import numpy as np
 
 from isot_cli import constants as C
+from isot_cli.agents.follower import Follower
 from isot_cli.agents.human_follower import HumanFollower
 from isot_cli.agents.leader import Leader, draw_leader
 from isot_cli.agents.robot import RobotFollower
@@ -23,6 +24,7 @@ from isot_cli.fsm import StateMachine
 from isot_cli.geometry import matrix_to_quat
 from isot_cli.models.couplings import PressFit
 from isot_cli.models.scene import SensorTiming, load_scene, reset_home
+from isot_cli.perception.base import Perception
 from isot_cli.perception.ground_truth import GroundTruthPerception
 from isot_cli.perception.human import HumanPerception
 from isot_cli.trial.replay import ReplayRecorder
@@ -107,6 +109,7 @@ def run_trial(task: TaskFile, setup: TrialSetup, condition: str, stacks: dict[st
     view = dict(camera=None, eye_site=C.HUMAN_FOLLOWER + "r_eye") if human else dict(camera=C.DETECTION_CAMERA)
     truth = GroundTruthPerception(model, data, leader, task.object.grasp_body, task.object.grasp_site,
                                   pad_bodies=C.FOLLOWER_PAD_BODIES if human else C.FINGER_BODIES, **view)
+    perception: Perception
     if pipeline:
         from isot_cli.perception.pipeline import PipelinePerception  # imports Open3D and scikit-learn
 
@@ -115,6 +118,7 @@ def run_trial(task: TaskFile, setup: TrialSetup, condition: str, stacks: dict[st
         perception = HumanPerception(truth, task.human_follower, stream(HUMAN_PERCEPTION_STREAM))
     else:
         perception = truth
+    follower: Follower
     if human:
         follower = HumanFollower(model, data, task, stream(FOLLOWER_STREAM))
     else:
@@ -122,7 +126,7 @@ def run_trial(task: TaskFile, setup: TrialSetup, condition: str, stacks: dict[st
             perception.pad_forces if pipeline else truth.contacts.measure))
     machine = StateMachine(task.for_human_follower() if human else task, data.time)
     press_fit = PressFit.in_model(model)
-    recorder = Recorder(model, task, follower, perception)
+    recorder = Recorder(model, task, leader, follower, perception)
     replay = ReplayRecorder(model, task.log.replay_rate)
     events: dict[str, float] = {}
     transitions: list[dict] = []
@@ -155,7 +159,7 @@ def run_trial(task: TaskFile, setup: TrialSetup, condition: str, stacks: dict[st
                 _note_transition(events, event)
                 follower.enter(event.target, signals)
                 released_once = released_once or event.target == "release"
-                if getattr(follower, "aborted", None):
+                if follower.aborted:
                     failure = f"{follower.aborted} (in state {event.target!r})"
                     break
             follower.update(signals)
@@ -170,13 +174,11 @@ def run_trial(task: TaskFile, setup: TrialSetup, condition: str, stacks: dict[st
             press_fit.update(data)
     else:
         failure = f"timeout after {task.timeout:g} s in state {machine.state!r} (leader: {leader.phase})"
-    if pipeline:
-        perception.close()
+    perception.close()
     success = failure is None and events.get("follower_home") is not None and leader.progress(data) >= 1.0
     if failure is None and not success:
         failure = "the task was not completed"
-    monitor = getattr(follower, "monitor", None)  # the robot's limits monitor
-    limits = None
+    monitor, limits = follower.monitor, None  # the robot's limits monitor
     if monitor is not None:
         report = monitor.report()
         limits = report_json(report)
@@ -184,7 +186,7 @@ def run_trial(task: TaskFile, setup: TrialSetup, condition: str, stacks: dict[st
         if violation is not None and success:
             success, failure = False, violation
     return TrialResult(setup.index, success, failure, events, transitions, recorder.arrays() | replay.arrays(),
-                       time.perf_counter() - wall, dict(perception.seconds) if pipeline else {}, limits=limits,
+                       time.perf_counter() - wall, dict(perception.seconds), limits=limits,
                        failure_state=None if success else machine.state)
 
 
@@ -215,9 +217,10 @@ def _note_transition(events: dict[str, float], event) -> None:
 class Recorder:
     """The trial's time series at the signal rate."""
 
-    def __init__(self, model: mujoco.MjModel, task: TaskFile, follower, perception):
+    def __init__(self, model: mujoco.MjModel, task: TaskFile, leader: Leader, follower: Follower,
+                 perception: Perception):
         self.task, self.perception = task, perception
-        self.leader_wrist = perception.leader.arm.wrist_site
+        self.leader_wrist = leader.arm.wrist_site
         self.rows: dict[str, list] = {k: [] for k in ("t", "state", "q", "qdot", "qdot_command", "tcp", "tcp_quat",
                                                         "wrist", "leader_wrist", "object", "object_quat",
                                                         "contact_centroid", "pad_normal", "pad_tangential",
@@ -236,7 +239,7 @@ class Recorder:
         self.middle, self.span = (None, None) if limits is None else (0.5 * (limits.upper + limits.lower),
                                                                         limits.upper - limits.lower)
 
-    def record(self, data: mujoco.MjData, state: str, signals: dict[str, float], follower) -> None:
+    def record(self, data: mujoco.MjData, state: str, signals: dict[str, float], follower: Follower) -> None:
         r = self.rows
         q = follower.q
         r["t"].append(data.time)
@@ -267,13 +270,12 @@ class Recorder:
         else:
             r["manipulability"].append(0.5 * float(np.sum(np.sin(q[1:-1]) ** 2)))
             r["joint_deviation"].append(float(np.linalg.norm((q - self.middle) / self.span)))
-        tracked = getattr(self.perception, "tracked_wrist", None)
-        r["tracked_wrist"].append(tracked() if tracked is not None else np.full(3, np.nan))
+        r["tracked_wrist"].append(self.perception.tracked_wrist())
         r["object_estimate"].append(np.array([signals.get(f"object_{c}", np.nan) for c in "xyz"]))
         r["grasp_site"].append(data.site_xpos[self.grasp_site].copy())
-        r["grip_force_task"].append(np.array(getattr(follower, "grip_log", (np.nan, np.nan))))
+        r["grip_force_task"].append(np.array(follower.grip_log))
         r["follower_origin"].append(follower.origin)
-        truth = getattr(self.perception, "truth", self.perception).last_signals  # the oracle, also in pipeline mode
+        truth = self.perception.truth.last_signals  # the oracle, also in pipeline mode
         r["leader_gestures"].append([truth.get(f"leader_{g}", np.nan) for g in LEADER_GESTURES])
         for name in LOGGED_SIGNALS:
             r["signal_" + name].append(signals.get(name, np.nan))

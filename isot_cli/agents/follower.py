@@ -1,0 +1,139 @@
+"""What a trial drives as its follower (:class:`Follower`), and the grasp logic both followers share.
+
+:class:`~isot_cli.agents.robot.RobotFollower` (HRC: the Panda under the compiled stacks) and
+:class:`~isot_cli.agents.human_follower.HumanFollower` (HHC: a second person's arm) go through the same switching
+states; :func:`~isot_cli.trial.collab.run_trial` sees either only through :class:`Follower`. What both do alike is
+here once: where the pregrasp goes, the object as the guard signals give it, the lift height, the opening of the
+approach, and when a closing grasp has failed. How each moves, grips and recovers stays with it.
+"""
+
+from __future__ import annotations
+
+from typing import TYPE_CHECKING, Mapping, NamedTuple, Protocol
+
+import numpy as np
+
+from isot_cli.config.experiment import StateSpec
+
+if TYPE_CHECKING:
+    from isot_cli.control.kinematics import JointLimits
+    from isot_cli.control.monitor import LimitsMonitor
+
+#: Time allowed for the fingers (or the pinch) to close on the object before the grasp counts as failed [s].
+CLOSE_TIME = 1.0
+#: A grasp that is re-seated (robot) or recovered in place (person) opens this long before closing again [s].
+REOPEN_TIME = 0.3
+#: Lowest lift: the object is raised at least this much above its grasp height [m].
+MIN_LIFT = 0.03
+#: Finger (pinch) clearance beyond the object's half width while approaching it [m].
+APPROACH_CLEARANCE = 0.012
+#: Fingers closed this far inside the object's half width hold nothing: the grasp failed [m].
+EMPTY_CLOSURE = 0.006
+
+
+class Follower(Protocol):
+    """The follower as the trial loop drives it: :meth:`enter` on the initial state and on every transition,
+    :meth:`update` at the signal rate (100 Hz), :meth:`tick` at every physics step (1 kHz), and the follower-side
+    guard signals :meth:`at_target` and :meth:`grasp_failed`. The rest is what the trial logs and reports."""
+
+    tool_site: int  #: the site logged as the tool: the robot's TCP, the person's pinch point
+    tactile_sensors: tuple[str, ...]  #: the two pads' MuJoCo tactile sensors (logged taxels)
+    monitor: LimitsMonitor | None  #: the robot's limits monitor (its report and violation); None for a person
+    aborted: str | None  #: why the follower gave up, once it has (the trial's failure); None until then
+    grip_log: tuple[float, float]  #: f_d, f_n of the grip-force task [N]; NaN without one
+
+    @property
+    def limits(self) -> JointLimits | None:
+        """The robot's joint limits (the Eq. 7 / Eq. 8 indices); None for a human arm, where they are undefined."""
+
+    @property
+    def q(self) -> np.ndarray:
+        """The arm's joint positions [rad]."""
+
+    @property
+    def qdot(self) -> np.ndarray:
+        """The arm's joint velocities [rad/s]."""
+
+    @property
+    def qdot_command(self) -> np.ndarray:
+        """The joint velocities commanded at the last tick [rad/s]."""
+
+    @property
+    def wrist(self) -> np.ndarray:
+        """The follower's wrist, world frame [m]."""
+
+    @property
+    def origin(self) -> np.ndarray:
+        """The origin of the follower's own base frame (the Panda's base, the person's shoulder), world frame [m]."""
+
+    def at_target(self) -> bool:
+        """The ``at_target`` signal: the state's motion has ended at its goal (never in a grasp)."""
+
+    def grasp_failed(self) -> bool:
+        """The ``grasp_failed`` signal: the fingers have been closing for CLOSE_TIME and hold nothing."""
+
+    def enter(self, name: str, signals: Mapping[str, float]) -> None:
+        """Enter state ``name`` of the task with the guard signals of the instant."""
+
+    def update(self, signals: Mapping[str, float]) -> None:
+        """The state's logic at the signal rate (the grasp's sub-phases; a person's grip force)."""
+
+    def tick(self) -> None:
+        """One physics step of the follower: its commands, then ``mj_step``."""
+
+
+class Sighting(NamedTuple):
+    """The object as the guard signals give it."""
+
+    position: np.ndarray  #: its grasp point [m]
+    axis: np.ndarray  #: its axis, unit, turned to point up (z >= 0) [-]
+
+
+def seen_position(signals: Mapping[str, float]) -> np.ndarray | None:
+    """The object's grasp point (``object_x``, ``object_y``, ``object_z``) [m]; None while it is not seen."""
+    seen = np.array([signals[f"object_{c}"] for c in "xyz"])
+    return seen if np.all(np.isfinite(seen)) else None
+
+
+def seen_object(signals: Mapping[str, float]) -> Sighting | None:
+    """The object's grasp point and axis (``object_axis_*``, turned up); None unless both are seen."""
+    seen = np.array([signals[f"object_{c}"] for c in "xyz"])
+    axis = np.array([signals[f"object_axis_{c}"] for c in "xyz"])
+    if not (np.all(np.isfinite(seen)) and np.all(np.isfinite(axis))):
+        return None
+    return Sighting(seen, axis / np.linalg.norm(axis) * (1.0 if axis[2] >= 0.0 else -1.0))
+
+
+class PregraspGoal(NamedTuple):
+    wrist_height: float  #: |Z_w|, the height of the leader's wrist as the pregrasp starts [m]
+    position: np.ndarray  #: above the leader's wrist at ``height_factor`` x |Z_w| [m]
+
+
+def pregrasp_goal(spec: StateSpec, signals: Mapping[str, float]) -> PregraspGoal:
+    """Where the hand goes in a pregrasp state ``spec`` (Algorithm 1): over the leader's wrist."""
+    wrist_height = abs(signals["leader_wrist_z"])
+    return PregraspGoal(wrist_height, np.array([signals["leader_wrist_x"], signals["leader_wrist_y"],
+                                                spec.height_factor * wrist_height]))
+
+
+def lift_height(spec: StateSpec, wrist_height: float | None, z: float) -> float:
+    """How high a manipulate state ``spec`` lifts the hand: ``lift_factor`` x |Z_w| (``wrist_height``), and at
+    least MIN_LIFT above its height ``z`` at the grasp [m]."""
+    return max(spec.lift_factor * (wrist_height or 0.0), z + MIN_LIFT)
+
+
+def approach_opening(width: float) -> float:
+    """The opening per finger (pinch) while approaching an object ``width`` wide [m]."""
+    return 0.5 * width + APPROACH_CLEARANCE
+
+
+def closing_too_long(spec: StateSpec | None, phase: str, phase_time: float, t: float) -> bool:
+    """In a grasp state, the fingers have been closing since ``phase_time`` for more than CLOSE_TIME at ``t``
+    [s]."""
+    return spec is not None and spec.kind == "grasp" and phase == "closing" and t - phase_time > CLOSE_TIME
+
+
+def closed_on_nothing(opening: float, width: float) -> bool:
+    """Fingers at ``opening`` [m] have closed EMPTY_CLOSURE inside the half width of an object ``width`` wide
+    [m]: nothing is between them."""
+    return opening < 0.5 * width - EMPTY_CLOSURE
