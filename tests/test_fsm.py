@@ -47,7 +47,7 @@ def drive(machine, signals, start, duration, step=0.01):
     ("release", dict(leader_at_home=1), "home", 0.3),
 ])
 def test_every_transition_fires_after_its_dwell_time(task, state, signals, target, dwell):
-    machine = StateMachine(task)
+    machine = StateMachine(task.transitions, task.initial)
     machine.state = state
     event = drive(machine, base_signals(**signals), 0.0, dwell + 0.5)
     assert event is not None and event.source == state and event.target == target
@@ -56,7 +56,7 @@ def test_every_transition_fires_after_its_dwell_time(task, state, signals, targe
 
 
 def test_dwell_restarts_when_a_guard_drops(task):
-    machine = StateMachine(task)
+    machine = StateMachine(task.transitions, task.initial)
     assert drive(machine, base_signals(leader_holding_up=1), 0.0, 0.15) is None
     assert drive(machine, base_signals(), 0.16, 0.0) is None  # drops once
     event = drive(machine, base_signals(leader_holding_up=1), 0.17, 0.5)
@@ -64,13 +64,13 @@ def test_dwell_restarts_when_a_guard_drops(task):
 
 
 def test_nan_never_satisfies_a_guard(task):
-    machine = StateMachine(task)
+    machine = StateMachine(task.transitions, task.initial)
     machine.state = "grasp"
     assert drive(machine, base_signals(grasp_established=1, slip_ratio=math.nan), 0.0, 1.0) is None
 
 
 def test_recovery_is_not_taken_once_the_task_is_done(task):
-    machine = StateMachine(task)
+    machine = StateMachine(task.transitions, task.initial)
     machine.state = "manipulate"
     assert drive(machine, base_signals(slip_ratio=0.9, task_progress=1.0), 0.0, 1.0) is None
 

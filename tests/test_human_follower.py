@@ -67,7 +67,7 @@ def _scene(task):
 def test_human_perception_lags_and_is_noisy(task):
     model, data, leader, truth = _scene(task)
     spec = task.human_follower
-    perception = HumanPerception(truth, spec, np.random.default_rng(1))
+    perception = HumanPerception(truth, spec.perception, np.random.default_rng(1))
     seen, true_z = [], []
     period = int(round(0.01 / model.opt.timestep))
     for tick in range(int(3.0 / model.opt.timestep)):
@@ -84,14 +84,15 @@ def test_human_perception_lags_and_is_noisy(task):
     assert np.argmin(spread) * 0.01 == pytest.approx(spec.perception.visual_delay, abs=0.006)
     error = seen_z[11:] - true_z[:-11]
     assert 0 < abs(error.mean()) < 5 * spec.perception.position_noise and np.ptp(error) < 1e-9  # one fixation
-    first, second = (HumanPerception(truth, spec, np.random.default_rng(k)).signals(data) for k in (1, 2))
+    first, second = (HumanPerception(truth, spec.perception, np.random.default_rng(k)).signals(data) for k in (1, 2))
     assert first["object_x"] != second["object_x"]  # each person's own error
 
 
 def test_felt_grip_and_the_human_rule_differ_from_the_robot_guard(task):
     """At |f_t| / f_n = 0.8, beyond the robot's mu = 0.75 but within the skin's friction (0.9 in the hand model),
     the robot's machine goes back to grasp while the person keeps the object and goes on to lift it."""
-    robot, human = StateMachine(task), StateMachine(task.for_human_follower())
+    robot = StateMachine(task.transitions, task.initial)
+    human = StateMachine(task.human_follower.transitions, task.initial)  # the person's own rules
     signals = {s: 0.0 for s in SIGNALS} | {"grasp_established": 1.0, "contact_left": 1.0, "contact_right": 1.0,
                                            "slip_ratio": 0.8, "grip_margin": 1 - 0.8 / 0.9, "task_progress": 0.2}
     for machine in (robot, human):

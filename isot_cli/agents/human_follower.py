@@ -8,6 +8,7 @@ placement noise, and a grip force that follows the felt load. Parameters:
 from __future__ import annotations
 
 import math
+from typing import Mapping
 
 import mujoco
 import numpy as np
@@ -16,7 +17,7 @@ from isot_cli import constants as C
 from isot_cli.agents.follower import (MIN_LIFT, REOPEN_TIME, approach_opening, closed_on_nothing, closing_too_long,
                                       lift_height, pregrasp_goal, seen_object, seen_position)
 from isot_cli.agents.human_arm import HumanArm
-from isot_cli.config.experiment import ExGaussian, Latency, TaskFile
+from isot_cli.config.experiment import ExGaussian, HumanFollowerSpec, Latency, ObjectSpec, StateSpec
 from isot_cli.control.tasks.cartesian import minimum_jerk
 from isot_cli.perception.human import skin_friction
 
@@ -47,9 +48,12 @@ class HumanFollower:
     without the robot's limits, limits monitor and grip-force task). Every draw comes from ``rng`` in the order of
     the trial's events, so a seed repeats a trial exactly."""
 
-    def __init__(self, model: mujoco.MjModel, data: mujoco.MjData, task: TaskFile, rng: np.random.Generator):
-        self.model, self.data, self.task, self.rng = model, data, task, rng
-        self.h = task.human_follower
+    def __init__(self, model: mujoco.MjModel, data: mujoco.MjData, spec: HumanFollowerSpec,
+                 states: Mapping[str, StateSpec], obj: ObjectSpec, rng: np.random.Generator):
+        """``spec``: the person (the task's ``human_follower``); ``states``: the task's states; ``obj``: its
+        object."""
+        self.model, self.data, self.states, self.obj, self.rng = model, data, states, obj, rng
+        self.h = spec
         self.arm = HumanArm(model, C.HUMAN_FOLLOWER, C.FOLLOWER_ARM, tool="pinch")
         self.pinch = model.actuator(C.FOLLOWER_PINCH_ACTUATOR).id
         self.pinch_qpos = model.jnt_qposadr[model.joint(C.FOLLOWER_PINCH_JOINT).id]
@@ -110,7 +114,7 @@ class HumanFollower:
         """The pinch has been closing for CLOSE_TIME and closed on nothing, or does not feel the object between
         both digits (it closed on another part)."""
         return closing_too_long(self.spec, self.phase, self.phase_time, self.data.time) and (
-            closed_on_nothing(self.data.qpos[self.pinch_qpos], self.task.object.width) or not self.feels_object)
+            closed_on_nothing(self.data.qpos[self.pinch_qpos], self.obj.width) or not self.feels_object)
 
     # -- timing ----------------------------------------------------------------------------------------------------
     def _seen_response(self) -> float:
@@ -173,7 +177,7 @@ class HumanFollower:
         return self.arm.straight_path(self.data, q, q_goal), float(np.linalg.norm(goal - here))
 
     def _open(self) -> None:
-        self.data.ctrl[self.pinch] = approach_opening(self.task.object.width)
+        self.data.ctrl[self.pinch] = approach_opening(self.obj.width)
 
     def _close(self) -> None:
         self.data.ctrl[self.pinch] = 0.0
@@ -202,7 +206,7 @@ class HumanFollower:
 
     # -- states ----------------------------------------------------------------------------------------------------
     def enter(self, name: str, signals: dict[str, float]) -> None:
-        spec = self.task.states[name]
+        spec = self.states[name]
         self.spec, self.phase, self.phase_time = spec, "", self.data.time
         self.open_at = None
         if spec.kind == "home":

@@ -70,8 +70,7 @@ class Leader:
     def __init__(self, model: mujoco.MjModel, data: mujoco.MjData, spec: LeaderSpec, obj: ObjectSpec,
                  draw: LeaderDraw):
         self.model, self.spec, self.obj, self.draw = model, spec, obj, draw
-        side = "r" if spec.arm == "right" else "l"
-        self.arm = HumanArm(model, C.LEADER, side)
+        self.arm = HumanArm(model, C.LEADER, spec.side)
         self.weld = Weld(model, C.LEADER_GRIP_WELD)
         self.body = model.body(obj.body).id
         self.base_site = model.site(obj.base_site).id

@@ -2,15 +2,18 @@
 
 from __future__ import annotations
 
+from typing import Callable, Mapping, Sequence
+
 import mujoco
 import numpy as np
 
 from isot_cli import constants as C
 from isot_cli.agents.follower import (REOPEN_TIME, approach_opening, closed_on_nothing, closing_too_long, lift_height,
                                       pregrasp_goal, seen_object, seen_position)
-from isot_cli.config.experiment import StateSpec, TaskFile
+from isot_cli.config.experiment import ObjectSpec, StateSpec, TaskFile
 from isot_cli.control.compiler import CompiledStack
 from isot_cli.control.controller import StackController
+from isot_cli.control.grip import PadForce
 from isot_cli.control.kinematics import RobotKinematics
 from isot_cli.control.loop import ControlLoop
 from isot_cli.control.monitor import LimitsMonitor
@@ -21,6 +24,8 @@ from isot_cli.models.humans import HumanCapsules
 #: The hand counts as at its target within these [m], and the posture within [rad].
 POSITION_TOLERANCE = 0.01
 POSTURE_TOLERANCE = 0.05
+#: The two pads' contact forces, measured on the simulator's state (the grip-force task's input).
+PadForces = Callable[[mujoco.MjData], Sequence[PadForce]]
 #: A grasp outside the friction cone this long after closing is re-seated once, its fingers opened to the
 #: object's half width plus RESEAT_CLEARANCE for REOPEN_TIME [s], [m].
 SETTLE_TIME = 0.5
@@ -32,15 +37,19 @@ class RobotFollower:
     target and the gripper), ticks the control loop, and reports the follower-side signals (``at_target``,
     ``grasp_failed``)."""
 
-    def __init__(self, model: mujoco.MjModel, data: mujoco.MjData, task: TaskFile,
-                 stacks: dict[str, CompiledStack], robot: RobotKinematics, pad_forces=None):
-        """``pad_forces(data)`` measures the two pads' contact forces (objects with ``normal`` [N] and
-        ``tangential`` (3,) [N]) for the stacks' grip-force task: the tactile estimate, or the oracle's."""
-        self.model, self.data, self.task, self.stacks, self.robot = model, data, task, stacks, robot
+    def __init__(self, model: mujoco.MjModel, data: mujoco.MjData, states: Mapping[str, StateSpec],
+                 obj: ObjectSpec, stacks: Mapping[str, CompiledStack], robot: RobotKinematics, *, horizon: float,
+                 contact_force: float, mu: float = np.inf, pad_forces: PadForces | None = None):
+        """``states``: the task's states; ``obj``: its object; ``horizon``: the trial's timeout, the length of the
+        limits monitor's record [s]; ``contact_force``: a pad touches above this [N] (``perception.tactile``);
+        ``mu``: the friction coefficient of the grasp's friction-cone guard (:func:`friction_threshold`).
+        ``pad_forces(data)`` measures the two pads' contact forces for the stacks' grip-force task: the tactile
+        estimate, or the oracle's."""
+        self.model, self.data, self.states, self.obj, self.stacks, self.robot = model, data, states, obj, stacks, robot
         self.controller = StackController(robot, model.opt.timestep)
         self.loop = ControlLoop(model, data, self.controller, HumanCapsules(model))
-        self.monitor = self.loop.monitor = LimitsMonitor(robot.limits, int(round(task.timeout / model.opt.timestep))
-                                                         + 1, model.opt.timestep)
+        self.monitor = self.loop.monitor = LimitsMonitor(robot.limits, int(round(horizon / model.opt.timestep)) + 1,
+                                                         model.opt.timestep)
         self.gripper = model.actuator(C.GRIPPER_ACTUATOR).id
         self.finger = model.jnt_qposadr[model.joint(C.FINGER_JOINTS[0]).id]
         self.hand = model.body(C.HAND_BODY).id
@@ -52,10 +61,10 @@ class RobotFollower:
         self.phase_time = 0.0
         self.wrist_height = None  # Z_w when the pregrasp started
         self.reseated = False
-        self.task_mu = _friction_threshold(task)
+        self.mu = mu
         self.grasp_point = None
         self.pad_forces = pad_forces
-        self.contact_force = task.perception.tactile.contact_force
+        self.contact_force = contact_force
         self.grip_log = (np.nan, np.nan)  # f_d, f_n of the grip-force task [N]
         self.grasps = 0  # grasps of a localized object so far
         self.recoveries = 0  # contact recoveries (regrasps in place) so far
@@ -108,11 +117,11 @@ class RobotFollower:
     def grasp_failed(self) -> bool:
         """The fingers have been closing for CLOSE_TIME and closed on nothing."""
         return (closing_too_long(self.spec, self.phase, self.phase_time, self.data.time)
-                and closed_on_nothing(self.data.qpos[self.finger], self.task.object.width))
+                and closed_on_nothing(self.data.qpos[self.finger], self.obj.width))
 
     # -- states ----------------------------------------------------------------------------------------------------
     def enter(self, name: str, signals: dict[str, float]) -> None:
-        spec = self.task.states[name]
+        spec = self.states[name]
         self._count_attempt(self.spec, spec, signals)
         self.spec, self.phase, self.phase_time = spec, "", self.data.time
         self.reseated = False
@@ -132,7 +141,7 @@ class RobotFollower:
         elif spec.kind == "grasp":
             seen = seen_object(signals)
             if seen is not None:  # approach along the object's axis
-                self._grip(approach_opening(self.task.object.width))
+                self._grip(approach_opening(self.obj.width))
                 self.lift_goal, self.recoveries = None, 0  # a fresh grasp
                 self.grasp_point = seen.position
                 self.goal = self.grasp_point + spec.approach_height * seen.axis
@@ -169,9 +178,9 @@ class RobotFollower:
             self._grip(self._closed())
             self.phase, self.phase_time = "closing", t
         elif (self.phase == "closing" and not self.reseated and t - self.phase_time > SETTLE_TIME
-              and signals["grasp_established"] > 0.5 and not signals["slip_ratio"] < self.task_mu):
+              and signals["grasp_established"] > 0.5 and not signals["slip_ratio"] < self.mu):
             # the closing fingers locked in shear against the leader's hold: let go briefly and close again
-            self._grip(0.5 * self.task.object.width + RESEAT_CLEARANCE)
+            self._grip(0.5 * self.obj.width + RESEAT_CLEARANCE)
             self.phase, self.phase_time, self.reseated = "reopen", t, True
 
     def tick(self) -> None:
@@ -197,14 +206,14 @@ class RobotFollower:
                 self.aborted = f"gave up: {self.grasps - 1} grasps of the localized object failed"
         elif spec.kind == "home" and previous is not None and previous.kind == "pregrasp":
             self.withdrawals += 1
-            pregrasp = next(s for s in self.task.states.values() if s.kind == "pregrasp")
+            pregrasp = next(s for s in self.states.values() if s.kind == "pregrasp")
             if self.withdrawals > pregrasp.retries:
                 self.aborted = f"gave up: {self.withdrawals} withdrawals without finding the object"
 
     # -- helpers ---------------------------------------------------------------------------------------------------
     def _closed(self) -> float:
         """The finger opening commanded to close on the object: half its width less the state's squeeze [m]."""
-        return max(0.5 * self.task.object.width - self.spec.squeeze, 0.0)
+        return max(0.5 * self.obj.width - self.spec.squeeze, 0.0)
 
     def _grip(self, opening: float) -> None:
         self.data.ctrl[self.gripper] = opening
@@ -219,7 +228,7 @@ class RobotFollower:
         return done and float(np.linalg.norm(position - self.goal)) < POSITION_TOLERANCE
 
 
-def _friction_threshold(task: TaskFile) -> float:
+def friction_threshold(task: TaskFile) -> float:
     """The friction coefficient of the task's friction-cone guard (grasp -> manipulate on ``slip_ratio below``)."""
     for transition in task.transitions:
         if task.states[transition.from_].kind == "grasp" and task.states[transition.to].kind == "manipulate":

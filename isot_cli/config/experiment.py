@@ -73,6 +73,11 @@ class LeaderSpec(StrictModel):
     home_time: float = Field(1.2, gt=0, description="return to the initial posture [s]")
     variability: Variability = Variability()
 
+    @property
+    def side(self) -> str:
+        """The active arm's letter in the human model's names: ``r`` or ``l``."""
+        return "r" if self.arm == "right" else "l"
+
 
 class StateSpec(StrictModel):
     """A switching state: its role in Algorithm 1 and the stack it runs."""
@@ -356,12 +361,6 @@ class TaskFile(FileModel):
         if problems:
             raise ValueError("; ".join(problems))
         return self
-
-    def for_human_follower(self) -> "TaskFile":
-        """The task as the HHC follower runs it: its own ``human_follower.transitions`` when declared."""
-        if self.human_follower.transitions is None:
-            return self
-        return self.model_copy(update={"transitions": self.human_follower.transitions})
 
 
 class ProtocolSpec(FileModel):

@@ -3,9 +3,9 @@
 from __future__ import annotations
 
 import math
-from typing import NamedTuple
+from typing import NamedTuple, Sequence
 
-from isot_cli.config.experiment import Guard, TaskFile
+from isot_cli.config.experiment import Guard, TransitionSpec
 
 
 class TransitionEvent(NamedTuple):
@@ -31,14 +31,16 @@ class StateMachine:
     """The current state and the dwell timers of the guards leaving it. A transition fires on the first tick at
     which every guard of it has held continuously for its ``for`` time; transitions are tried in file order."""
 
-    def __init__(self, task: TaskFile, t0: float = 0.0):
-        self.task = task
-        self.state = task.initial
+    def __init__(self, transitions: Sequence[TransitionSpec], initial: str, t0: float = 0.0):
+        """``transitions``: the rules (a task's ``transitions``, or a person's own); ``initial``: the state at
+        ``t0`` [s]."""
+        self.transitions = transitions
+        self.state = initial
         self.entered = t0
         self._since: dict[tuple[int, int], float] = {}
 
     def update(self, t: float, signals: dict[str, float]) -> TransitionEvent | None:
-        for i, transition in enumerate(self.task.transitions):
+        for i, transition in enumerate(self.transitions):
             if transition.from_ != self.state:
                 continue
             ready = True

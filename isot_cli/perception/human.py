@@ -10,7 +10,7 @@ import mujoco
 import numpy as np
 
 from isot_cli import constants as C
-from isot_cli.config.experiment import HumanFollowerSpec
+from isot_cli.config.experiment import HumanPerceptionSpec
 from isot_cli.perception.contacts import PadContact
 from isot_cli.perception.ground_truth import GroundTruthPerception
 
@@ -47,9 +47,9 @@ class HumanPerception:
     positions and axis are drawn per fixation, i.e. each time the follower's state changes, and hold during it (a
     static scene looks static)."""
 
-    def __init__(self, truth: GroundTruthPerception, spec: HumanFollowerSpec, rng: np.random.Generator):
+    def __init__(self, truth: GroundTruthPerception, spec: HumanPerceptionSpec, rng: np.random.Generator):
         self.truth, self.rng = truth, rng
-        self.spec, self.skin_friction = spec.perception, skin_friction(truth.model)
+        self.spec, self.skin_friction = spec, skin_friction(truth.model)
         self.history: deque[tuple[float, dict[str, float]]] = deque()
         self.fixation: str | None = None
         self.errors = np.zeros((3, 3))  # leader wrist [m], object [m], axis tilt [rad]

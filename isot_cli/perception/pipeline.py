@@ -21,7 +21,7 @@ import mujoco
 import numpy as np
 
 from isot_cli import constants as C
-from isot_cli.config.experiment import DetectionSpec, DetectorSettings, TaskFile
+from isot_cli.config.experiment import DetectionSpec, DetectorSettings, PerceptionSpec
 from isot_cli.errors import InputError, Problem
 from isot_cli.perception.camera import DepthCamera
 from isot_cli.perception.detection import (Detection, ObjectDetector, Shape, axis_top, grasp_point, load_classifier,
@@ -130,17 +130,17 @@ class PipelinePerception:
     """The :class:`~isot_cli.perception.base.Perception` of ``perception.mode: pipeline``: every guard signal from
     the three pipelines (see the module docstring), the oracle alongside as ``truth``."""
 
-    def __init__(self, model: mujoco.MjModel, data: mujoco.MjData, leader, task: TaskFile,
-                 truth: GroundTruthPerception, rng: np.random.Generator):
-        spec = task.perception
-        self.spec, self.truth = spec, truth
+    def __init__(self, model: mujoco.MjModel, spec: PerceptionSpec, side: str, truth: GroundTruthPerception,
+                 rng: np.random.Generator):
+        """``spec``: the task's ``perception``; ``side``: the leader's active arm (``r`` or ``l``), the one
+        tracked; ``rng``: the stream of every pipeline's noise."""
+        self.spec, self.truth, self.side = spec, truth, side
         self.tracker = SkeletonTracker(model, spec.tracking, rng)
         self.detection = DetectionStage(model, spec.detection, rng)
         self.tactile = TactilePerception(model, force_map=load_tactile_model())
-        self.side = "r" if task.leader.arm == "right" else "l"
         self.wrist_home: np.ndarray | None = None
         self._seconds = {"tracking": 0.0, "tactile": 0.0}
-        self.state = task.initial
+        self.state: str | None = None  # the state of the last signals
         self.last_estimates = None
         self._estimated_at = None  # the simulation time of ``last_estimates`` [s]
 
@@ -166,8 +166,7 @@ class PipelinePerception:
     def tracked_wrist(self) -> np.ndarray:
         return self.tracker.keypoint(f"{self.side}_wrist").copy()
 
-    def signals(self, data: mujoco.MjData, state: str | None = None) -> dict[str, float]:
-        state = self.state if state is None else state
+    def signals(self, data: mujoco.MjData, state: str) -> dict[str, float]:
         if state != self.state:  # each state localizes afresh (no sighting from the previous approach survives)
             self.detection.reset()
         self.state = state

@@ -361,8 +361,7 @@ def tracking_figure(directory: Path, key: tuple[str, str], replay: Replay) -> Fi
     finally:
         tracker.close()
     names = list(C.COCO18_KEYPOINTS)
-    side = "r" if task.leader.arm == "right" else "l"
-    arm = [names.index(f"{side}_{j}") for j in ("shoulder", "elbow", "wrist")]
+    arm = [names.index(f"{task.leader.side}_{j}") for j in ("shoulder", "elbow", "wrist")]
     band = (depth > spec.depth_band[0]) & (depth < spec.depth_band[1])
     image = np.ma.masked_where(~band, depth)
     fig, axes = plt.subplots(1, 2, figsize=(11, 4.4))

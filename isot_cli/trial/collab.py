@@ -14,8 +14,8 @@ from isot_cli import constants as C
 from isot_cli.agents.follower import Follower
 from isot_cli.agents.human_follower import HumanFollower
 from isot_cli.agents.leader import Leader, draw_leader
-from isot_cli.agents.robot import RobotFollower
-from isot_cli.config.experiment import TaskFile
+from isot_cli.agents.robot import RobotFollower, friction_threshold
+from isot_cli.config.experiment import ObjectSpec, TaskFile
 from isot_cli.control.compiler import CompiledStack
 from isot_cli.control.kinematics import RobotKinematics
 from isot_cli.control.monitor import report_json
@@ -73,9 +73,10 @@ def sensor_timing(task: TaskFile) -> SensorTiming:
     return SensorTiming(1.0 / p.tracking.rate, p.tracking.delay, p.tactile.delay, p.actuator_delay)
 
 
-def place_objects(model: mujoco.MjModel, data: mujoco.MjData, task: TaskFile, offset: np.ndarray) -> None:
-    """Move every free body of the task (object and detachable parts) by (dx, dy) and a yaw about the object."""
-    centre = data.xpos[model.body(task.object.body).id].copy()
+def place_objects(model: mujoco.MjModel, data: mujoco.MjData, obj: ObjectSpec, offset: np.ndarray) -> None:
+    """Move every free body of the scene (the object and its detachable parts) by (dx, dy) [m] and a yaw [rad]
+    about the object ``obj``."""
+    centre = data.xpos[model.body(obj.body).id].copy()
     c, s = math.cos(offset[2]), math.sin(offset[2])
     yaw = np.array([math.cos(offset[2] / 2), 0.0, 0.0, math.sin(offset[2] / 2)])
     for joint in range(model.njnt):
@@ -101,7 +102,7 @@ def run_trial(task: TaskFile, setup: TrialSetup, condition: str, stacks: dict[st
                                      timing=sensor_timing(task) if pipeline else None).model)  # edited per trial
     data = mujoco.MjData(model)
     reset_home(model, data)
-    place_objects(model, data, task, setup.object_offset)
+    place_objects(model, data, task.object, setup.object_offset)
     def stream(number: int) -> np.random.Generator:
         return np.random.default_rng(list(setup.seed) + [number])
 
@@ -110,23 +111,28 @@ def run_trial(task: TaskFile, setup: TrialSetup, condition: str, stacks: dict[st
     truth = GroundTruthPerception(model, data, leader, task.object.grasp_body, task.object.grasp_site,
                                   pad_bodies=C.FOLLOWER_PAD_BODIES if human else C.FINGER_BODIES, **view)
     perception: Perception
+    pad_forces = truth.contacts.measure  # what the robot's grip-force task reads
     if pipeline:
         from isot_cli.perception.pipeline import PipelinePerception  # imports Open3D and scikit-learn
 
-        perception = PipelinePerception(model, data, leader, task, truth, stream(PERCEPTION_STREAM))
+        pipelines = PipelinePerception(model, task.perception, task.leader.side, truth, stream(PERCEPTION_STREAM))
+        perception, pad_forces = pipelines, pipelines.pad_forces
     elif human:
-        perception = HumanPerception(truth, task.human_follower, stream(HUMAN_PERCEPTION_STREAM))
+        perception = HumanPerception(truth, task.human_follower.perception, stream(HUMAN_PERCEPTION_STREAM))
     else:
         perception = truth
     follower: Follower
     if human:
-        follower = HumanFollower(model, data, task, stream(FOLLOWER_STREAM))
+        follower = HumanFollower(model, data, task.human_follower, task.states, task.object, stream(FOLLOWER_STREAM))
     else:
-        follower = RobotFollower(model, data, task, stacks, robot, pad_forces=(
-            perception.pad_forces if pipeline else truth.contacts.measure))
-    machine = StateMachine(task.for_human_follower() if human else task, data.time)
+        follower = RobotFollower(model, data, task.states, task.object, stacks, robot, horizon=task.timeout,
+                                 contact_force=task.perception.tactile.contact_force, mu=friction_threshold(task),
+                                 pad_forces=pad_forces)
+    rules = task.human_follower.transitions if human and task.human_follower.transitions is not None else (
+        task.transitions)
+    machine = StateMachine(rules, task.initial, data.time)
     press_fit = PressFit.in_model(model)
-    recorder = Recorder(model, task, leader, follower, perception)
+    recorder = Recorder(model, list(task.states), task.object, leader, follower, perception)
     replay = ReplayRecorder(model, task.log.replay_rate)
     events: dict[str, float] = {}
     transitions: list[dict] = []
@@ -217,9 +223,10 @@ def _note_transition(events: dict[str, float], event) -> None:
 class Recorder:
     """The trial's time series at the signal rate."""
 
-    def __init__(self, model: mujoco.MjModel, task: TaskFile, leader: Leader, follower: Follower,
+    def __init__(self, model: mujoco.MjModel, states: list[str], obj: ObjectSpec, leader: Leader, follower: Follower,
                  perception: Perception):
-        self.task, self.perception = task, perception
+        """``states``: the task's state names (logged as their index); ``obj``: the task's object."""
+        self.perception = perception
         self.leader_wrist = leader.arm.wrist_site
         self.rows: dict[str, list] = {k: [] for k in ("t", "state", "q", "qdot", "qdot_command", "tcp", "tcp_quat",
                                                         "wrist", "leader_wrist", "object", "object_quat",
@@ -229,9 +236,9 @@ class Recorder:
                                                         "follower_origin", "leader_gestures")}
         for name in LOGGED_SIGNALS:
             self.rows["signal_" + name] = []
-        self.states = list(task.states)
-        self.object = model.body(task.object.grasp_body).id
-        self.grasp_site = model.site(task.object.grasp_site).id
+        self.states = states
+        self.object = model.body(obj.grasp_body).id
+        self.grasp_site = model.site(obj.grasp_site).id
         self.tcp = follower.tool_site  # the robot's TCP, or the human's pinch point
         taxels = int(np.prod(C.TACTILE_GRID))
         self.tactile = [(model.sensor_adr[model.sensor(s).id], taxels) for s in follower.tactile_sensors]
