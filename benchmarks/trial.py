@@ -1,6 +1,7 @@
 """Trial benchmark: one HRC trial of a task, its real-time factor and where the wall time goes.
 
-What a process does once (fitting the perception models from their datasets, compiling the scene) happens before
+What a process does once (fitting the perception models from their datasets, compiling the stacks and the scene,
+``TrialPlan.compiled`` and ``TrialPlan.scene``) happens before
 the clock starts and is reported as ``process_setup_s``; the trial's own setup (its model copy, renderers,
 agents) is inside ``wall_s`` and reported as ``trial_setup_s``. Physics is every ``mj_step``, control is every
 stack solve (``StackController.command``), perception is the pipelines' stages (tracking: depth + keypoints;
@@ -18,16 +19,13 @@ import time
 import mujoco
 
 from isot_cli import constants as C
-from isot_cli.config.stack import StackSpec
-from isot_cli.config.validation import load
 from isot_cli.control import controller as controller_module
 from isot_cli.control import loop as loop_module
-from isot_cli.control.compiler import compile_stack
-from isot_cli.control.kinematics import RobotKinematics
 from isot_cli.models.scene import load_scene, reset_home
 from isot_cli.trial import collab
-from isot_cli.trial.collab import run_trial, sensor_timing, trial_setup
-from isot_cli.trial.runner import load_task, stack_files
+from isot_cli.trial.collab import run_trial, trial_setup
+from isot_cli.trial.plan import plan_trial
+from isot_cli.trial.runner import load_task
 
 
 class Stopwatch:
@@ -63,11 +61,9 @@ def main() -> None:
     args = parser.parse_args()
     task = load_task(args.task, [f"perception.mode={args.perception}"])
     setup_start = time.perf_counter()
-    robot = RobotKinematics()
-    stacks = {name: compile_stack(load(StackSpec, path), robot) for name, path in stack_files(task).items()}
-    pipeline = args.perception == "pipeline"
-    load_scene(task.scene, timing=sensor_timing(task) if pipeline else None)
-    if pipeline:
+    plan = plan_trial(task, "hrc").compiled()
+    plan.scene.load()
+    if plan.pipeline:
         from isot_cli.perception.detection import load_classifier
         from isot_cli.perception.tactile import load_tactile_model
 
@@ -83,7 +79,7 @@ def main() -> None:
     collab.StateMachine = lambda *a: first_tick.append(time.perf_counter()) or machine(*a)  # set up by then
     try:
         start = time.perf_counter()
-        result = run_trial(task, trial_setup(task, args.trial, 0), "hrc", stacks, robot)
+        result = run_trial(plan, trial_setup(task, args.trial, 0))
         wall = time.perf_counter() - start
     finally:
         loop_module.mujoco.mj_step = physics.function

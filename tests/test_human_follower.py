@@ -22,6 +22,7 @@ from isot_cli.perception.ground_truth import GroundTruthPerception
 from isot_cli.perception.human import HumanPerception
 from isot_cli.signals import HUMAN_SIGNALS, SIGNALS
 from isot_cli.trial.collab import run_trial, trial_setup
+from isot_cli.trial.plan import plan_trial
 from isot_cli.trial.runner import load_task
 
 
@@ -46,7 +47,7 @@ def test_latency_draws_follow_the_declared_distribution(spec, mean, sd):
 
 
 def test_trials_differ_and_a_seed_repeats_exactly(task):
-    runs = [run_trial(task, trial_setup(task, k, 3), "hhc") for k in (0, 1, 0)]
+    runs = [run_trial(plan_trial(task, "hhc"), trial_setup(task, k, 3)) for k in (0, 1, 0)]
     assert all(r.success for r in runs), [r.failure for r in runs]
     assert runs[0].events == runs[2].events and runs[0].transitions == runs[2].transitions
     assert np.array_equal(runs[0].log["wrist"], runs[2].log["wrist"])
@@ -91,8 +92,8 @@ def test_human_perception_lags_and_is_noisy(task):
 def test_felt_grip_and_the_human_rule_differ_from_the_robot_guard(task):
     """At |f_t| / f_n = 0.8, beyond the robot's mu = 0.75 but within the skin's friction (0.9 in the hand model),
     the robot's machine goes back to grasp while the person keeps the object and goes on to lift it."""
-    robot = StateMachine(task.transitions, task.initial)
-    human = StateMachine(task.human_follower.transitions, task.initial)  # the person's own rules
+    robot = StateMachine(plan_trial(task, "hrc").transitions, task.initial)
+    human = StateMachine(plan_trial(task, "hhc").transitions, task.initial)  # the person's own rules
     signals = {s: 0.0 for s in SIGNALS} | {"grasp_established": 1.0, "contact_left": 1.0, "contact_right": 1.0,
                                            "slip_ratio": 0.8, "grip_margin": 1 - 0.8 / 0.9, "task_progress": 0.2}
     for machine in (robot, human):

@@ -10,7 +10,8 @@ from isot_cli.cli.app import app
 from isot_cli.config.experiment import ProtocolSpec
 from isot_cli.config.references import protocol_references
 from isot_cli.config.validation import load
-from isot_cli.trial.runner import load_task, stack_files
+from isot_cli.trial.plan import stack_files
+from isot_cli.trial.runner import load_task
 
 runner = CliRunner()
 

@@ -15,7 +15,8 @@ from isot_cli.config.references import candidates, locate, resolve, resolve_task
 from isot_cli.config.source import load_yaml
 from isot_cli.config.validation import load
 from isot_cli.errors import InputError
-from isot_cli.trial.runner import RunSpec, _manifest, config_hash, load_task, stack_files
+from isot_cli.trial.plan import plan_trial, stack_files
+from isot_cli.trial.runner import RunSpec, _manifest, config_hash, load_task
 
 runner = CliRunner()
 
@@ -99,7 +100,7 @@ def test_loaded_task_holds_the_resolved_files_and_the_manifest_records_them(tmp_
     assert stack_files(task)[str(stack.resolve())] == stack.resolve()
     worker = TaskFile.model_validate_json(task.model_dump_json(by_alias=True))  # what a trial worker gets
     assert stack_files(worker) == stack_files(task)
-    manifest = _manifest(RunSpec(task, "hrc", 1, 0, tmp_path / "run"))
+    manifest = _manifest(RunSpec(plan_trial(task, "hrc"), 1, 0, tmp_path / "run"))
     files = manifest["files"]
     assert files["task"]["path"] == str(path.resolve())
     assert files["stacks"]["pregrasp"] == {"reference": "pregrasp", "path": str(stack.resolve()),

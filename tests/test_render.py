@@ -11,6 +11,7 @@ from isot_cli import constants as C
 from isot_cli.cli.app import app
 from isot_cli.report.video import Playback
 from isot_cli.trial.replay import load_replay, qpos_at
+from isot_cli.trial.plan import plan_trial
 from isot_cli.trial.runner import load_task, run_condition
 
 runner = CliRunner()
@@ -20,7 +21,7 @@ runner = CliRunner()
 def run_dir(tmp_path_factory):
     out = tmp_path_factory.mktemp("run")
     task = load_task(C.TASKS_DIR / "marker_cap.yaml", ["perception.mode=ground_truth"])
-    run_condition(task, "hrc", 1, 0, out, jobs=1)
+    run_condition(plan_trial(task, "hrc"), 1, 0, out, jobs=1)
     return out
 
 

@@ -10,6 +10,7 @@ from isot_cli.report.figures import RunData, snapshot_instants, state_colours
 from isot_cli.report.markdown import render
 from isot_cli.report.video import REPORT_GIF_BYTES, report_gif
 from isot_cli.trial.replay import load_replay
+from isot_cli.trial.plan import plan_trial
 from isot_cli.trial.runner import load_task, run_condition
 
 
@@ -17,7 +18,7 @@ from isot_cli.trial.runner import load_task, run_condition
 def report(tmp_path_factory):
     out = tmp_path_factory.mktemp("run")
     task = load_task(C.TASKS_DIR / "marker_cap.yaml", ["perception.mode=ground_truth"])
-    run_condition(task, "hrc", 1, 0, out, jobs=1)
+    run_condition(plan_trial(task, "hrc"), 1, 0, out, jobs=1)
     return out, render(out)
 
 

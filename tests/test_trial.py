@@ -9,11 +9,10 @@ from typer.testing import CliRunner
 
 from isot_cli import constants as C
 from isot_cli.cli.app import app
-from isot_cli.config.stack import StackSpec
-from isot_cli.config.validation import load
 from isot_cli.control.compiler import compile_stack
 from isot_cli.trial.collab import run_trial, trial_setup
-from isot_cli.trial.runner import load_task, stack_files
+from isot_cli.trial.plan import load_stacks, plan_trial
+from isot_cli.trial.runner import load_task
 
 runner = CliRunner()
 
@@ -21,10 +20,9 @@ runner = CliRunner()
 @pytest.mark.slow
 @pytest.mark.parametrize("mode", ["pipeline", "ground_truth"])
 @pytest.mark.parametrize("name", ["bolt_nut", "marker_cap"])
-def test_hrc_trial_reaches_release_and_home(robot, name, mode):
+def test_hrc_trial_reaches_release_and_home(name, mode):
     task = load_task(C.TASKS_DIR / f"{name}.yaml", [f"perception.mode={mode}"])
-    stacks = {s: compile_stack(load(StackSpec, p), robot) for s, p in stack_files(task).items()}
-    result = run_trial(task, trial_setup(task, 0, 0), "hrc", stacks, robot)
+    result = run_trial(plan_trial(task, "hrc"), trial_setup(task, 0, 0))
     assert result.success, result.failure
     targets = [t["to"] for t in result.transitions]
     assert targets[:3] == ["pregrasp", "grasp", "manipulate"] and targets[-2:] == ["release", "home"]
@@ -41,6 +39,32 @@ def test_hrc_trial_reaches_release_and_home(robot, name, mode):
                                         axis=1)) < 0.015
 
 
+class _Built(Exception):
+    """Stops run_trial once its agents are built."""
+
+
+def test_run_trial_drives_its_followers_and_perceptions_through_the_protocols(monkeypatch):
+    from isot_cli.agents.follower import Follower
+    from isot_cli.perception.base import Perception
+    from isot_cli.trial import collab
+
+    built = []
+
+    def recorder(self, model, states, obj, leader, follower, perception):
+        built.append((type(follower).__name__, type(perception).__name__, isinstance(follower, Follower),
+                      isinstance(perception, Perception)))
+        raise _Built
+
+    monkeypatch.setattr(collab.Recorder, "__init__", recorder)
+    for mode, condition in (("pipeline", "hrc"), ("ground_truth", "hrc"), ("pipeline", "hhc")):
+        task = load_task(C.TASKS_DIR / "bolt_nut.yaml", [f"perception.mode={mode}"])
+        with pytest.raises(_Built):
+            run_trial(plan_trial(task, condition), trial_setup(task, 0, 0))
+    assert built == [("RobotFollower", "PipelinePerception", True, True),
+                     ("RobotFollower", "GroundTruthPerception", True, True),
+                     ("HumanFollower", "HumanPerception", True, True)]
+
+
 def test_unknown_condition_exit_2(tmp_path):
     result = runner.invoke(app, ["run", str(C.TASKS_DIR / "bolt_nut.yaml"), "--condition", "hhr", "--trials", "1",
                                  "--out", str(tmp_path / "r")])
@@ -50,7 +74,7 @@ def test_unknown_condition_exit_2(tmp_path):
 @pytest.mark.slow
 def test_hhc_trial_uses_the_same_setup_and_completes():
     task = load_task(C.TASKS_DIR / "bolt_nut.yaml")
-    result = run_trial(task, trial_setup(task, 0, 0), "hhc")
+    result = run_trial(plan_trial(task, "hhc"), trial_setup(task, 0, 0))
     assert result.success, result.failure
     assert [t["to"] for t in result.transitions][-2:] == ["release", "home"]
     assert result.log["pad_normal"].max() > 1.0  # the pinch pads really carried the nut
@@ -109,13 +133,12 @@ def test_compare_hhc_hrc_one_trial(tmp_path):
 def test_weak_grip_triggers_contact_recovery(robot):
     task = load_task(C.TASKS_DIR / "bolt_nut.yaml", ["perception.mode=ground_truth"])
     stacks = {}
-    for name, path in stack_files(task).items():
-        spec = load(StackSpec, path)
+    for name, spec in load_stacks(task).items():
         if spec.grip_force is not None:  # a grip-force task that holds too lightly and ignores the shear
             spec = spec.model_copy(update={"grip_force": spec.grip_force.model_copy(
                 update={"min_force": 8.0, "safety": 1.0, "mu": 10.0})})
         stacks[name] = compile_stack(spec, robot)
-    result = run_trial(task, trial_setup(task, 0, 0), "hrc", stacks, robot)
+    result = run_trial(plan_trial(task, "hrc")._replace(stacks=stacks, robot=robot), trial_setup(task, 0, 0))
     recoveries = [t for t in result.transitions if t["from"] == "manipulate" and t["to"] == "grasp"]
     assert recoveries and "contact recovery" in recoveries[0]["cause"]
     assert result.success, result.failure  # the regrasp holds and the task still completes
@@ -138,7 +161,7 @@ def test_failing_trial_is_recorded_and_the_run_completes(tmp_path, monkeypatch):
     task = load_task(C.TASKS_DIR / "marker_cap.yaml")
     (tmp_path / "run").mkdir()
     (tmp_path / "run" / "trial_07.json").write_text("{}")  # an earlier run's, in the old naming
-    metrics = run_condition(task, "hrc", 1, 0, tmp_path / "run", jobs=1)
+    metrics = run_condition(plan_trial(task, "hrc"), 1, 0, tmp_path / "run", jobs=1)
     (trial,) = metrics["trials"]
     assert not trial["success"] and "infeasible QP in state 'grasp'" in trial["failure"]
     assert "joint_limits" in trial["failure"]

@@ -9,7 +9,7 @@ approach, and when a closing grasp has failed. How each moves, grips and recover
 
 from __future__ import annotations
 
-from typing import TYPE_CHECKING, Mapping, NamedTuple, Protocol
+from typing import TYPE_CHECKING, Mapping, NamedTuple, Protocol, runtime_checkable
 
 import numpy as np
 
@@ -31,6 +31,7 @@ APPROACH_CLEARANCE = 0.012
 EMPTY_CLOSURE = 0.006
 
 
+@runtime_checkable
 class Follower(Protocol):
     """The follower as the trial loop drives it: :meth:`enter` on the initial state and on every transition,
     :meth:`update` at the signal rate (100 Hz), :meth:`tick` at every physics step (1 kHz), and the follower-side

@@ -16,6 +16,7 @@ from isot_cli.config.references import file_record, protocol_references
 from isot_cli.config.validation import load
 from isot_cli.metrics.run import table_cell, table_text
 from isot_cli.report.markdown import render
+from isot_cli.trial.plan import plan_trial
 from isot_cli.trial.runner import RunSpec, load_task, run_all
 
 compare_app = typer.Typer(help="Comparative experiments.", no_args_is_help=True)
@@ -42,18 +43,19 @@ def hhc_hrc(protocol_file: Annotated[Path, typer.Argument(help="protocol file")]
         tasks = [load_task(path, set_ or [], record) for path in paths]
         directory = out or C.REPORTS_DIR / f"compare-{datetime.datetime.now().strftime('%Y%m%d-%H%M%S')}"
         table = {"protocol": protocol.name, "conditions": {}}
-        runs = [(number, task, condition, condition) for number, task in enumerate(tasks)
+        runs = [(number, plan_trial(task, condition.lower()), condition) for number, task in enumerate(tasks)
                 for condition in protocol.conditions]
-        if protocol.ablation and "HRC" in protocol.conditions:
-            runs += [(number, load_task(paths[number], [*(set_ or []), "perception.mode=ground_truth"], record),
-                      "HRC", "HRC-oracle") for number, task in enumerate(tasks) if task.perception.mode == "pipeline"]
-        specs = [RunSpec(task, condition.lower(), trials, seed, directory / f"{label}_{task.name}", number,
-                         ablation=label != condition) for number, task, condition, label in runs]
+        if protocol.ablation and "HRC" in protocol.conditions:  # the pipeline tasks once more with the oracle
+            runs += [(number, plan_trial(load_task(paths[number], [*(set_ or []), "perception.mode=ground_truth"],
+                                                   record), "hrc"), "HRC-oracle")
+                     for number, task in enumerate(tasks) if plan_trial(task, "hrc").pipeline]
+        specs = [RunSpec(plan, trials, seed, directory / f"{label}_{plan.task.name}", number,
+                         ablation=label != plan.condition.upper()) for number, plan, label in runs]
         with Progress(console=console, transient=True) as progress:
             bar = progress.add_task("trials", total=trials * len(runs))
             results = run_all(specs, jobs, progress=lambda n: progress.advance(bar, n))
-        for (_, task, _, label), metrics in zip(runs, results):
-            table["conditions"].setdefault(label, {})[task.name] = table_cell(metrics["summary"])
+        for (_, plan, label), metrics in zip(runs, results):
+            table["conditions"].setdefault(label, {})[plan.task.name] = table_cell(metrics["summary"])
         directory.mkdir(parents=True, exist_ok=True)
         (directory / "table.json").write_text(table_text(table))
         (directory / "report.md").write_text(render(directory))

@@ -12,6 +12,7 @@ from rich.progress import Progress
 from isot_cli import constants as C
 from isot_cli.cli.common import console, error_edge
 from isot_cli.report.markdown import render
+from isot_cli.trial.plan import plan_trial
 from isot_cli.trial.runner import load_task, run_condition
 
 
@@ -34,11 +35,11 @@ def run(task_file: Annotated[Path, typer.Argument(help="task file, e.g. tasks/bo
     then in the bundled library)."""
     with error_edge():
         task = load_task(task_file, set_ or [])
+        plan = plan_trial(task, condition)
         directory = out or default_out(task.name, condition)
         with Progress(console=console, transient=True) as progress:
             bar = progress.add_task(f"{task.name} {condition.upper()}", total=trials)
-            metrics = run_condition(task, condition, trials, seed, directory, jobs,
-                                    progress=lambda n: progress.advance(bar, n))
+            metrics = run_condition(plan, trials, seed, directory, jobs, progress=lambda n: progress.advance(bar, n))
         (directory / "report.md").write_text(render(directory))
     summary = metrics["summary"]
     latency = "n/a" if summary["latency_s"] is None else f"{summary['latency_s']:.2f} s"

@@ -9,7 +9,7 @@ what the leader feels of the follower's grasp, come from it whatever the followe
 
 from __future__ import annotations
 
-from typing import TYPE_CHECKING, Mapping, Protocol, Sequence
+from typing import TYPE_CHECKING, Mapping, Protocol, Sequence, runtime_checkable
 
 import mujoco
 import numpy as np
@@ -19,6 +19,7 @@ if TYPE_CHECKING:
     from isot_cli.perception.ground_truth import GroundTruthPerception
 
 
+@runtime_checkable
 class Perception(Protocol):
     """The guard signals of a trial, read at the signal rate (100 Hz) by :func:`~isot_cli.trial.collab.run_trial`."""
 

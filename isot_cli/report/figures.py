@@ -329,11 +329,11 @@ def tracking_figure(directory: Path, key: tuple[str, str], replay: Replay) -> Fi
     from isot_cli.models.scene import load_scene
     from isot_cli.perception.camera import project, to_camera
     from isot_cli.perception.tracking import PARENT, SkeletonTracker
-    from isot_cli.trial.collab import sensor_timing
+    from isot_cli.trial.plan import sensor_timing
 
     task = TaskFile.model_validate(replay.manifest["config"])
     spec = task.perception.tracking
-    model = load_scene(task.scene, timing=sensor_timing(task)).model  # the keypoint sensors the tracker reads
+    model = load_scene(task.scene, timing=sensor_timing(task.perception)).model  # the keypoint sensors it reads
     data = mujoco.MjData(model)
     tracker = SkeletonTracker(model, spec, np.random.default_rng(0))
     intr = tracker.camera.intrinsics

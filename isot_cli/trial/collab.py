@@ -16,17 +16,16 @@ from isot_cli.agents.human_follower import HumanFollower
 from isot_cli.agents.leader import Leader, draw_leader
 from isot_cli.agents.robot import RobotFollower, friction_threshold
 from isot_cli.config.experiment import ObjectSpec, TaskFile
-from isot_cli.control.compiler import CompiledStack
-from isot_cli.control.kinematics import RobotKinematics
 from isot_cli.control.monitor import report_json
 from isot_cli.errors import InfeasibleError
 from isot_cli.fsm import StateMachine
 from isot_cli.geometry import matrix_to_quat
 from isot_cli.models.couplings import PressFit
-from isot_cli.models.scene import SensorTiming, load_scene, reset_home
+from isot_cli.models.scene import reset_home
 from isot_cli.perception.base import Perception
 from isot_cli.perception.ground_truth import GroundTruthPerception
 from isot_cli.perception.human import HumanPerception
+from isot_cli.trial.plan import TrialPlan
 from isot_cli.trial.replay import ReplayRecorder
 
 #: The random streams of a trial, each seeded by (seed, task number, trial index, stream): the leader's draw, the
@@ -67,12 +66,6 @@ class TrialResult(NamedTuple):
     failure_state: str | None = None  #: the state the follower was in when the trial failed
 
 
-def sensor_timing(task: TaskFile) -> SensorTiming:
-    """The pipeline mode's rates and latencies that MuJoCo implements (sensor interval/delay, actuator delay)."""
-    p = task.perception
-    return SensorTiming(1.0 / p.tracking.rate, p.tracking.delay, p.tactile.delay, p.actuator_delay)
-
-
 def place_objects(model: mujoco.MjModel, data: mujoco.MjData, obj: ObjectSpec, offset: np.ndarray) -> None:
     """Move every free body of the scene (the object and its detachable parts) by (dx, dy) [m] and a yaw [rad]
     about the object ``obj``."""
@@ -91,18 +84,20 @@ def place_objects(model: mujoco.MjModel, data: mujoco.MjData, obj: ObjectSpec, o
     mujoco.mj_forward(model, data)
 
 
-def run_trial(task: TaskFile, setup: TrialSetup, condition: str, stacks: dict[str, CompiledStack] | None = None,
-              robot: RobotKinematics | None = None) -> TrialResult:
-    """One trial: the follower - the Panda under ``stacks`` ("hrc") or a second person ("hhc") - follows the
-    leader through the task's state machine. Trial k sees the same object pose and leader draw in both."""
+def run_trial(plan: TrialPlan, setup: TrialSetup) -> TrialResult:
+    """One trial of ``plan``: the follower - the Panda under the plan's stacks ("hrc", compiled first if they are
+    not yet) or a second person ("hhc") - follows the leader through the task's state machine. Trial k sees the
+    same object pose and leader draw in both."""
+    plan = plan.compiled()
     wall = time.perf_counter()
-    human = condition == "hhc"
-    pipeline = task.perception.mode == "pipeline" and not human  # a person follower perceives for themself
-    model = copy.deepcopy(load_scene(task.scene, human_follower=human,
-                                     timing=sensor_timing(task) if pipeline else None).model)  # edited per trial
+    task, human, pipeline = plan.task, plan.human, plan.pipeline
+    # A private copy: a trial changes its model (the leader's weld pose in eq_data, servo gains of its yielding
+    # arm, the twist and pinch force ranges), which live on MjModel, not MjData.
+    model = copy.deepcopy(plan.scene.load().model)
     data = mujoco.MjData(model)
     reset_home(model, data)
     place_objects(model, data, task.object, setup.object_offset)
+
     def stream(number: int) -> np.random.Generator:
         return np.random.default_rng(list(setup.seed) + [number])
 
@@ -125,12 +120,10 @@ def run_trial(task: TaskFile, setup: TrialSetup, condition: str, stacks: dict[st
     if human:
         follower = HumanFollower(model, data, task.human_follower, task.states, task.object, stream(FOLLOWER_STREAM))
     else:
-        follower = RobotFollower(model, data, task.states, task.object, stacks, robot, horizon=task.timeout,
-                                 contact_force=task.perception.tactile.contact_force, mu=friction_threshold(task),
-                                 pad_forces=pad_forces)
-    rules = task.human_follower.transitions if human and task.human_follower.transitions is not None else (
-        task.transitions)
-    machine = StateMachine(rules, task.initial, data.time)
+        follower = RobotFollower(model, data, task.states, task.object, plan.stacks, plan.robot,
+                                 horizon=task.timeout, contact_force=task.perception.tactile.contact_force,
+                                 mu=friction_threshold(task), pad_forces=pad_forces)
+    machine = StateMachine(plan.transitions, task.initial, data.time)
     press_fit = PressFit.in_model(model)
     recorder = Recorder(model, list(task.states), task.object, leader, follower, perception)
     replay = ReplayRecorder(model, task.log.replay_rate)

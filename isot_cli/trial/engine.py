@@ -77,9 +77,6 @@ class Backend(Protocol):
     def close(self) -> None: ...
 
 
-_STACKS: dict[tuple, dict] = {}  # the task's stack files -> compiled stacks, per process
-
-
 @functools.lru_cache(maxsize=8)
 def _parsed(task_json: str):
     from isot_cli.config.experiment import TaskFile
@@ -103,29 +100,16 @@ def job_task(job: TrialJob):
     return TaskFile.model_validate(data)
 
 
-def _compiled(job: TrialJob):
-    """(task, robot, compiled stacks); the stacks are compiled once per set of stack files in each process."""
-    from isot_cli.control.compiler import compile_stack
-    from isot_cli.control.kinematics import shared_robot
-    from isot_cli.trial.runner import load_stacks, stack_files
-
-    task = job_task(job)
-    files = tuple(sorted((name, str(path)) for name, path in stack_files(task).items()))
-    stacks = _STACKS.get(files)
-    if stacks is None:
-        stacks = _STACKS[files] = {name: compile_stack(spec, shared_robot())
-                                   for name, spec in load_stacks(task).items()}
-    return task, shared_robot(), stacks
-
-
 def run_job(job: TrialJob):
-    """Run one trial (in whichever process); a failing trial is recorded with its cause, never raised: an isot
-    error as ``error: <message>``, anything else with its traceback."""
+    """Run one trial (in whichever process: ``run_trial`` compiles the plan's stacks once per process,
+    :meth:`~isot_cli.trial.plan.TrialPlan.compiled`); a failing trial is recorded with its cause, never raised: an
+    isot error as ``error: <message>``, anything else with its traceback."""
     from isot_cli.trial.collab import TrialResult, run_trial, trial_setup
+    from isot_cli.trial.plan import plan_trial
 
     try:
-        task, robot, stacks = _compiled(job)
-        return run_trial(task, trial_setup(task, job.index, job.seed, job.task_number), job.condition, stacks, robot)
+        plan = plan_trial(job_task(job), job.condition)
+        return run_trial(plan, trial_setup(plan.task, job.index, job.seed, job.task_number))
     except IsotError as exc:
         return TrialResult(job.index, False, f"error: {exc}", {}, [], {}, 0.0)
     except Exception as exc:  # noqa: BLE001 - one trial's bug must not stop the others

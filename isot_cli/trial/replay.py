@@ -19,9 +19,9 @@ from typing import NamedTuple
 import mujoco
 import numpy as np
 
-from isot_cli.config.experiment import TaskFile
 from isot_cli.errors import InputError, Problem
-from isot_cli.models.scene import SensorTiming, load_scene
+from isot_cli.models.scene import SensorTiming
+from isot_cli.trial.plan import SceneArgs, TrialPlan
 
 #: The trial log's replay keys.
 REPLAY_KEYS = ("replay_t", "replay_qpos")
@@ -47,23 +47,6 @@ class ReplayRecorder:
                 "replay_qpos": np.asarray(self.qpos, dtype=float).reshape(len(self.t), -1)}
 
 
-class SceneArgs(NamedTuple):
-    """What :func:`~isot_cli.models.scene.load_scene` builds a trial's scene from."""
-
-    scene: str
-    human_follower: bool  #: HHC: the robot replaced by a second person
-    timing: SensorTiming | None  #: the pipeline mode's sensor and actuator timing (None: ground truth, HHC)
-
-
-def scene_args(task: TaskFile, condition: str) -> SceneArgs:
-    """The scene of a trial of ``task`` under ``condition`` ("hrc" / "hhc"), as ``run_trial`` builds it."""
-    from isot_cli.trial.collab import sensor_timing  # collab imports this module
-
-    human = condition.lower() == "hhc"
-    pipeline = task.perception.mode == "pipeline" and not human
-    return SceneArgs(task.scene, human, sensor_timing(task) if pipeline else None)
-
-
 def model_sha256(model: mujoco.MjModel) -> str:
     """sha256 over every numeric array of a compiled model, in attribute-name order (independent of where the
     files lie; the same for the same scene files, build arguments and MuJoCo version)."""
@@ -76,11 +59,12 @@ def model_sha256(model: mujoco.MjModel) -> str:
     return digest.hexdigest()
 
 
-def manifest_entry(task: TaskFile, condition: str) -> dict:
-    """``manifest.json``'s ``replay``: the replay rate [Hz], the scene's build arguments, ``nq`` and the hash."""
-    args = scene_args(task, condition)
-    model = load_scene(args.scene, human_follower=args.human_follower, timing=args.timing).model
-    return {"rate": task.log.replay_rate, "scene": args.scene, "human_follower": args.human_follower,
+def manifest_entry(plan: TrialPlan) -> dict:
+    """``manifest.json``'s ``replay``: the replay rate [Hz], the scene's build arguments (:attr:`TrialPlan.scene`),
+    ``nq`` and the hash."""
+    args = plan.scene
+    model = args.load().model
+    return {"rate": plan.task.log.replay_rate, "scene": args.scene, "human_follower": args.human_follower,
             "timing": None if args.timing is None else args.timing._asdict(), "nq": int(model.nq),
             "model_sha256": model_sha256(model)}
 
@@ -143,8 +127,8 @@ def load_replay(run: Path, index: int | None = None) -> Replay:
     if any(key not in log for key in REPLAY_KEYS):
         raise InputError([Problem(str(npz), None, "replay_qpos", "no replay log in this trial file")])
     timing = entry["timing"]
-    model = copy.deepcopy(load_scene(entry["scene"], human_follower=entry["human_follower"],
-                                     timing=None if timing is None else SensorTiming(**timing)).model)
+    model = copy.deepcopy(SceneArgs(entry["scene"], entry["human_follower"],
+                                    None if timing is None else SensorTiming(**timing)).load().model)
     if log["replay_qpos"].shape[1] != model.nq:
         raise InputError([Problem(str(npz), None, "replay_qpos", f"{log['replay_qpos'].shape[1]} joint positions "
                                                                  f"per row, the rebuilt scene has {model.nq}")])

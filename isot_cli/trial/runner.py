@@ -23,15 +23,12 @@ from isot_cli import __version__
 from isot_cli.config.experiment import TaskFile
 from isot_cli.config.overrides import validate_overridden
 from isot_cli.config.references import resolve_task, sha256, task_references
-from isot_cli.config.source import did_you_mean, load_yaml
-from isot_cli.config.stack import StackSpec
-from isot_cli.config.validation import load
-from isot_cli.errors import InputError, Problem
+from isot_cli.config.source import load_yaml
 from isot_cli.metrics.run import run_metrics
 from isot_cli.trial.engine import Finished, TrialJob, run_jobs
+from isot_cli.trial.plan import TrialPlan, load_stacks
 from isot_cli.trial.replay import manifest_entry
 
-CONDITIONS = ("hrc", "hhc")
 #: A run directory's machine-dependent record (wall times, workers, real-time factors); the manifest and
 #: metrics.json hold nothing that depends on the machine's speed.
 TIMING_FILE = "timing.json"
@@ -47,11 +44,6 @@ def load_task(path: str | Path, overrides: list[str] = (), protocol: dict | None
     return resolve_task(task, protocol)
 
 
-def stack_files(task: TaskFile) -> dict[str, Path]:
-    """The stack file of every state's stack, by the stack reference as the task holds it."""
-    return {r.reference: r.path for r in task_references(task) if r.key[-1] == "stack"}
-
-
 def config_hash(task: TaskFile) -> str:
     """SHA-256 of the task's config with its scene and stack references replaced by the content hashes of the files
     they resolve to: the same files give the same hash wherever they are."""
@@ -64,20 +56,6 @@ def config_hash(task: TaskFile) -> str:
     return hashlib.sha256(json.dumps(config, sort_keys=True).encode()).hexdigest()
 
 
-def load_stacks(task: TaskFile) -> dict[str, StackSpec]:
-    """The validated stack file of every state's stack, by stack reference; a problem in a stack file is reported
-    against that file."""
-    stacks, problems = {}, []
-    for name, path in stack_files(task).items():
-        try:
-            stacks[name] = load(StackSpec, path)
-        except InputError as exc:
-            problems += exc.problems
-    if problems:
-        raise InputError(problems)
-    return stacks
-
-
 def _to_json(value):
     if isinstance(value, float):
         return round(value, 9)
@@ -88,24 +66,10 @@ def _to_json(value):
     return value
 
 
-def perception_mode(task: TaskFile, condition: str) -> str:
-    """The HRC follower perceives through the task's mode; a human follower (HHC) sees for themself (oracle)."""
-    return task.perception.mode if condition.lower() == "hrc" else "ground_truth"
-
-
-def perception_active(task: TaskFile, condition: str) -> dict[str, list[str]]:
-    """The states each pipeline runs in (empty without pipelines)."""
-    if perception_mode(task, condition) != "pipeline":
-        return {}
-    return {name: list(task.states) if (active := getattr(task.perception, name).active) == "all" else active
-            for name in ("tracking", "detection", "tactile")}
-
-
 class RunSpec(NamedTuple):
     """One run directory: ``trials`` trials of one task under one condition."""
 
-    task: TaskFile
-    condition: str  #: "hrc" or "hhc"
+    plan: TrialPlan  #: the task and the condition (:func:`~isot_cli.trial.plan.plan_trial`)
     trials: int
     seed: int
     out: Path
@@ -115,20 +79,20 @@ class RunSpec(NamedTuple):
 
 def _cost(run: RunSpec) -> float:
     """Expected wall time of one of the run's trials relative to the others (the pool runs the longest first)."""
-    if run.condition == "hhc":
+    if run.plan.human:
         return 1.0
-    return 3.0 if perception_mode(run.task, run.condition) == "pipeline" else 2.0
+    return 3.0 if run.plan.pipeline else 2.0
 
 
 def _manifest(run: RunSpec) -> dict:
-    task, condition = run.task, run.condition
-    return {"command": sys.argv, "task": task.name, "condition": condition.upper(), "seed": run.seed,
-            "trials": run.trials, "perception": perception_mode(task, condition),
-            "perception_active": perception_active(task, condition), "ablation": run.ablation,
+    plan, task = run.plan, run.plan.task
+    return {"command": sys.argv, "task": task.name, "condition": plan.condition.upper(), "seed": run.seed,
+            "trials": run.trials, "perception": plan.perception, "perception_active": plan.perception_active,
+            "ablation": run.ablation,
             "config": task.model_dump(mode="json", by_alias=True), "config_hash": config_hash(task),
             "files": task.resolved,
             "versions": {"isot": __version__, **{p: metadata.version(p) for p in ("mujoco", "placo", "numpy")}},
-            "replay": manifest_entry(task, condition)}
+            "replay": manifest_entry(plan)}
 
 
 def run_all(runs: list[RunSpec], jobs: int | None = None, progress: Callable[[int], None] | None = None
@@ -137,11 +101,6 @@ def run_all(runs: list[RunSpec], jobs: int | None = None, progress: Callable[[in
     write each run directory (replacing the trial files an earlier run left there) and return each
     ``metrics.json``'s content. Each finished trial is written as soon as it arrives, so an interrupted run keeps
     them."""
-    for run in runs:
-        if run.condition not in CONDITIONS:
-            raise InputError([Problem("--condition", None, "condition", f"unknown condition {run.condition!r}"
-                                                                         f"{did_you_mean(run.condition, CONDITIONS)} "
-                                                                         f"(valid: {', '.join(CONDITIONS)})")])
     total = sum(run.trials for run in runs)
     jobs = max(1, min(jobs or os.cpu_count() or 1, total))
     started = time.perf_counter()
@@ -160,15 +119,14 @@ def run_all(runs: list[RunSpec], jobs: int | None = None, progress: Callable[[in
         if progress is not None:
             progress(1)
 
-    work = [TrialJob(str(run.out), run.task.model_dump_json(by_alias=True), run.condition, k, run.seed,
+    work = [TrialJob(str(run.out), run.plan.task.model_dump_json(by_alias=True), run.plan.condition, k, run.seed,
                      run.task_number, _cost(run)) for run in runs for k in range(run.trials)]
     run_jobs(work, jobs, finished)
     out = []
     for run in runs:
         key = str(run.out)
         done = sorted(results[key], key=lambda r: r.index)
-        metrics = metrics_from_results(done, run.condition,
-                                       pipeline=perception_mode(run.task, run.condition) == "pipeline")
+        metrics = metrics_from_results(done, run.plan.condition, pipeline=run.plan.pipeline)
         (run.out / "metrics.json").write_text(metrics_text(metrics))
         timing = {"wall_time_s": time.perf_counter() - started, "jobs": jobs,
                   "trial_wall_time_s": [r.wall_time_s for r in done],
@@ -180,11 +138,11 @@ def run_all(runs: list[RunSpec], jobs: int | None = None, progress: Callable[[in
     return out
 
 
-def run_condition(task: TaskFile, condition: str, trials: int, seed: int, out: Path, jobs: int | None = None,
+def run_condition(plan: TrialPlan, trials: int, seed: int, out: Path, jobs: int | None = None,
                   task_number: int = 0, progress: Callable[[int], None] | None = None, ablation: bool = False
                   ) -> dict:
     """One run: :func:`run_all` of a single :class:`RunSpec`."""
-    return run_all([RunSpec(task, condition, trials, seed, out, task_number, ablation)], jobs, progress)[0]
+    return run_all([RunSpec(plan, trials, seed, out, task_number, ablation)], jobs, progress)[0]
 
 
 def _trial_record(result) -> dict:

@@ -46,7 +46,8 @@ from isot_cli.errors import InputError, Problem
 from isot_cli.metrics.statistics import bootstrap_interval, wilson_interval
 from isot_cli.trial.collab import TrialResult, trial_setup
 from isot_cli.trial.engine import Backend, Finished, TrialJob, job_task, run_jobs
-from isot_cli.trial.runner import _to_json, _write_trial, config_hash, load_task, metrics_from_results, perception_mode
+from isot_cli.trial.plan import plan_trial
+from isot_cli.trial.runner import _to_json, _write_trial, config_hash, load_task, metrics_from_results
 
 #: The per-trial metrics a sweep summarises (those its trials have): Table I's per-trial values and, for trials
 #: that perceived through the pipelines, the perception errors.
@@ -260,8 +261,7 @@ class SweepOutcome(NamedTuple):
 def outcome(job: TrialJob, result: TrialResult, keep_log: bool = False) -> SweepOutcome:
     """A sweep job's ``finish``: the trial's per-trial metrics and what it drew."""
     task = job_task(job)
-    pipeline = perception_mode(task, job.condition) == "pipeline"
-    row = metrics_from_results([result], job.condition, pipeline)["trials"][0]
+    row = metrics_from_results([result], job.condition, plan_trial(task, job.condition).pipeline)["trials"][0]
     offset = trial_setup(task, job.index, job.seed, job.task_number).object_offset
     return SweepOutcome(result.success, result.failure, {k: v for k, v in row.items() if k not in _ROW_KEYS},
                         [float(v) for v in offset], result.wall_time_s, result.traceback,
@@ -355,7 +355,7 @@ def _versions() -> dict:
 def _manifest(plan: SweepPlan) -> dict:
     sweep, task = plan.sweep, plan.task
     return {"sweep": sweep.name, "description": sweep.description, "task": task.name,
-            "condition": sweep.condition.upper(), "perception": perception_mode(task, sweep.condition),
+            "condition": sweep.condition.upper(), "perception": plan_trial(task, sweep.condition).perception,
             "trials": plan.trials, "seed": plan.seed, "grid": sweep.grid,
             "random": plan.config["random"], "points": [{"point": p.index, "params": p.params} for p in plan.points],
             "overrides": plan.overrides, "config": plan.config, "config_hash": plan.config_hash,
