@@ -2,13 +2,18 @@
 
 from __future__ import annotations
 
+from typing import Callable, Mapping, Sequence
+
 import mujoco
 import numpy as np
 
 from isot_cli import constants as C
-from isot_cli.config.experiment import StateSpec, TaskFile
+from isot_cli.agents.follower import (REOPEN_TIME, approach_opening, closed_on_nothing, closing_too_long, lift_height,
+                                      pregrasp_goal, seen_object, seen_position)
+from isot_cli.config.experiment import ObjectSpec, StateSpec, TaskFile
 from isot_cli.control.compiler import CompiledStack
 from isot_cli.control.controller import StackController
+from isot_cli.control.grip import PadForce
 from isot_cli.control.kinematics import RobotKinematics
 from isot_cli.control.loop import ControlLoop
 from isot_cli.control.monitor import LimitsMonitor
@@ -19,39 +24,36 @@ from isot_cli.models.humans import HumanCapsules
 #: The hand counts as at its target within these [m], and the posture within [rad].
 POSITION_TOLERANCE = 0.01
 POSTURE_TOLERANCE = 0.05
-#: Time allowed for the fingers to close on the object before the grasp counts as failed [s].
-CLOSE_TIME = 1.0
-#: A grasp re-seated after closing outside the friction cone opens the fingers for this long [s].
-REOPEN_TIME = 0.3
-#: A grasp outside the friction cone this long after closing is re-seated once [s].
+#: The two pads' contact forces, measured on the simulator's state (the grip-force task's input).
+PadForces = Callable[[mujoco.MjData], Sequence[PadForce]]
+#: A grasp outside the friction cone this long after closing is re-seated once, its fingers opened to the
+#: object's half width plus RESEAT_CLEARANCE for REOPEN_TIME [s], [m].
 SETTLE_TIME = 0.5
-#: Lowest lift: the object is raised at least this much above its grasp height [m].
-MIN_LIFT = 0.03
-#: Finger clearance beyond the object's half width while approaching it, and while re-seating a grasp [m].
-APPROACH_CLEARANCE = 0.012
 RESEAT_CLEARANCE = 0.004
-#: Fingers closed this far inside the object's half width hold nothing: the grasp failed [m].
-EMPTY_CLOSURE = 0.006
 
 
 class RobotFollower:
-    """Enters states (activates their stack, sets the hand's target and the gripper), ticks the control loop, and
-    reports the follower-side signals (``at_target``, ``grasp_failed``)."""
+    """The HRC :class:`~isot_cli.agents.follower.Follower`: enters states (activates their stack, sets the hand's
+    target and the gripper), ticks the control loop, and reports the follower-side signals (``at_target``,
+    ``grasp_failed``)."""
 
-    def __init__(self, model: mujoco.MjModel, data: mujoco.MjData, task: TaskFile,
-                 stacks: dict[str, CompiledStack], robot: RobotKinematics, pad_forces=None):
-        """``pad_forces(data)`` measures the two pads' contact forces (objects with ``normal`` [N] and
-        ``tangential`` (3,) [N]) for the stacks' grip-force task: the tactile estimate, or the oracle's."""
-        self.model, self.data, self.task, self.stacks, self.robot = model, data, task, stacks, robot
+    def __init__(self, model: mujoco.MjModel, data: mujoco.MjData, states: Mapping[str, StateSpec],
+                 obj: ObjectSpec, stacks: Mapping[str, CompiledStack], robot: RobotKinematics, *, horizon: float,
+                 contact_force: float, mu: float = np.inf, pad_forces: PadForces | None = None):
+        """``states``: the task's states; ``obj``: its object; ``horizon``: the trial's timeout, the length of the
+        limits monitor's record [s]; ``contact_force``: a pad touches above this [N] (``perception.tactile``);
+        ``mu``: the friction coefficient of the grasp's friction-cone guard (:func:`friction_threshold`).
+        ``pad_forces(data)`` measures the two pads' contact forces for the stacks' grip-force task: the tactile
+        estimate, or the oracle's."""
+        self.model, self.data, self.states, self.obj, self.stacks, self.robot = model, data, states, obj, stacks, robot
         self.controller = StackController(robot, model.opt.timestep)
         self.loop = ControlLoop(model, data, self.controller, HumanCapsules(model))
-        self.monitor = self.loop.monitor = LimitsMonitor(robot.limits, int(round(task.timeout / model.opt.timestep))
-                                                         + 1, model.opt.timestep)
+        self.monitor = self.loop.monitor = LimitsMonitor(robot.limits, int(round(horizon / model.opt.timestep)) + 1,
+                                                         model.opt.timestep)
         self.gripper = model.actuator(C.GRIPPER_ACTUATOR).id
         self.finger = model.jnt_qposadr[model.joint(C.FINGER_JOINTS[0]).id]
         self.hand = model.body(C.HAND_BODY).id
         self.tool_site = model.site(C.TCP_SITE).id
-        self.pad_bodies = C.FINGER_BODIES
         self.tactile_sensors = C.TACTILE_SENSORS
         self.spec: StateSpec | None = None
         self.goal: np.ndarray | None = None
@@ -59,10 +61,10 @@ class RobotFollower:
         self.phase_time = 0.0
         self.wrist_height = None  # Z_w when the pregrasp started
         self.reseated = False
-        self.task_mu = _friction_threshold(task)
+        self.mu = mu
         self.grasp_point = None
         self.pad_forces = pad_forces
-        self.contact_force = task.perception.tactile.contact_force
+        self.contact_force = contact_force
         self.grip_log = (np.nan, np.nan)  # f_d, f_n of the grip-force task [N]
         self.grasps = 0  # grasps of a localized object so far
         self.recoveries = 0  # contact recoveries (regrasps in place) so far
@@ -113,14 +115,13 @@ class RobotFollower:
         return reference_done and close and self.spec.kind != "grasp"
 
     def grasp_failed(self) -> bool:
-        if self.spec is None or self.spec.kind != "grasp" or self.phase != "closing":
-            return False
-        closed_on_nothing = self.data.qpos[self.finger] < 0.5 * self.task.object.width - EMPTY_CLOSURE
-        return self.data.time - self.phase_time > CLOSE_TIME and closed_on_nothing
+        """The fingers have been closing for CLOSE_TIME and closed on nothing."""
+        return (closing_too_long(self.spec, self.phase, self.phase_time, self.data.time)
+                and closed_on_nothing(self.data.qpos[self.finger], self.obj.width))
 
     # -- states ----------------------------------------------------------------------------------------------------
     def enter(self, name: str, signals: dict[str, float]) -> None:
-        spec = self.task.states[name]
+        spec = self.states[name]
         self._count_attempt(self.spec, spec, signals)
         self.spec, self.phase, self.phase_time = spec, "", self.data.time
         self.reseated = False
@@ -135,20 +136,16 @@ class RobotFollower:
             self.goal = None
         elif spec.kind == "pregrasp":
             self._grip(C.GRIPPER_OPEN)
-            self.wrist_height = abs(signals["leader_wrist_z"])
-            self.goal = np.array([signals["leader_wrist_x"], signals["leader_wrist_y"],
-                                  spec.height_factor * self.wrist_height])
+            self.wrist_height, self.goal = pregrasp_goal(spec, signals)
             self._move(ee, self.goal, rotation, spec.move_time)
         elif spec.kind == "grasp":
-            seen = np.array([signals[f"object_{c}"] for c in "xyz"])
-            axis = np.array([signals[f"object_axis_{c}"] for c in "xyz"])
-            if np.all(np.isfinite(seen)) and np.all(np.isfinite(axis)):  # approach along the object's axis
-                axis = axis / np.linalg.norm(axis) * (1.0 if axis[2] >= 0.0 else -1.0)
-                self._grip(0.5 * self.task.object.width + APPROACH_CLEARANCE)
+            seen = seen_object(signals)
+            if seen is not None:  # approach along the object's axis
+                self._grip(approach_opening(self.obj.width))
                 self.lift_goal, self.recoveries = None, 0  # a fresh grasp
-                self.grasp_point = seen
-                self.goal = self.grasp_point + spec.approach_height * axis
-                self._move(ee, self.goal, _along(rotation, axis), spec.move_time)
+                self.grasp_point = seen.position
+                self.goal = self.grasp_point + spec.approach_height * seen.axis
+                self._move(ee, self.goal, _along(rotation, seen.axis), spec.move_time)
                 self.phase = "approach"
             else:  # contact recovery: the object slips in the hand - hold the pose and squeeze harder, in place
                 self.goal = tcp.position.copy()
@@ -157,8 +154,7 @@ class RobotFollower:
                 self.recoveries += 1
         elif spec.kind == "manipulate":
             if self.lift_goal is None:  # the first lift of this grasp (a contact recovery keeps its goal)
-                height = max(spec.lift_factor * (self.wrist_height or 0.0), tcp.position[2] + MIN_LIFT)
-                self.lift_goal = np.array([*tcp.position[:2], height])
+                self.lift_goal = np.array([*tcp.position[:2], lift_height(spec, self.wrist_height, tcp.position[2])])
             self.goal = self.lift_goal
             self._move(ee, self.goal, rotation, spec.move_time)
         elif spec.kind == "release":
@@ -182,12 +178,14 @@ class RobotFollower:
             self._grip(self._closed())
             self.phase, self.phase_time = "closing", t
         elif (self.phase == "closing" and not self.reseated and t - self.phase_time > SETTLE_TIME
-              and signals["grasp_established"] > 0.5 and not signals["slip_ratio"] < self.task_mu):
+              and signals["grasp_established"] > 0.5 and not signals["slip_ratio"] < self.mu):
             # the closing fingers locked in shear against the leader's hold: let go briefly and close again
-            self._grip(0.5 * self.task.object.width + RESEAT_CLEARANCE)
+            self._grip(0.5 * self.obj.width + RESEAT_CLEARANCE)
             self.phase, self.phase_time, self.reseated = "reopen", t, True
 
-    def tick(self):
+    def tick(self) -> None:
+        """The grip-force task (in manipulate, and in a grasp while closing, once both pads touch), then the
+        control tick."""
         grip = self.controller.active.grip if self.controller.active is not None else None
         if grip is not None and self.pad_forces is not None and (self.spec.kind == "manipulate"
                                                                   or self.phase == "closing"):
@@ -197,25 +195,25 @@ class RobotFollower:
                                        self.recoveries)
                 self._grip(command.opening)
                 self.grip_log = (command.desired, command.normal)
-        return self.loop.tick()
+        self.loop.tick()
 
     def _count_attempt(self, previous: StateSpec | None, spec: StateSpec, signals: dict[str, float]) -> None:
         """Give up (``aborted``) after the grasp state's ``retries`` failed grasps of a localized object, or the
         pregrasp state's ``retries`` withdrawals without finding it."""
-        if spec.kind == "grasp" and all(np.isfinite(signals[f"object_{c}"]) for c in "xyz"):
+        if spec.kind == "grasp" and seen_position(signals) is not None:
             self.grasps += 1
             if self.grasps > spec.retries + 1:
                 self.aborted = f"gave up: {self.grasps - 1} grasps of the localized object failed"
         elif spec.kind == "home" and previous is not None and previous.kind == "pregrasp":
             self.withdrawals += 1
-            pregrasp = next(s for s in self.task.states.values() if s.kind == "pregrasp")
+            pregrasp = next(s for s in self.states.values() if s.kind == "pregrasp")
             if self.withdrawals > pregrasp.retries:
                 self.aborted = f"gave up: {self.withdrawals} withdrawals without finding the object"
 
     # -- helpers ---------------------------------------------------------------------------------------------------
     def _closed(self) -> float:
         """The finger opening commanded to close on the object: half its width less the state's squeeze [m]."""
-        return max(0.5 * self.task.object.width - self.spec.squeeze, 0.0)
+        return max(0.5 * self.obj.width - self.spec.squeeze, 0.0)
 
     def _grip(self, opening: float) -> None:
         self.data.ctrl[self.gripper] = opening
@@ -230,7 +228,7 @@ class RobotFollower:
         return done and float(np.linalg.norm(position - self.goal)) < POSITION_TOLERANCE
 
 
-def _friction_threshold(task: TaskFile) -> float:
+def friction_threshold(task: TaskFile) -> float:
     """The friction coefficient of the task's friction-cone guard (grasp -> manipulate on ``slip_ratio below``)."""
     for transition in task.transitions:
         if task.states[transition.from_].kind == "grasp" and task.states[transition.to].kind == "manipulate":

@@ -329,11 +329,11 @@ def tracking_figure(directory: Path, key: tuple[str, str], replay: Replay) -> Fi
     from isot_cli.models.scene import load_scene
     from isot_cli.perception.camera import project, to_camera
     from isot_cli.perception.tracking import PARENT, SkeletonTracker
-    from isot_cli.trial.collab import sensor_timing
+    from isot_cli.trial.plan import sensor_timing
 
     task = TaskFile.model_validate(replay.manifest["config"])
     spec = task.perception.tracking
-    model = load_scene(task.scene, timing=sensor_timing(task)).model  # the keypoint sensors the tracker reads
+    model = load_scene(task.scene, timing=sensor_timing(task.perception)).model  # the keypoint sensors it reads
     data = mujoco.MjData(model)
     tracker = SkeletonTracker(model, spec, np.random.default_rng(0))
     intr = tracker.camera.intrinsics
@@ -361,8 +361,7 @@ def tracking_figure(directory: Path, key: tuple[str, str], replay: Replay) -> Fi
     finally:
         tracker.close()
     names = list(C.COCO18_KEYPOINTS)
-    side = "r" if task.leader.arm == "right" else "l"
-    arm = [names.index(f"{side}_{j}") for j in ("shoulder", "elbow", "wrist")]
+    arm = [names.index(f"{task.leader.side}_{j}") for j in ("shoulder", "elbow", "wrist")]
     band = (depth > spec.depth_band[0]) & (depth < spec.depth_band[1])
     image = np.ma.masked_where(~band, depth)
     fig, axes = plt.subplots(1, 2, figsize=(11, 4.4))

@@ -11,19 +11,21 @@ import mujoco
 import numpy as np
 
 from isot_cli import constants as C
+from isot_cli.agents.follower import Follower
 from isot_cli.agents.human_follower import HumanFollower
 from isot_cli.agents.leader import Leader, draw_leader
-from isot_cli.agents.robot import RobotFollower
-from isot_cli.config.experiment import TaskFile
-from isot_cli.control.compiler import CompiledStack
-from isot_cli.control.kinematics import RobotKinematics
+from isot_cli.agents.robot import RobotFollower, friction_threshold
+from isot_cli.config.experiment import ObjectSpec, TaskFile
 from isot_cli.control.monitor import report_json
 from isot_cli.errors import InfeasibleError
 from isot_cli.fsm import StateMachine
+from isot_cli.geometry import matrix_to_quat
 from isot_cli.models.couplings import PressFit
-from isot_cli.models.scene import SensorTiming, load_scene, reset_home
+from isot_cli.models.scene import reset_home
+from isot_cli.perception.base import Perception
 from isot_cli.perception.ground_truth import GroundTruthPerception
 from isot_cli.perception.human import HumanPerception
+from isot_cli.trial.plan import TrialPlan
 from isot_cli.trial.replay import ReplayRecorder
 
 #: The random streams of a trial, each seeded by (seed, task number, trial index, stream): the leader's draw, the
@@ -64,15 +66,10 @@ class TrialResult(NamedTuple):
     failure_state: str | None = None  #: the state the follower was in when the trial failed
 
 
-def sensor_timing(task: TaskFile) -> SensorTiming:
-    """The pipeline mode's rates and latencies that MuJoCo implements (sensor interval/delay, actuator delay)."""
-    p = task.perception
-    return SensorTiming(1.0 / p.tracking.rate, p.tracking.delay, p.tactile.delay, p.actuator_delay)
-
-
-def place_objects(model: mujoco.MjModel, data: mujoco.MjData, task: TaskFile, offset: np.ndarray) -> None:
-    """Move every free body of the task (object and detachable parts) by (dx, dy) and a yaw about the object."""
-    centre = data.xpos[model.body(task.object.body).id].copy()
+def place_objects(model: mujoco.MjModel, data: mujoco.MjData, obj: ObjectSpec, offset: np.ndarray) -> None:
+    """Move every free body of the scene (the object and its detachable parts) by (dx, dy) [m] and a yaw [rad]
+    about the object ``obj``."""
+    centre = data.xpos[model.body(obj.body).id].copy()
     c, s = math.cos(offset[2]), math.sin(offset[2])
     yaw = np.array([math.cos(offset[2] / 2), 0.0, 0.0, math.sin(offset[2] / 2)])
     for joint in range(model.njnt):
@@ -87,18 +84,20 @@ def place_objects(model: mujoco.MjModel, data: mujoco.MjData, task: TaskFile, of
     mujoco.mj_forward(model, data)
 
 
-def run_trial(task: TaskFile, setup: TrialSetup, condition: str, stacks: dict[str, CompiledStack] | None = None,
-              robot: RobotKinematics | None = None) -> TrialResult:
-    """One trial: the follower - the Panda under ``stacks`` ("hrc") or a second person ("hhc") - follows the
-    leader through the task's state machine. Trial k sees the same object pose and leader draw in both."""
+def run_trial(plan: TrialPlan, setup: TrialSetup) -> TrialResult:
+    """One trial of ``plan``: the follower - the Panda under the plan's stacks ("hrc", compiled first if they are
+    not yet) or a second person ("hhc") - follows the leader through the task's state machine. Trial k sees the
+    same object pose and leader draw in both."""
+    plan = plan.compiled()
     wall = time.perf_counter()
-    human = condition == "hhc"
-    pipeline = task.perception.mode == "pipeline" and not human  # a person follower perceives for themself
-    model = copy.deepcopy(load_scene(task.scene, human_follower=human,
-                                     timing=sensor_timing(task) if pipeline else None).model)  # edited per trial
+    task, human, pipeline = plan.task, plan.human, plan.pipeline
+    # A private copy: a trial changes its model (the leader's weld pose in eq_data, servo gains of its yielding
+    # arm, the twist and pinch force ranges), which live on MjModel, not MjData.
+    model = copy.deepcopy(plan.scene.load().model)
     data = mujoco.MjData(model)
     reset_home(model, data)
-    place_objects(model, data, task, setup.object_offset)
+    place_objects(model, data, task.object, setup.object_offset)
+
     def stream(number: int) -> np.random.Generator:
         return np.random.default_rng(list(setup.seed) + [number])
 
@@ -106,22 +105,27 @@ def run_trial(task: TaskFile, setup: TrialSetup, condition: str, stacks: dict[st
     view = dict(camera=None, eye_site=C.HUMAN_FOLLOWER + "r_eye") if human else dict(camera=C.DETECTION_CAMERA)
     truth = GroundTruthPerception(model, data, leader, task.object.grasp_body, task.object.grasp_site,
                                   pad_bodies=C.FOLLOWER_PAD_BODIES if human else C.FINGER_BODIES, **view)
+    perception: Perception
+    pad_forces = truth.contacts.measure  # what the robot's grip-force task reads
     if pipeline:
         from isot_cli.perception.pipeline import PipelinePerception  # imports Open3D and scikit-learn
 
-        perception = PipelinePerception(model, data, leader, task, truth, stream(PERCEPTION_STREAM))
+        pipelines = PipelinePerception(model, task.perception, task.leader.side, truth, stream(PERCEPTION_STREAM))
+        perception, pad_forces = pipelines, pipelines.pad_forces
     elif human:
-        perception = HumanPerception(truth, task.human_follower, stream(HUMAN_PERCEPTION_STREAM))
+        perception = HumanPerception(truth, task.human_follower.perception, stream(HUMAN_PERCEPTION_STREAM))
     else:
         perception = truth
+    follower: Follower
     if human:
-        follower = HumanFollower(model, data, task, stream(FOLLOWER_STREAM))
+        follower = HumanFollower(model, data, task.human_follower, task.states, task.object, stream(FOLLOWER_STREAM))
     else:
-        follower = RobotFollower(model, data, task, stacks, robot, pad_forces=(
-            perception.pad_forces if pipeline else truth.contacts.measure))
-    machine = StateMachine(task.for_human_follower() if human else task, data.time)
+        follower = RobotFollower(model, data, task.states, task.object, plan.stacks, plan.robot,
+                                 horizon=task.timeout, contact_force=task.perception.tactile.contact_force,
+                                 mu=friction_threshold(task), pad_forces=pad_forces)
+    machine = StateMachine(plan.transitions, task.initial, data.time)
     press_fit = PressFit.in_model(model)
-    recorder = Recorder(model, task, follower, perception)
+    recorder = Recorder(model, list(task.states), task.object, leader, follower, perception)
     replay = ReplayRecorder(model, task.log.replay_rate)
     events: dict[str, float] = {}
     transitions: list[dict] = []
@@ -154,7 +158,7 @@ def run_trial(task: TaskFile, setup: TrialSetup, condition: str, stacks: dict[st
                 _note_transition(events, event)
                 follower.enter(event.target, signals)
                 released_once = released_once or event.target == "release"
-                if getattr(follower, "aborted", None):
+                if follower.aborted:
                     failure = f"{follower.aborted} (in state {event.target!r})"
                     break
             follower.update(signals)
@@ -169,13 +173,11 @@ def run_trial(task: TaskFile, setup: TrialSetup, condition: str, stacks: dict[st
             press_fit.update(data)
     else:
         failure = f"timeout after {task.timeout:g} s in state {machine.state!r} (leader: {leader.phase})"
-    if pipeline:
-        perception.close()
+    perception.close()
     success = failure is None and events.get("follower_home") is not None and leader.progress(data) >= 1.0
     if failure is None and not success:
         failure = "the task was not completed"
-    monitor = getattr(follower, "monitor", None)  # the robot's limits monitor
-    limits = None
+    monitor, limits = follower.monitor, None  # the robot's limits monitor
     if monitor is not None:
         report = monitor.report()
         limits = report_json(report)
@@ -183,7 +185,7 @@ def run_trial(task: TaskFile, setup: TrialSetup, condition: str, stacks: dict[st
         if violation is not None and success:
             success, failure = False, violation
     return TrialResult(setup.index, success, failure, events, transitions, recorder.arrays() | replay.arrays(),
-                       time.perf_counter() - wall, dict(perception.seconds) if pipeline else {}, limits=limits,
+                       time.perf_counter() - wall, dict(perception.seconds), limits=limits,
                        failure_state=None if success else machine.state)
 
 
@@ -214,9 +216,11 @@ def _note_transition(events: dict[str, float], event) -> None:
 class Recorder:
     """The trial's time series at the signal rate."""
 
-    def __init__(self, model: mujoco.MjModel, task: TaskFile, follower, perception):
-        self.task, self.perception = task, perception
-        self.leader_wrist = perception.leader.arm.wrist_site
+    def __init__(self, model: mujoco.MjModel, states: list[str], obj: ObjectSpec, leader: Leader, follower: Follower,
+                 perception: Perception):
+        """``states``: the task's state names (logged as their index); ``obj``: the task's object."""
+        self.perception = perception
+        self.leader_wrist = leader.arm.wrist_site
         self.rows: dict[str, list] = {k: [] for k in ("t", "state", "q", "qdot", "qdot_command", "tcp", "tcp_quat",
                                                         "wrist", "leader_wrist", "object", "object_quat",
                                                         "contact_centroid", "pad_normal", "pad_tangential",
@@ -225,9 +229,9 @@ class Recorder:
                                                         "follower_origin", "leader_gestures")}
         for name in LOGGED_SIGNALS:
             self.rows["signal_" + name] = []
-        self.states = list(task.states)
-        self.object = model.body(task.object.grasp_body).id
-        self.grasp_site = model.site(task.object.grasp_site).id
+        self.states = states
+        self.object = model.body(obj.grasp_body).id
+        self.grasp_site = model.site(obj.grasp_site).id
         self.tcp = follower.tool_site  # the robot's TCP, or the human's pinch point
         taxels = int(np.prod(C.TACTILE_GRID))
         self.tactile = [(model.sensor_adr[model.sensor(s).id], taxels) for s in follower.tactile_sensors]
@@ -235,7 +239,7 @@ class Recorder:
         self.middle, self.span = (None, None) if limits is None else (0.5 * (limits.upper + limits.lower),
                                                                         limits.upper - limits.lower)
 
-    def record(self, data: mujoco.MjData, state: str, signals: dict[str, float], follower) -> None:
+    def record(self, data: mujoco.MjData, state: str, signals: dict[str, float], follower: Follower) -> None:
         r = self.rows
         q = follower.q
         r["t"].append(data.time)
@@ -244,9 +248,7 @@ class Recorder:
         r["qdot"].append(follower.qdot)
         r["qdot_command"].append(np.array(follower.qdot_command))
         r["tcp"].append(data.site_xpos[self.tcp].copy())
-        quat = np.empty(4)
-        mujoco.mju_mat2Quat(quat, data.site_xmat[self.tcp])
-        r["tcp_quat"].append(quat)
+        r["tcp_quat"].append(matrix_to_quat(data.site_xmat[self.tcp]))
         r["wrist"].append(follower.wrist)
         r["leader_wrist"].append(data.site_xpos[self.leader_wrist].copy())
         r["object"].append(data.xpos[self.object].copy())
@@ -268,13 +270,12 @@ class Recorder:
         else:
             r["manipulability"].append(0.5 * float(np.sum(np.sin(q[1:-1]) ** 2)))
             r["joint_deviation"].append(float(np.linalg.norm((q - self.middle) / self.span)))
-        tracked = getattr(self.perception, "tracked_wrist", None)
-        r["tracked_wrist"].append(tracked() if tracked is not None else np.full(3, np.nan))
+        r["tracked_wrist"].append(self.perception.tracked_wrist())
         r["object_estimate"].append(np.array([signals.get(f"object_{c}", np.nan) for c in "xyz"]))
         r["grasp_site"].append(data.site_xpos[self.grasp_site].copy())
-        r["grip_force_task"].append(np.array(getattr(follower, "grip_log", (np.nan, np.nan))))
+        r["grip_force_task"].append(np.array(follower.grip_log))
         r["follower_origin"].append(follower.origin)
-        truth = getattr(self.perception, "truth", self.perception).last_signals  # the oracle, also in pipeline mode
+        truth = self.perception.truth.last_signals  # the oracle, also in pipeline mode
         r["leader_gestures"].append([truth.get(f"leader_{g}", np.nan) for g in LEADER_GESTURES])
         for name in LOGGED_SIGNALS:
             r["signal_" + name].append(signals.get(name, np.nan))
