@@ -15,7 +15,8 @@ from isot_cli.errors import InputError
 from isot_cli.models.scene import load_scene, reset_home
 from isot_cli.perception.ground_truth import GroundTruthPerception
 from isot_cli.perception.pipeline import DetectionStage, PipelinePerception
-from isot_cli.trial.collab import place_objects, sensor_timing
+from isot_cli.trial.collab import place_objects
+from isot_cli.trial.plan import sensor_timing
 from isot_cli.trial.runner import load_task
 
 #: The bolt with its nut, moved from its place on the table to below the detection camera of the robot at home.
@@ -40,7 +41,7 @@ def scene_data(model, task, in_view: bool) -> mujoco.MjData:
     mujoco.mj_forward(model, data)
     if in_view:
         camera, site = data.cam_xpos[model.cam(C.DETECTION_CAMERA).id], data.site(task.object.grasp_site).xpos
-        place_objects(model, data, task, np.array([camera[0] + UNDER_CAMERA_DX - site[0], camera[1] - site[1], 0.0]))
+        place_objects(model, data, task.object, np.array([camera[0] + UNDER_CAMERA_DX - site[0], camera[1] - site[1], 0.0]))
     return data
 
 
@@ -139,11 +140,11 @@ def test_the_pipeline_detects_only_in_the_states_it_is_active_in(task):
     published; each state localizes afresh."""
     assert list(task.perception.detection.active) == ["pregrasp", "grasp"]
     task = load_task(C.TASKS_DIR / "bolt_nut.yaml", ["perception.detection.focus_on_wrist=false"])  # no leader
-    model = copy.deepcopy(load_scene(task.scene, timing=sensor_timing(task)).model)
+    model = copy.deepcopy(load_scene(task.scene, timing=sensor_timing(task.perception)).model)
     data = scene_data(model, task, in_view=True)
     leader = Leader(model, data, task.leader, task.object, draw_leader(task.leader, np.random.default_rng(0)))
     truth = GroundTruthPerception(model, data, leader, task.object.grasp_body, task.object.grasp_site)
-    perception = PipelinePerception(model, data, leader, task, truth, np.random.default_rng(0))
+    perception = PipelinePerception(model, task.perception, task.leader.side, truth, np.random.default_rng(0))
     renders = []
     render = perception.detection.camera.render
     perception.detection.camera.render = lambda d: renders.append(d.time) or render(d)

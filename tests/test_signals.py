@@ -16,7 +16,8 @@ from isot_cli.models.scene import load_scene, reset_home
 from isot_cli.perception.ground_truth import GroundTruthPerception
 from isot_cli.perception.human import HumanPerception
 from isot_cli.signals import HUMAN_SIGNALS, SIGNALS
-from isot_cli.trial.collab import place_objects, sensor_timing, trial_setup
+from isot_cli.trial.collab import place_objects, trial_setup
+from isot_cli.trial.plan import sensor_timing
 from isot_cli.trial.runner import load_task
 
 #: What the follower itself reports (the trial loop adds them to the perception's signals).
@@ -29,10 +30,10 @@ def perception_of(task, mode: str):
     human = mode == "hhc"
     pipeline = mode == "pipeline"
     model = copy.deepcopy(load_scene(task.scene, human_follower=human,
-                                     timing=sensor_timing(task) if pipeline else None).model)
+                                     timing=sensor_timing(task.perception) if pipeline else None).model)
     data = mujoco.MjData(model)
     reset_home(model, data)
-    place_objects(model, data, task, trial_setup(task, 0, 0).object_offset)
+    place_objects(model, data, task.object, trial_setup(task, 0, 0).object_offset)
     leader = Leader(model, data, task.leader, task.object, draw_leader(task.leader, np.random.default_rng(1)))
     view = dict(camera=None, eye_site=C.HUMAN_FOLLOWER + "r_eye") if human else dict(camera=C.DETECTION_CAMERA)
     truth = GroundTruthPerception(model, data, leader, task.object.grasp_body, task.object.grasp_site,
@@ -40,9 +41,9 @@ def perception_of(task, mode: str):
     if pipeline:
         from isot_cli.perception.pipeline import PipelinePerception
 
-        return model, data, leader, PipelinePerception(model, data, leader, task, truth, np.random.default_rng(3))
+        return model, data, leader, PipelinePerception(model, task.perception, task.leader.side, truth, np.random.default_rng(3))
     if human:
-        return model, data, leader, HumanPerception(truth, task.human_follower, np.random.default_rng(4))
+        return model, data, leader, HumanPerception(truth, task.human_follower.perception, np.random.default_rng(4))
     return model, data, leader, truth
 
 
