@@ -137,15 +137,28 @@ def main() -> None:
     pl = bench_placo(ticks, dt)
     weighted, bounds = bench_isot(ticks, "weighted")
     lexicographic, _ = bench_isot(ticks, "lexicographic")
-    medians = {name: float(np.median(series)) for name, series in
-               (("mj_step_us", mj), ("placo_solve_us", pl), ("isot_tick_us", weighted),
-                ("isot_tick_lexicographic_us", lexicographic), ("bounds_us", bounds))}
+    medians = {
+        name: float(np.median(series))
+        for name, series in (
+            ("mj_step_us", mj),
+            ("placo_solve_us", pl),
+            ("isot_tick_us", weighted),
+            ("isot_tick_lexicographic_us", lexicographic),
+            ("bounds_us", bounds),
+        )
+    }
     baseline = medians["mj_step_us"] + medians["placo_solve_us"]
     result = {k: round(v, 2) for k, v in medians.items()}
-    result |= {"ratio": round(medians["isot_tick_us"] / baseline, 3),
-               "ratio_lexicographic": round(medians["isot_tick_lexicographic_us"] / baseline, 3),
-               "isot_tick_p95_us": round(float(np.percentile(weighted, 95)), 2), "ticks": ticks,
-               "stack": STACK.name, "scene": "bolt_nut", "cpus": os.cpu_count(), "python": platform.python_version()}
+    result |= {
+        "ratio": round(medians["isot_tick_us"] / baseline, 3),
+        "ratio_lexicographic": round(medians["isot_tick_lexicographic_us"] / baseline, 3),
+        "isot_tick_p95_us": round(float(np.percentile(weighted, 95)), 2),
+        "ticks": ticks,
+        "stack": STACK.name,
+        "scene": "bolt_nut",
+        "cpus": os.cpu_count(),
+        "python": platform.python_version(),
+    }
     print(json.dumps(result))
 
 

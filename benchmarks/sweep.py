@@ -51,17 +51,30 @@ def main() -> None:
     args = parser.parse_args()
     with tempfile.TemporaryDirectory() as folder:
         sweep = Path(folder) / "benchmark.yaml"
-        sweep.write_text(f"name: benchmark\ntask: {Path(args.task).resolve()}\ncondition: {args.condition}\n"
-                         f"set: [perception.mode=ground_truth]\ngrid: {{}}\n")
+        sweep.write_text(
+            f"name: benchmark\ntask: {Path(args.task).resolve()}\ncondition: {args.condition}\n"
+            f"set: [perception.mode=ground_truth]\ngrid: {{}}\n"
+        )
         one = measure(sweep, 1, args.trials, Path(folder) / "one")
         two = measure(sweep, 2, args.trials, Path(folder) / "two")
-    print(json.dumps({"condition": args.condition, "perception": "ground_truth", "trials": args.trials,
-                      "trials_per_s_1": round(one.rate, 3), "trials_per_s_2": round(two.rate, 3),
-                      "speedup": round(two.rate / one.rate, 3),
-                      "parallel_efficiency": round(two.rate / (2 * one.rate), 3),
-                      "trial_s_1": round(one.trial_s, 3), "trial_s_2": round(two.trial_s, 3),
-                      "workers_busy_2": round(two.busy, 3), "load_before_1": round(one.load, 2),
-                      "load_before_2": round(two.load, 2)}))
+    print(
+        json.dumps(
+            {
+                "condition": args.condition,
+                "perception": "ground_truth",
+                "trials": args.trials,
+                "trials_per_s_1": round(one.rate, 3),
+                "trials_per_s_2": round(two.rate, 3),
+                "speedup": round(two.rate / one.rate, 3),
+                "parallel_efficiency": round(two.rate / (2 * one.rate), 3),
+                "trial_s_1": round(one.trial_s, 3),
+                "trial_s_2": round(two.trial_s, 3),
+                "workers_busy_2": round(two.busy, 3),
+                "load_before_1": round(one.load, 2),
+                "load_before_2": round(two.load, 2),
+            }
+        )
+    )
 
 
 if __name__ == "__main__":

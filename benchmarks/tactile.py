@@ -72,14 +72,23 @@ def main() -> None:
     ticks = max(args.ticks, 1000)
     scene = bench_scene_step(ticks)
     rig, estimate, normal = bench_grasp(ticks)
-    medians = {"tactile_estimate_us": float(np.median(estimate)), "mj_step_us": float(np.median(scene)),
-               "mj_step_rig_us": float(np.median(rig))}
+    medians = {
+        "tactile_estimate_us": float(np.median(estimate)),
+        "mj_step_us": float(np.median(scene)),
+        "mj_step_rig_us": float(np.median(rig)),
+    }
     result = {k: round(v, 2) for k, v in medians.items()}
-    result |= {"ratio": round(medians["tactile_estimate_us"] / medians["mj_step_us"], 3),
-               "ratio_rig": round(medians["tactile_estimate_us"] / medians["mj_step_rig_us"], 3),
-               "tactile_estimate_p95_us": round(float(np.percentile(estimate, 95)), 2),
-               "grip_normal_n": round(normal, 2), "ticks": ticks, "scene": "bolt_nut", "object": OBJECT.name,
-               "cpus": os.cpu_count(), "python": platform.python_version()}
+    result |= {
+        "ratio": round(medians["tactile_estimate_us"] / medians["mj_step_us"], 3),
+        "ratio_rig": round(medians["tactile_estimate_us"] / medians["mj_step_rig_us"], 3),
+        "tactile_estimate_p95_us": round(float(np.percentile(estimate, 95)), 2),
+        "grip_normal_n": round(normal, 2),
+        "ticks": ticks,
+        "scene": "bolt_nut",
+        "object": OBJECT.name,
+        "cpus": os.cpu_count(),
+        "python": platform.python_version(),
+    }
     print(json.dumps(result))
 
 

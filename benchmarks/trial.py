@@ -89,15 +89,29 @@ def main() -> None:
     bare = bare_steps(task.scene, 5000)
     stages = {f"{stage}_share": round(seconds / wall, 3) for stage, seconds in result.perception_seconds.items()}
     perception = sum(result.perception_seconds.values())
-    print(json.dumps({
-        "task": task.name, "perception": args.perception, "success": result.success,
-        "simulated_s": round(simulated, 3), "wall_s": round(wall, 3), "real_time_factor": round(simulated / wall, 3),
-        "process_setup_s": round(process_setup, 3), "trial_setup_s": round(first_tick[0] - start, 3),
-        "physics_share": round(physics.total / wall, 3), "control_share": round(control.total / wall, 3),
-        "perception_share": round(perception / wall, 3), **stages,
-        "other_share": round(1 - (physics.total + control.total + perception) / wall, 3),
-        "mj_step_us": round(1e6 * physics.total / physics.calls, 2), "bare_mj_step_us": round(1e6 * bare, 2),
-        "control_us": round(1e6 * control.total / control.calls, 2), "ticks": physics.calls}))
+    print(
+        json.dumps(
+            {
+                "task": task.name,
+                "perception": args.perception,
+                "success": result.success,
+                "simulated_s": round(simulated, 3),
+                "wall_s": round(wall, 3),
+                "real_time_factor": round(simulated / wall, 3),
+                "process_setup_s": round(process_setup, 3),
+                "trial_setup_s": round(first_tick[0] - start, 3),
+                "physics_share": round(physics.total / wall, 3),
+                "control_share": round(control.total / wall, 3),
+                "perception_share": round(perception / wall, 3),
+                **stages,
+                "other_share": round(1 - (physics.total + control.total + perception) / wall, 3),
+                "mj_step_us": round(1e6 * physics.total / physics.calls, 2),
+                "bare_mj_step_us": round(1e6 * bare, 2),
+                "control_us": round(1e6 * control.total / control.calls, 2),
+                "ticks": physics.calls,
+            }
+        )
+    )
 
 
 if __name__ == "__main__":

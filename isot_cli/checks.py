@@ -31,15 +31,21 @@ from isot_cli.models.scene import build_spec
 
 #: What every scene must provide, by MJCF element: name -> what isot does with it.
 SCENE_NAMES: dict[str, dict[str, str]] = {
-    "body": {**{body: "a body of the Panda" for body in C.ROBOT_BODIES},
-             C.HAND_BODY: "the Panda's hand (the stacks' frames, the grasp)"},
+    "body": {
+        **{body: "a body of the Panda" for body in C.ROBOT_BODIES},
+        C.HAND_BODY: "the Panda's hand (the stacks' frames, the grasp)",
+    },
     "joint": {joint: "a joint of the Panda" for joint in (*C.ARM_JOINTS, *C.FINGER_JOINTS)},
     "actuator": {name: "an actuator of the Panda" for name in (*C.ARM_ACTUATORS, C.GRIPPER_ACTUATOR)},
-    "site": {C.TCP_SITE: "the tool frame the stacks control",
-             C.LEADER_MOUNT_SITE: "where the leader stands (the human is attached there)",
-             C.FOLLOWER_MOUNT_SITE: "where the human follower stands in the HHC condition"},
-    "camera": {C.DETECTION_CAMERA: "the eye-in-hand camera of object detection",
-               C.TRACKING_CAMERA: "the fixed camera of skeleton tracking"},
+    "site": {
+        C.TCP_SITE: "the tool frame the stacks control",
+        C.LEADER_MOUNT_SITE: "where the leader stands (the human is attached there)",
+        C.FOLLOWER_MOUNT_SITE: "where the human follower stands in the HHC condition",
+    },
+    "camera": {
+        C.DETECTION_CAMERA: "the eye-in-hand camera of object detection",
+        C.TRACKING_CAMERA: "the fixed camera of skeleton tracking",
+    },
 }
 
 
@@ -82,11 +88,22 @@ def is_scene(spec: mujoco.MjSpec) -> bool:
 
 def scene_problems(path: Path, spec: mujoco.MjSpec) -> list[Problem]:
     """The names of :data:`SCENE_NAMES` the scene lacks, and a press fit without its retention force."""
-    problems = [Problem(str(path), None, "", message) for element, names in SCENE_NAMES.items()
-                for name, role in names.items() if (message := _missing(spec, element, name, role, path))]
+    problems = [
+        Problem(str(path), None, "", message)
+        for element, names in SCENE_NAMES.items()
+        for name, role in names.items()
+        if (message := _missing(spec, element, name, role, path))
+    ]
     if spec.equality(C.CAP_FIT_WELD) is not None and spec.numeric(C.CAP_RETENTION_NUMERIC) is None:
-        problems.append(Problem(str(path), None, "", f"the {C.CAP_FIT_WELD!r} press fit needs a custom numeric "
-                                                     f"{C.CAP_RETENTION_NUMERIC!r} (its retention force [N])"))
+        problems.append(
+            Problem(
+                str(path),
+                None,
+                "",
+                f"the {C.CAP_FIT_WELD!r} press fit needs a custom numeric "
+                f"{C.CAP_RETENTION_NUMERIC!r} (its retention force [N])",
+            )
+        )
     return problems
 
 
@@ -192,8 +209,10 @@ def _stack_names(stack: StackSpec) -> list[tuple[Loc, str, tuple[str, ...]]]:
                 names += [(key + ("target", joint), joint, ("joint",)) for joint in task.target]
     for k, constraint in enumerate(stack.constraints):
         if isinstance(constraint, HumanDistanceSpec):
-            names += [(("constraints", k, "robot_links", m), link, ("body",))
-                      for m, link in enumerate(constraint.robot_links or [])]
+            names += [
+                (("constraints", k, "robot_links", m), link, ("body",))
+                for m, link in enumerate(constraint.robot_links or [])
+            ]
     return names
 
 
@@ -202,8 +221,9 @@ def _stack_scene_problems(stack: StackSpec, spec: mujoco.MjSpec, scene: Path) ->
     for key, name, elements in _stack_names(stack):
         if all(getattr(spec, element)(name) is None for element in elements):
             valid = [n for element in elements for n in _names(spec, element)]
-            problems.append(stack.source.problem(key, f"no {' or '.join(elements)} {name!r} in {scene}"
-                                                      f"{did_you_mean(name, valid)}"))
+            problems.append(
+                stack.source.problem(key, f"no {' or '.join(elements)} {name!r} in {scene}{did_you_mean(name, valid)}")
+            )
     return problems
 
 
@@ -222,18 +242,28 @@ def _task_scene_problems(task: TaskFile, spec: mujoco.MjSpec, scene: Path) -> tu
     need(("object", "base_site"), "site", task.object.base_site, "where the leader grips")
     body = spec.body(task.object.body)
     if body is not None and not any(j.type == mujoco.mjtJoint.mjJNT_FREE for j in body.joints):
-        problems.append(task.source.problem(("object", "body"), f"body {task.object.body!r} of {scene} has no free "
-                                                                f"joint (the leader carries it)"))
+        problems.append(
+            task.source.problem(
+                ("object", "body"), f"body {task.object.body!r} of {scene} has no free joint (the leader carries it)"
+            )
+        )
     need(("scene",), "equality", C.LEADER_GRIP_WELD, "the weld of the leader's grip on the object")
     grip = spec.equality(C.LEADER_GRIP_WELD)
     if grip is not None and grip.name2 != task.object.body:
-        problems.append(task.source.problem(("object", "body"), f"the {C.LEADER_GRIP_WELD!r} weld of {scene} "
-                                                                f"holds {grip.name2!r}, not {task.object.body!r}"))
+        problems.append(
+            task.source.problem(
+                ("object", "body"),
+                f"the {C.LEADER_GRIP_WELD!r} weld of {scene} holds {grip.name2!r}, not {task.object.body!r}",
+            )
+        )
     if task.leader.action.type == "screw":
         need(("leader", "action", "type"), "equality", C.THREAD_EQUALITY, "the joint equality a screw action turns")
     elif spec.equality(C.CAP_FIT_WELD) is None:
-        warnings.append(task.source.problem(("leader", "action", "type"), f"a pull action in {scene}, which has no "
-                                                                          f"{C.CAP_FIT_WELD!r} press fit"))
+        warnings.append(
+            task.source.problem(
+                ("leader", "action", "type"), f"a pull action in {scene}, which has no {C.CAP_FIT_WELD!r} press fit"
+            )
+        )
     return problems, warnings
 
 

@@ -32,8 +32,19 @@ ARM_JOINTS = tuple(f"joint{i}" for i in range(1, 8))
 FINGER_JOINTS = ("finger_joint1", "finger_joint2")
 ARM_ACTUATORS = tuple(f"actuator{i}" for i in range(1, 8))
 GRIPPER_ACTUATOR = "gripper"
-ROBOT_BODIES = ("link0", "link1", "link2", "link3", "link4", "link5", "link6", "link7", "hand", "leftfinger",
-                "rightfinger")
+ROBOT_BODIES = (
+    "link0",
+    "link1",
+    "link2",
+    "link3",
+    "link4",
+    "link5",
+    "link6",
+    "link7",
+    "hand",
+    "leftfinger",
+    "rightfinger",
+)
 TCP_SITE = "tcp"
 HAND_BODY = "hand"
 VELOCITY_LIMIT_NUMERIC = "panda_velocity_limit"
@@ -86,11 +97,33 @@ FOLLOWER_TACTILE_SENSORS = (f"{HUMAN_FOLLOWER}thumb_tactile", f"{HUMAN_FOLLOWER}
 FOLLOWER_PINCH_ACTUATOR = f"{HUMAN_FOLLOWER}l_pinch"
 FOLLOWER_PINCH_JOINT = f"{HUMAN_FOLLOWER}l_thumb"
 #: COCO-18 keypoints, in OpenPose order.
-COCO18_KEYPOINTS = ("nose", "neck", "r_shoulder", "r_elbow", "r_wrist", "l_shoulder", "l_elbow", "l_wrist", "r_hip",
-                    "r_knee", "r_ankle", "l_hip", "l_knee", "l_ankle", "r_eye", "l_eye", "r_ear", "l_ear")
-HUMAN_ARM_JOINTS = {side: tuple(f"{side}_{j}" for j in ("shoulder_flex", "shoulder_abd", "shoulder_rot", "elbow",
-                                                         "pronation", "wrist_flex", "wrist_dev"))
-                    for side in ("r", "l")}
+COCO18_KEYPOINTS = (
+    "nose",
+    "neck",
+    "r_shoulder",
+    "r_elbow",
+    "r_wrist",
+    "l_shoulder",
+    "l_elbow",
+    "l_wrist",
+    "r_hip",
+    "r_knee",
+    "r_ankle",
+    "l_hip",
+    "l_knee",
+    "l_ankle",
+    "r_eye",
+    "l_eye",
+    "r_ear",
+    "l_ear",
+)
+HUMAN_ARM_JOINTS = {
+    side: tuple(
+        f"{side}_{j}"
+        for j in ("shoulder_flex", "shoulder_abd", "shoulder_rot", "elbow", "pronation", "wrist_flex", "wrist_dev")
+    )
+    for side in ("r", "l")
+}
 HUMAN_LINK_BODIES = ("torso", "head", "r_upperarm", "r_forearm", "r_hand", "l_upperarm", "l_forearm", "l_hand")
 
 # --- scenes and objects -------------------------------------------------------------------------------------------

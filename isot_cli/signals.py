@@ -33,7 +33,7 @@ SIGNALS: dict[str, str] = {
 #: guard may name them only in ``human_follower.transitions``.
 HUMAN_SIGNALS: dict[str, str] = {
     "load_force": "load the follower's digits carry: magnitude of the summed tangential contact force (0 without "
-                  "contact) [N]",
+    "contact) [N]",
     "grip_margin": "felt relative safety margin against slip, worst digit: 1 - |f_t| / (mu f_n), mu the skin's "
-                   "friction (1 unloaded, 0 at the slip limit; NaN unless both digits touch) [-]",
+    "friction (1 unloaded, 0 at the slip limit; NaN unless both digits touch) [-]",
 }

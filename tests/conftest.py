@@ -1,8 +1,14 @@
 from __future__ import annotations
+
 import os
 
 os.environ.setdefault("MUJOCO_GL", "egl")  # headless rendering, before mujoco is imported
-for _pool in ("OMP_NUM_THREADS", "OPENBLAS_NUM_THREADS", "MKL_NUM_THREADS", "LP_NUM_THREADS"):  # as the CLI does (trial/engine.py)
+for _pool in (
+    "OMP_NUM_THREADS",
+    "OPENBLAS_NUM_THREADS",
+    "MKL_NUM_THREADS",
+    "LP_NUM_THREADS",
+):  # as the CLI does (trial/engine.py)
     os.environ.setdefault(_pool, "1")
 
 import mujoco
@@ -29,8 +35,11 @@ def random_q(robot: RobotKinematics, rng: np.random.Generator, shrink: float = 0
 
 
 def warnings_of(data: mujoco.MjData) -> dict[str, int]:
-    return {mujoco.mjtWarning(i).name: int(data.warning[i].number) for i in range(len(data.warning))
-            if data.warning[i].number}
+    return {
+        mujoco.mjtWarning(i).name: int(data.warning[i].number)
+        for i in range(len(data.warning))
+        if data.warning[i].number
+    }
 
 
 def write(tmp_path, name: str, text: str):

@@ -3,8 +3,16 @@ import numpy as np
 
 from isot_cli import constants as C
 from isot_cli.models.scene import load_scene, reset_home
-from isot_cli.perception.camera import (DepthCamera, camera_pose, deproject, depth_image_points, intrinsics,
-                                        project, to_base, to_camera)
+from isot_cli.perception.camera import (
+    DepthCamera,
+    camera_pose,
+    deproject,
+    depth_image_points,
+    intrinsics,
+    project,
+    to_base,
+    to_camera,
+)
 
 
 def test_project_then_deproject_round_trip(rng):
@@ -23,8 +31,14 @@ def test_project_then_deproject_round_trip(rng):
 def test_projection_matches_mujoco_camprojection_sensor():
     spec = mujoco.MjSpec.from_file(str(C.SCENES_DIR / "workcell.xml"))
     spec.worldbody.add_site(name="probe", pos=[0.5, 0.4, 0.3])
-    spec.add_sensor(name="probe_pixel", type=mujoco.mjtSensor.mjSENS_CAMPROJECTION, objtype=mujoco.mjtObj.mjOBJ_SITE,
-                    objname="probe", reftype=mujoco.mjtObj.mjOBJ_CAMERA, refname=C.TRACKING_CAMERA)
+    spec.add_sensor(
+        name="probe_pixel",
+        type=mujoco.mjtSensor.mjSENS_CAMPROJECTION,
+        objtype=mujoco.mjtObj.mjOBJ_SITE,
+        objname="probe",
+        reftype=mujoco.mjtObj.mjOBJ_CAMERA,
+        refname=C.TRACKING_CAMERA,
+    )
     model = spec.compile()
     data = mujoco.MjData(model)
     mujoco.mj_forward(model, data)

@@ -1,9 +1,9 @@
 import json
 
 import numpy as np
+from conftest import write
 from typer.testing import CliRunner
 
-from conftest import write
 from isot_cli import __version__
 from isot_cli import constants as C
 from isot_cli.cli.app import app
@@ -37,8 +37,10 @@ def test_validate_warns_of_a_stale_dataset_and_refuses_a_foreign_npz(tmp_path):
     np.savez_compressed(stale, **arrays)
     result = runner.invoke(app, ["validate", str(stale)])
     assert result.exit_code == 0, result.output  # a warning: the dataset still loads and works
-    assert result.stderr.splitlines() == [f"{stale}: dataset: made from robots/panda/panda.xml sha256 abababababab, "
-                                          f"now {now[:12]}; regenerate with isot train tactile [warning]"]
+    assert result.stderr.splitlines() == [
+        f"{stale}: dataset: made from robots/panda/panda.xml sha256 abababababab, "
+        f"now {now[:12]}; regenerate with isot train tactile [warning]"
+    ]
     assert f"ok  {stale} (dataset)" in result.stdout
     foreign = tmp_path / "trial_0000.npz"
     np.savez_compressed(foreign, time=np.zeros(2))
@@ -47,14 +49,19 @@ def test_validate_warns_of_a_stale_dataset_and_refuses_a_foreign_npz(tmp_path):
 
 
 def test_validate_bad_stack_one_line_per_problem_exit_2(tmp_path):
-    path = write(tmp_path, "bad.yaml", "name: s\nresolution: weigthed\nlevels:\n  - tasks:\n"
-                                       "      - {name: ee, type: cartesian, frame: tcp, gian: 2}\n")
+    path = write(
+        tmp_path,
+        "bad.yaml",
+        "name: s\nresolution: weigthed\nlevels:\n  - tasks:\n"
+        "      - {name: ee, type: cartesian, frame: tcp, gian: 2}\n",
+    )
     result = runner.invoke(app, ["validate", str(path)])
     assert result.exit_code == 2
     lines = result.stderr.strip().splitlines()
-    assert lines == [f"{path}:2: resolution: 'weigthed' is not valid; did you mean 'weighted'? "
-                     f"(valid: weighted, lexicographic)",
-                     f"{path}:5: levels[0].tasks[0].gian: unknown key; did you mean 'gain'?"]
+    assert lines == [
+        f"{path}:2: resolution: 'weigthed' is not valid; did you mean 'weighted'? (valid: weighted, lexicographic)",
+        f"{path}:5: levels[0].tasks[0].gian: unknown key; did you mean 'gain'?",
+    ]
     assert "Traceback" not in result.output
 
 
@@ -109,11 +116,16 @@ def _write_run(directory, condition, trials, ablation=False):
     from isot_cli.trial.runner import _write_trial, metrics_from_results, metrics_text
 
     directory.mkdir(parents=True)
-    results = [TrialResult(meta["index"], meta["success"], meta["failure"], meta["events"], meta["transitions"],
-                           log, 1.0) for meta, log in trials]
+    results = [
+        TrialResult(meta["index"], meta["success"], meta["failure"], meta["events"], meta["transitions"], log, 1.0)
+        for meta, log in trials
+    ]
     results.append(TrialResult(len(results), False, "error: injected", {}, [], {}, 0.0))  # no .npz
-    (directory / "manifest.json").write_text(json.dumps(
-        {"task": "bolt_nut", "condition": condition.upper(), "perception": "ground_truth", "ablation": ablation}))
+    (directory / "manifest.json").write_text(
+        json.dumps(
+            {"task": "bolt_nut", "condition": condition.upper(), "perception": "ground_truth", "ablation": ablation}
+        )
+    )
     (directory / "timing.json").write_text(json.dumps({"wall_time_s": 1.0, "real_time_factor": [1.0] * len(results)}))
     for result in results:
         _write_trial(directory, result)
@@ -139,8 +151,12 @@ def test_metrics_command_reproduces_run_and_compare_directories_byte_for_byte(tm
     run = compare / "HRC_bolt_nut"
     (run / "trial_0002.json").rename(run / "trial_02.json")  # any index width
     (run / "trial_0002.npz").rename(run / "trial_02.npz")
-    files = [run / "metrics.json", compare / "HHC_bolt_nut" / "metrics.json", compare / "table.json",
-             compare / "report.md"]
+    files = [
+        run / "metrics.json",
+        compare / "HHC_bolt_nut" / "metrics.json",
+        compare / "table.json",
+        compare / "report.md",
+    ]
     before = [path.read_bytes() for path in files]
 
     result = runner.invoke(app, ["metrics", str(run)])
@@ -168,15 +184,29 @@ def test_metrics_command_rejects_a_directory_without_runs(tmp_path):
 
 
 def test_run_and_compare_reject_a_bad_override_naming_the_nearest_key(tmp_path):
-    result = runner.invoke(app, ["run", str(C.TASKS_DIR / "bolt_nut.yaml"), "--set", "states.grasp.retrys=5",
-                                 "--out", str(tmp_path / "r")])
+    result = runner.invoke(
+        app, ["run", str(C.TASKS_DIR / "bolt_nut.yaml"), "--set", "states.grasp.retrys=5", "--out", str(tmp_path / "r")]
+    )
     assert result.exit_code == 2
     assert result.stderr.strip() == "--set: states.grasp.retrys: unknown key; did you mean 'retries'?"
-    result = runner.invoke(app, ["compare", "hhc-hrc", "--set", "transitions[3].when[0].fro=0.5",
-                                 "--set", "states.grasp.retries=-1", "--out", str(tmp_path / "c")])
+    result = runner.invoke(
+        app,
+        [
+            "compare",
+            "hhc-hrc",
+            "--set",
+            "transitions[3].when[0].fro=0.5",
+            "--set",
+            "states.grasp.retries=-1",
+            "--out",
+            str(tmp_path / "c"),
+        ],
+    )
     assert result.exit_code == 2 and "Traceback" not in result.output
     assert result.stderr.strip() == "--set: transitions[3].when[0].fro: unknown key; did you mean 'for'?"
-    result = runner.invoke(app, ["compare", "hhc-hrc", "--set", "states.grasp.retries=-1", "--out", str(tmp_path / "c")])
+    result = runner.invoke(
+        app, ["compare", "hhc-hrc", "--set", "states.grasp.retries=-1", "--out", str(tmp_path / "c")]
+    )
     assert result.exit_code == 2
     assert result.stderr.strip() == "--set: states.grasp.retries: input should be greater than or equal to 0"
     assert not (tmp_path / "r").exists() and not (tmp_path / "c").exists()

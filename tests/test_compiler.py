@@ -1,7 +1,7 @@
 import numpy as np
 import pytest
-
 from conftest import write
+
 from isot_cli import constants as C
 from isot_cli.config.stack import StackSpec
 from isot_cli.config.validation import load
@@ -28,32 +28,40 @@ def test_bundled_pregrasp_compiles(robot):
 
 
 def test_unknown_frame_lists_valid_names(tmp_path, robot):
-    (line,) = compile_problems(tmp_path, "name: s\nlevels:\n  - tasks:\n      - {name: ee, type: position, "
-                                         "frame: tpc}\n", robot)
-    assert line.startswith(f"{tmp_path / 's.yaml'}:4: levels[0].tasks[0].frame: unknown frame 'tpc'; "
-                           f"did you mean 'tcp'? (valid: link0, ")
+    (line,) = compile_problems(
+        tmp_path, "name: s\nlevels:\n  - tasks:\n      - {name: ee, type: position, frame: tpc}\n", robot
+    )
+    assert line.startswith(
+        f"{tmp_path / 's.yaml'}:4: levels[0].tasks[0].frame: unknown frame 'tpc'; did you mean 'tcp'? (valid: link0, "
+    )
 
 
 def test_unknown_joint(tmp_path, robot):
-    (line,) = compile_problems(tmp_path, "name: s\nlevels:\n  - tasks:\n      - name: p\n        type: posture\n"
-                                         "        target: {joint8: 0.1}\n", robot)
+    (line,) = compile_problems(
+        tmp_path,
+        "name: s\nlevels:\n  - tasks:\n      - name: p\n        type: posture\n        target: {joint8: 0.1}\n",
+        robot,
+    )
     assert ":6: levels[0].tasks[0].target.joint8: unknown joint 'joint8'; did you mean 'joint7'?" in line
 
 
 def test_dimension_feasibility(tmp_path, robot):
-    text = ("name: s\nresolution: weighted\nlevels:\n  - tasks:\n      - {name: a, type: cartesian}\n"
-            "      - {name: b, type: position, frame: link5}\n")
+    text = (
+        "name: s\nresolution: weighted\nlevels:\n  - tasks:\n      - {name: a, type: cartesian}\n"
+        "      - {name: b, type: position, frame: link5}\n"
+    )
     (line,) = compile_problems(tmp_path, text, robot)
     assert line.endswith("levels: hard tasks need 9 rows but the arm has n = 7 joints")
-    text = ("name: s\nlevels:\n  - tasks: [{name: a, type: posture}]\n"
-            "  - tasks: [{name: b, type: manipulability}]\n")
+    text = "name: s\nlevels:\n  - tasks: [{name: a, type: posture}]\n  - tasks: [{name: b, type: manipulability}]\n"
     (line,) = compile_problems(tmp_path, text, robot)
     assert ":4: levels[1]: level 1 has no freedom left: the levels above use 7 of the n = 7" in line
 
 
 def test_partial_dimension_is_a_warning(tmp_path, robot):
-    text = ("name: s\nlevels:\n  - tasks: [{name: a, type: cartesian}]\n"
-            "  - tasks: [{name: b, type: position, frame: link4}]\n")
+    text = (
+        "name: s\nlevels:\n  - tasks: [{name: a, type: cartesian}]\n"
+        "  - tasks: [{name: b, type: position, frame: link4}]\n"
+    )
     compiled = compile_stack(stack(tmp_path, text), robot)
     assert any("n - (dims above) = 1 < 3" in str(w) for w in compiled.warnings)
 
@@ -69,9 +77,11 @@ def test_rank_deficiency_at_start(tmp_path, robot):
 def test_a_hard_task_out_of_reach_within_the_limits_is_met_as_closely_as_they_allow(tmp_path, robot):
     """A hard task has a slack (issue: the QP stays feasible by design): a target too fast for the velocity limits
     is approached at the limits instead of making the QP infeasible."""
-    text = ("name: s\nresolution: weighted\nlevels:\n  - tasks:\n"
-            "      - {name: rush, type: position, gain: 50, max_speed: 5.0}\n"
-            "constraints:\n  - {type: velocity_limits, scale: 0.05}\n")
+    text = (
+        "name: s\nresolution: weighted\nlevels:\n  - tasks:\n"
+        "      - {name: rush, type: position, gain: 50, max_speed: 5.0}\n"
+        "constraints:\n  - {type: velocity_limits, scale: 0.05}\n"
+    )
     compiled = compile_stack(stack(tmp_path, text), robot)
     cfg = robot.configuration(C.HOME_Q)
     compiled.reset(cfg, 0.0)

@@ -1,8 +1,8 @@
 """Bad input: one line per problem, ``file:line: dotted.key: message``, with did-you-mean."""
 
 import pytest
-
 from conftest import write
+
 from isot_cli.config.source import dotted, load_yaml
 from isot_cli.config.stack import StackSpec
 from isot_cli.config.validation import load
@@ -58,8 +58,9 @@ def test_literal_value_did_you_mean(tmp_path):
 
 
 def test_wrong_type_and_range(tmp_path):
-    text = GOOD.replace("scale: 0.8", "scale: fast").replace("orientation_mask: [1, 1, 0]",
-                                                             "orientation_mask: [1, 1, 0], gain: -2")
+    text = GOOD.replace("scale: 0.8", "scale: fast").replace(
+        "orientation_mask: [1, 1, 0]", "orientation_mask: [1, 1, 0], gain: -2"
+    )
     lines = problems(write(tmp_path, "s.yaml", text))
     assert any(":5: levels[0].tasks[0].gain: input should be greater than 0" in p for p in lines)
     assert any(":11: constraints[0].scale: input should be a valid number" in p for p in lines)

@@ -1,8 +1,8 @@
 import mujoco
 import numpy as np
 import pytest
-
 from conftest import write
+
 from isot_cli import constants as C
 from isot_cli.config.stack import JointLimitsSpec, StackSpec
 from isot_cli.config.validation import load
@@ -23,7 +23,7 @@ def test_joint_limit_rows_keep_the_next_position_inside(robot):
     rows = constraint.rows(robot.configuration(C.HOME_Q), 0.001, rest)
     room = robot.limits.upper - 0.01 - constraint.ramp - C.HOME_Q  # to where braking must have stopped it
     a_dt = robot.limits.acceleration * 0.001
-    braking = -a_dt + np.sqrt(a_dt ** 2 + 2 * robot.limits.acceleration * room)
+    braking = -a_dt + np.sqrt(a_dt**2 + 2 * robot.limits.acceleration * room)
     np.testing.assert_allclose(rows.upper, np.minimum(5.0 * (robot.limits.upper - 0.01 - C.HOME_Q), braking))
 
 
@@ -51,9 +51,14 @@ def closest_human_distance(tmp_path, robot, guard: bool) -> float:
     cfg = loop.configuration()
     elbow = data.site_xpos[model.site(C.LEADER + "r_elbow").id]
     stack.task("ee").set_target(cfg, 0.0, position=elbow.copy())
-    probe = HumanDistanceConstraint(stack.spec.constraints[-1] if guard else
-                                    load(StackSpec, write(tmp_path, "p.yaml", REACH_INTO_HUMAN + (
-                                        "  - {type: human_distance}\n"))).constraints[-1], robot)
+    probe = HumanDistanceConstraint(
+        stack.spec.constraints[-1]
+        if guard
+        else load(
+            StackSpec, write(tmp_path, "p.yaml", REACH_INTO_HUMAN + ("  - {type: human_distance}\n"))
+        ).constraints[-1],
+        robot,
+    )
     closest = np.inf
     for _ in range(3000):
         loop.tick()
@@ -70,10 +75,12 @@ def test_human_distance_keeps_the_robot_away(tmp_path, robot):
 
 
 def test_self_collision_constraint_keeps_margin(tmp_path, robot):
-    text = ("name: s\nlevels:\n  - tasks: [{name: ee, type: position, gain: 2.0, max_speed: 0.3}]\n"
-            "  - tasks: [{name: rest, type: regularization}]\nconstraints:\n"
-            "  - {type: velocity_limits, scale: 0.8}\n  - {type: acceleration_limits}\n"
-            "  - {type: self_collision, margin: 0.01}\n")
+    text = (
+        "name: s\nlevels:\n  - tasks: [{name: ee, type: position, gain: 2.0, max_speed: 0.3}]\n"
+        "  - tasks: [{name: rest, type: regularization}]\nconstraints:\n"
+        "  - {type: velocity_limits, scale: 0.8}\n  - {type: acceleration_limits}\n"
+        "  - {type: self_collision, margin: 0.01}\n"
+    )
     stack = compile_stack(load(StackSpec, write(tmp_path, "s.yaml", text)), robot)
     loop = start_at_home(load_scene("workcell").model, stack, robot)
     stack.task("ee").set_target(loop.configuration(), 0.0, position=np.array([0.0, 0.0, 0.2]))  # into the base
@@ -103,14 +110,23 @@ def _distance_rows_match_finite_differences(constraint, robot, q, distances_at):
 def test_every_constraint_type_matches_finite_differences(robot):
     """Box constraints bound qdot itself (identity rows); the distance constraints' rows are the exact gradients of
     the distances they keep, away from contact."""
-    from isot_cli.config.stack import (AccelerationLimitsSpec, HumanDistanceSpec, JerkLimitsSpec,
-                                       SelfCollisionSpec, VelocityLimitsSpec)
+    from isot_cli.config.stack import (
+        AccelerationLimitsSpec,
+        HumanDistanceSpec,
+        JerkLimitsSpec,
+        SelfCollisionSpec,
+        VelocityLimitsSpec,
+    )
     from isot_cli.control.constraints import CONSTRAINT_TYPES, SelfCollisionConstraint
 
-    specs = [JointLimitsSpec(type="joint_limits"), VelocityLimitsSpec(type="velocity_limits"),
-             AccelerationLimitsSpec(type="acceleration_limits"), JerkLimitsSpec(type="jerk_limits"),
-             SelfCollisionSpec(type="self_collision", activation=0.3),
-             HumanDistanceSpec(type="human_distance", activation=1.0)]
+    specs = [
+        JointLimitsSpec(type="joint_limits"),
+        VelocityLimitsSpec(type="velocity_limits"),
+        AccelerationLimitsSpec(type="acceleration_limits"),
+        JerkLimitsSpec(type="jerk_limits"),
+        SelfCollisionSpec(type="self_collision", activation=0.3),
+        HumanDistanceSpec(type="human_distance", activation=1.0),
+    ]
     assert {s.type for s in specs} == set(CONSTRAINT_TYPES)
     rest = CommandHistory.at_rest(7)
     q = C.HOME_Q + [0.3, 0.4, -0.2, 0.5, 0.1, -0.3, 0.2]
@@ -121,6 +137,7 @@ def test_every_constraint_type_matches_finite_differences(robot):
 
     def self_distances(x):
         return own.geometry(robot.configuration(x))[1]
+
     _distance_rows_match_finite_differences(own, robot, q, self_distances)
 
     model = load_scene("workcell").model
@@ -131,4 +148,5 @@ def test_every_constraint_type_matches_finite_differences(robot):
 
     def human_distances(x):
         return human.geometry(robot.configuration(x))[1]
+
     _distance_rows_match_finite_differences(human, robot, q, human_distances)

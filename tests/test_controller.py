@@ -1,6 +1,6 @@
 import numpy as np
-
 from conftest import write
+
 from isot_cli import constants as C
 from isot_cli.config.stack import StackSpec
 from isot_cli.config.validation import load
@@ -23,8 +23,7 @@ blend_time: BLEND
 def run_switch(tmp_path, robot, blend: float):
     """Move sideways with the pregrasp stack, switch mid-motion to a stack that holds the current position."""
     pregrasp = compile_stack(load(StackSpec, C.STACKS_DIR / "pregrasp.yaml"), robot)
-    hold = compile_stack(load(StackSpec, write(tmp_path, "hold.yaml", SIDEWAYS.replace("BLEND", str(blend)))),
-                         robot)
+    hold = compile_stack(load(StackSpec, write(tmp_path, "hold.yaml", SIDEWAYS.replace("BLEND", str(blend)))), robot)
     loop = start_at_home(load_scene("workcell").model, pregrasp, robot)
     controller, data = loop.controller, loop.data
     cfg = loop.configuration()

@@ -2,7 +2,6 @@
 
 from __future__ import annotations
 
-
 import mujoco
 import numpy as np
 import pytest
@@ -10,8 +9,15 @@ import pytest
 from isot_cli.models.scene import build_spec, load_scene
 from isot_cli.perception import models
 from isot_cli.perception.camera import DepthCamera
-from isot_cli.perception.detection import (DetectionParams, DetectorError, ObjectDetector, classify,
-                                           fit_classifier, load_classifier, locate)
+from isot_cli.perception.detection import (
+    DetectionParams,
+    DetectorError,
+    ObjectDetector,
+    classify,
+    fit_classifier,
+    load_classifier,
+    locate,
+)
 from isot_cli.perception.detection_training import _look_at
 from isot_cli.perception.object_library import BOX, CLASS_NAMES, add_object, object_class
 
@@ -21,8 +27,9 @@ OPEN = DetectionParams(crop_min=(-5.0, -5.0, -5.0), crop_max=(5.0, 5.0, 5.0))
 def add_camera(spec: mujoco.MjSpec, position, target, name: str = "test_camera") -> None:
     """A camera with the detection camera's intrinsics at ``position`` looking at ``target``."""
     forward = np.asarray(target, float) - np.asarray(position, float)
-    spec.worldbody.add_camera(name=name, pos=list(position), quat=list(_look_at(forward, 0.0)), fovy=58.0,
-                              resolution=[160, 120])
+    spec.worldbody.add_camera(
+        name=name, pos=list(position), quat=list(_look_at(forward, 0.0)), fovy=58.0, resolution=[160, 120]
+    )
 
 
 def render(model: mujoco.MjModel, data: mujoco.MjData, camera: str):
@@ -33,8 +40,10 @@ def render(model: mujoco.MjModel, data: mujoco.MjData, camera: str):
         cam.close()
 
 
-@pytest.mark.parametrize("task, body, parts", [("bolt_nut", "bolt", ("bolt_head", "bolt_shank", "nut")),
-                                               ("marker_cap", "marker", ("marker_barrel", "cap"))])
+@pytest.mark.parametrize(
+    "task, body, parts",
+    [("bolt_nut", "bolt", ("bolt_head", "bolt_shank", "nut")), ("marker_cap", "marker", ("marker_barrel", "cap"))],
+)
 def test_task_classes_have_the_scene_geometry(task, body, parts):
     model = load_scene(task).model
     data = mujoco.MjData(model)
@@ -102,8 +111,10 @@ def test_detect_is_deterministic(classifier):
             np.testing.assert_array_equal(x, y)
 
 
-@pytest.mark.parametrize("task, label, site, body", [("bolt_nut", "nut_bolt", "nut_center", "nut"),
-                                                     ("marker_cap", "marker_cap", "cap_center", "cap")])
+@pytest.mark.parametrize(
+    "task, label, site, body",
+    [("bolt_nut", "nut_bolt", "nut_center", "nut"), ("marker_cap", "marker_cap", "cap_center", "cap")],
+)
 def test_finds_the_task_object_on_the_table(classifier, task, label, site, body):
     spec = build_spec(task)
     model = spec.compile()

@@ -35,9 +35,11 @@ def _where(job, result):
 def _jobs(tmp_path):
     die_once = functools.partial(_die_once, marker=str(tmp_path / "killed-once"))
     die_always = functools.partial(_die_in_worker, parent=os.getpid())
-    return [TrialJob("run", "not a task", "hhc", 0, 0, finish=die_once),
-            TrialJob("run", "not a task", "hhc", 1, 0, finish=die_always),
-            TrialJob("run", "not a task", "hhc", 2, 0, finish=_where)]
+    return [
+        TrialJob("run", "not a task", "hhc", 0, 0, finish=die_once),
+        TrialJob("run", "not a task", "hhc", 1, 0, finish=die_always),
+        TrialJob("run", "not a task", "hhc", 2, 0, finish=_where),
+    ]
 
 
 def _check(results, tmp_path):

@@ -3,8 +3,8 @@
 import math
 
 import pytest
-
 from conftest import write
+
 from isot_cli import constants as C
 from isot_cli.config.experiment import TaskFile
 from isot_cli.config.validation import load
@@ -18,9 +18,17 @@ def task():
 
 
 def base_signals(**values):
-    signals = {"leader_holding_up": 0, "leader_open_palm": 0, "leader_at_home": 0, "object_visible": 0,
-               "at_target": 0, "grasp_established": 0, "grasp_failed": 0, "slip_ratio": math.nan,
-               "task_progress": 0}
+    signals = {
+        "leader_holding_up": 0,
+        "leader_open_palm": 0,
+        "leader_at_home": 0,
+        "object_visible": 0,
+        "at_target": 0,
+        "grasp_established": 0,
+        "grasp_failed": 0,
+        "slip_ratio": math.nan,
+        "task_progress": 0,
+    }
     signals.update(values)
     return signals
 
@@ -36,16 +44,19 @@ def drive(machine, signals, start, duration, step=0.01):
     return None
 
 
-@pytest.mark.parametrize("state,signals,target,dwell", [
-    ("home", dict(leader_holding_up=1), "pregrasp", 0.2),
-    ("pregrasp", dict(at_target=1, object_visible=0), "home", 2.0),
-    ("pregrasp", dict(at_target=1, object_visible=1), "grasp", 0.2),
-    ("grasp", dict(grasp_failed=1), "pregrasp", 0.0),
-    ("grasp", dict(grasp_established=1, slip_ratio=0.3), "manipulate", 0.1),
-    ("manipulate", dict(slip_ratio=0.9), "grasp", 0.05),
-    ("manipulate", dict(leader_open_palm=1, slip_ratio=0.2), "release", 0.2),
-    ("release", dict(leader_at_home=1), "home", 0.3),
-])
+@pytest.mark.parametrize(
+    "state,signals,target,dwell",
+    [
+        ("home", dict(leader_holding_up=1), "pregrasp", 0.2),
+        ("pregrasp", dict(at_target=1, object_visible=0), "home", 2.0),
+        ("pregrasp", dict(at_target=1, object_visible=1), "grasp", 0.2),
+        ("grasp", dict(grasp_failed=1), "pregrasp", 0.0),
+        ("grasp", dict(grasp_established=1, slip_ratio=0.3), "manipulate", 0.1),
+        ("manipulate", dict(slip_ratio=0.9), "grasp", 0.05),
+        ("manipulate", dict(leader_open_palm=1, slip_ratio=0.2), "release", 0.2),
+        ("release", dict(leader_at_home=1), "home", 0.3),
+    ],
+)
 def test_every_transition_fires_after_its_dwell_time(task, state, signals, target, dwell):
     machine = StateMachine(task.transitions, task.initial)
     machine.state = state
@@ -94,8 +105,10 @@ def test_static_checks_unknown_signal_and_state(tmp_path):
     with pytest.raises(InputError) as info:
         load(TaskFile, write(tmp_path, "t.yaml", BAD))
     lines = [str(p) for p in info.value.problems]
-    assert any(":10: transitions[0].when[0]: unknown signal 'leader_holding_upp'; did you mean "
-               "'leader_holding_up'?" in line for line in lines), lines
+    assert any(
+        ":10: transitions[0].when[0]: unknown signal 'leader_holding_upp'; did you mean 'leader_holding_up'?" in line
+        for line in lines
+    ), lines
 
 
 def test_static_checks_unreachable_and_stuck_states(tmp_path):

@@ -29,12 +29,14 @@ def brute_force(p1, q1, p2, q2, n: int = 101) -> np.ndarray:
 
 
 def test_segment_closest_points_hand_computed():
-    a, b = segment_closest_points(np.array([0.0, 0, 0]), np.array([1.0, 0, 0]),
-                                  np.array([0.5, 1.0, -1.0]), np.array([0.5, 1.0, 1.0]))
+    a, b = segment_closest_points(
+        np.array([0.0, 0, 0]), np.array([1.0, 0, 0]), np.array([0.5, 1.0, -1.0]), np.array([0.5, 1.0, 1.0])
+    )
     np.testing.assert_allclose(a, [0.5, 0, 0])
     np.testing.assert_allclose(b, [0.5, 1.0, 0])
-    a, b = segment_closest_points(np.array([0.0, 0, 0]), np.array([1.0, 0, 0]),
-                                  np.array([2.0, 1.0, 0]), np.array([3.0, 1.0, 0]))
+    a, b = segment_closest_points(
+        np.array([0.0, 0, 0]), np.array([1.0, 0, 0]), np.array([2.0, 1.0, 0]), np.array([3.0, 1.0, 0])
+    )
     np.testing.assert_allclose(a, [1.0, 0, 0])
     np.testing.assert_allclose(b, [2.0, 1.0, 0])
 
@@ -53,8 +55,10 @@ def test_parallel_segments(shift, gap):
     """Overlapping parallel segments are the line distance apart (any pair of facing points is closest); disjoint
     ones meet at their nearest ends. Same and opposite directions."""
     p1, q1 = np.array([0.0, 0, 0]), np.array([1.0, 0, 0])
-    for p2, q2 in ((np.array([shift, 0.5, 0]), np.array([shift + 1.0, 0.5, 0])),
-                   (np.array([shift + 1.0, 0.5, 0]), np.array([shift, 0.5, 0]))):
+    for p2, q2 in (
+        (np.array([shift, 0.5, 0]), np.array([shift + 1.0, 0.5, 0])),
+        (np.array([shift + 1.0, 0.5, 0]), np.array([shift, 0.5, 0])),
+    ):
         a, b = segment_closest_points(p1, q1, p2, q2)
         assert np.linalg.norm(b - a) == pytest.approx(gap, abs=1e-12)
         for p, q, x in ((p1, q1, a), (p2, q2, b)):  # both points lie on their segments
@@ -90,8 +94,9 @@ def test_random_segments_match_a_brute_force_search():
     q2[:50] = p2[:50] + 0.7 * (q1[:50] - p1[:50])  # parallel
     tilt = np.cross(q1[50:100] - p1[50:100], rng.normal(size=(50, 3)))
     tilt *= 1e-7 / np.linalg.norm(tilt, axis=1, keepdims=True)
-    q2[50:100] = p2[50:100] + (q1[50:100] - p1[50:100]) + tilt * np.linalg.norm(q1[50:100] - p1[50:100], axis=1,
-                                                                                keepdims=True)  # nearly parallel
+    q2[50:100] = (
+        p2[50:100] + (q1[50:100] - p1[50:100]) + tilt * np.linalg.norm(q1[50:100] - p1[50:100], axis=1, keepdims=True)
+    )  # nearly parallel
     middle = 0.5 * (p1[100:150] + q1[100:150])
     p2[100:150], q2[100:150] = middle - 0.5 * (q2[100:150] - p2[100:150]), middle + 0.5 * (q2[100:150] - p2[100:150])
     q1[150:175] = p1[150:175]  # points

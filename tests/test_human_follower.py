@@ -6,9 +6,9 @@ import math
 import mujoco
 import numpy as np
 import pytest
+from conftest import write
 from typer.testing import CliRunner
 
-from conftest import write
 from isot_cli import constants as C
 from isot_cli.agents.human_follower import draw_latency
 from isot_cli.agents.leader import Leader, draw_leader
@@ -31,18 +31,24 @@ def task():
     return load_task(C.TASKS_DIR / "bolt_nut.yaml")
 
 
-@pytest.mark.parametrize("spec,mean,sd", [
-    (ExGaussian(type="ex_gaussian", mu=0.18, sigma=0.02, tau=0.05), 0.23, math.hypot(0.02, 0.05)),
-    (LogNormal(type="lognormal", median=0.2, sigma_log=0.25), 0.2 * math.exp(0.25 ** 2 / 2),
-     0.2 * math.sqrt((math.exp(0.25 ** 2) - 1) * math.exp(0.25 ** 2))),
-])
+@pytest.mark.parametrize(
+    "spec,mean,sd",
+    [
+        (ExGaussian(type="ex_gaussian", mu=0.18, sigma=0.02, tau=0.05), 0.23, math.hypot(0.02, 0.05)),
+        (
+            LogNormal(type="lognormal", median=0.2, sigma_log=0.25),
+            0.2 * math.exp(0.25**2 / 2),
+            0.2 * math.sqrt((math.exp(0.25**2) - 1) * math.exp(0.25**2)),
+        ),
+    ],
+)
 def test_latency_draws_follow_the_declared_distribution(spec, mean, sd):
     draws = np.array([draw_latency(spec, np.random.default_rng([7, k])) for k in range(20000)])
     assert draws.mean() == pytest.approx(mean, abs=4 * sd / math.sqrt(len(draws)))
     assert draws.std() == pytest.approx(sd, rel=0.05)
     skew = float(np.mean((draws - draws.mean()) ** 3) / draws.std() ** 3)
     if isinstance(spec, ExGaussian):  # 2 tau^3 / (sigma^2 + tau^2)^1.5, the exponential tail
-        assert skew == pytest.approx(2 * spec.tau ** 3 / sd ** 3, abs=0.15)
+        assert skew == pytest.approx(2 * spec.tau**3 / sd**3, abs=0.15)
     assert (draws >= 0).all()
 
 
@@ -60,8 +66,16 @@ def _scene(task):
     data = mujoco.MjData(model)
     reset_home(model, data)
     leader = Leader(model, data, task.leader, task.object, draw_leader(task.leader, np.random.default_rng(0)))
-    truth = GroundTruthPerception(model, data, leader, task.object.grasp_body, task.object.grasp_site,
-                                  pad_bodies=C.FOLLOWER_PAD_BODIES, camera=None, eye_site=C.HUMAN_FOLLOWER + "r_eye")
+    truth = GroundTruthPerception(
+        model,
+        data,
+        leader,
+        task.object.grasp_body,
+        task.object.grasp_site,
+        pad_bodies=C.FOLLOWER_PAD_BODIES,
+        camera=None,
+        eye_site=C.HUMAN_FOLLOWER + "r_eye",
+    )
     return model, data, leader, truth
 
 
@@ -81,7 +95,7 @@ def test_human_perception_lags_and_is_noisy(task):
     assert set(SIGNALS) - {"at_target", "grasp_failed"} | set(HUMAN_SIGNALS) <= set(seen[-1])
     assert perception.truth is truth and perception.last_contacts is truth.last_contacts
     seen_z, true_z = np.array([s["object_z"] for s in seen]), np.array(true_z)
-    spread = [np.std(seen_z[lag:] - true_z[:len(true_z) - lag]) for lag in range(30)]  # the leader lifts it
+    spread = [np.std(seen_z[lag:] - true_z[: len(true_z) - lag]) for lag in range(30)]  # the leader lifts it
     assert np.argmin(spread) * 0.01 == pytest.approx(spec.perception.visual_delay, abs=0.006)
     error = seen_z[11:] - true_z[:-11]
     assert 0 < abs(error.mean()) < 5 * spec.perception.position_noise and np.ptp(error) < 1e-9  # one fixation
@@ -94,8 +108,14 @@ def test_felt_grip_and_the_human_rule_differ_from_the_robot_guard(task):
     the robot's machine goes back to grasp while the person keeps the object and goes on to lift it."""
     robot = StateMachine(plan_trial(task, "hrc").transitions, task.initial)
     human = StateMachine(plan_trial(task, "hhc").transitions, task.initial)  # the person's own rules
-    signals = {s: 0.0 for s in SIGNALS} | {"grasp_established": 1.0, "contact_left": 1.0, "contact_right": 1.0,
-                                           "slip_ratio": 0.8, "grip_margin": 1 - 0.8 / 0.9, "task_progress": 0.2}
+    signals = {s: 0.0 for s in SIGNALS} | {
+        "grasp_established": 1.0,
+        "contact_left": 1.0,
+        "contact_right": 1.0,
+        "slip_ratio": 0.8,
+        "grip_margin": 1 - 0.8 / 0.9,
+        "task_progress": 0.2,
+    }
     for machine in (robot, human):
         machine.state = "manipulate"
     assert robot.update(0.0, signals) is None and robot.update(0.06, signals).target == "grasp"
@@ -133,7 +153,8 @@ def test_human_transitions_get_the_static_checks(tmp_path):
     with pytest.raises(InputError) as info:
         load(TaskFile, write(tmp_path, "t.yaml", stuck))
     assert "human_follower.transitions: unreachable from 'home': pregrasp, manipulate, release" in str(
-        info.value.problems[0])
+        info.value.problems[0]
+    )
     robot_rules = text.replace("{signal: slip_ratio, below: 0.75, for: 0.1}", "{signal: grip_margin, above: 0.0}")
     with pytest.raises(InputError) as info:  # a signal only a person feels is not for the robot's machine
         load(TaskFile, write(tmp_path, "t.yaml", robot_rules))
@@ -144,8 +165,23 @@ def test_human_transitions_get_the_static_checks(tmp_path):
 @pytest.mark.parametrize("name", ["bolt_nut", "marker_cap"])
 def test_hhc_runs_succeed_with_human_variability(tmp_path, name):
     out = tmp_path / name
-    result = CliRunner().invoke(app, ["run", str(C.TASKS_DIR / f"{name}.yaml"), "--condition", "hhc", "--trials",
-                                      "10", "--seed", "3", "--jobs", "2", "--out", str(out)])
+    result = CliRunner().invoke(
+        app,
+        [
+            "run",
+            str(C.TASKS_DIR / f"{name}.yaml"),
+            "--condition",
+            "hhc",
+            "--trials",
+            "10",
+            "--seed",
+            "3",
+            "--jobs",
+            "2",
+            "--out",
+            str(out),
+        ],
+    )
     assert result.exit_code == 0, result.output
     metrics = json.loads((out / "metrics.json").read_text())
     assert metrics["summary"]["success_rate"] >= 0.9, metrics["summary"]["failures"]

@@ -25,8 +25,17 @@ def test_init_writes_a_folder_that_validates_and_names_no_absolute_path(tmp_path
     result = init(str(exp))
     assert result.exit_code == 0, result.output
     files = sorted(str(p.relative_to(exp)) for p in exp.rglob("*") if p.is_file())
-    assert files == ["README.md", "protocol.yaml", "stacks/grasp.yaml", "stacks/home.yaml", "stacks/manipulate.yaml",
-                     "stacks/pregrasp.yaml", "stacks/release.yaml", "tasks/bolt_nut.yaml", "tasks/marker_cap.yaml"]
+    assert files == [
+        "README.md",
+        "protocol.yaml",
+        "stacks/grasp.yaml",
+        "stacks/home.yaml",
+        "stacks/manipulate.yaml",
+        "stacks/pregrasp.yaml",
+        "stacks/release.yaml",
+        "tasks/bolt_nut.yaml",
+        "tasks/marker_cap.yaml",
+    ]
     for path in exp.rglob("*"):
         if path.is_file():
             text = path.read_text()
@@ -37,8 +46,10 @@ def test_init_writes_a_folder_that_validates_and_names_no_absolute_path(tmp_path
     assert result.exit_code == 0, result.output
     protocol = load(ProtocolSpec, exp / "protocol.yaml")
     assert protocol.tasks == ["bolt_nut", "marker_cap"] and protocol.conditions == ["HHC", "HRC"]
-    assert [r.path for r in protocol_references(protocol)] == [exp / "tasks" / "bolt_nut.yaml",
-                                                               exp / "tasks" / "marker_cap.yaml"]
+    assert [r.path for r in protocol_references(protocol)] == [
+        exp / "tasks" / "bolt_nut.yaml",
+        exp / "tasks" / "marker_cap.yaml",
+    ]
     task = load_task(exp / "tasks" / "bolt_nut.yaml")
     assert all(path.resolve().parent == (exp / "stacks").resolve() for path in stack_files(task).values())
     assert Path(task.scene) == (C.SCENES_DIR / "bolt_nut.xml").resolve()

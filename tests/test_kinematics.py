@@ -1,7 +1,7 @@
 import mujoco
 import numpy as np
-
 from conftest import random_q
+
 from isot_cli import constants as C
 from isot_cli.control.kinematics import collision_body_pairs, joint_limits, robot_mj_model
 

@@ -9,8 +9,9 @@ from isot_cli.metrics import table1 as M
 from isot_cli.metrics.run import FRAMES, LEGACY_FRAME, run_metrics
 
 STATES = ("home", "pregrasp", "grasp", "manipulate", "release")
-HOME, PREGRASP, GRASP, LIFT = (np.array(p) for p in ([0.3, 0.0, 0.6], [0.5, 0.4, 0.5], [0.5, 0.4, 0.2],
-                                                     [0.5, 0.4, 0.3]))
+HOME, PREGRASP, GRASP, LIFT = (
+    np.array(p) for p in ([0.3, 0.0, 0.6], [0.5, 0.4, 0.5], [0.5, 0.4, 0.2], [0.5, 0.4, 0.3])
+)
 #: The follower's movements (start, end [s], goal): reach, grasp approach, lift, return home.
 MOVES = ((1.3, 2.3, PREGRASP), (2.6, 3.4, GRASP), (3.8, 4.6, LIFT), (7.4, 8.4, HOME))
 
@@ -19,7 +20,7 @@ def minimum_jerk_path(t, moves, start):
     wrist, here = np.tile(start, (len(t), 1)), start
     for t0, t1, goal in moves:
         tau = np.clip((t - t0) / (t1 - t0), 0.0, 1.0)
-        s = tau ** 3 * (10 - 15 * tau + 6 * tau ** 2)
+        s = tau**3 * (10 - 15 * tau + 6 * tau**2)
         after = t >= t0
         wrist[after] = here + np.outer(s[after], goal - here)
         here = goal
@@ -32,11 +33,13 @@ def synthetic_trial(index=0, success=True, shift=(0.0, 0.0, 0.0), origin=None, p
     and returns 7.4-8.4 s."""
     t = np.arange(900) * 0.01
     n = len(t)
-    transitions = [{"time": 1.2, "from": "home", "to": "pregrasp", "cause": "hold up"},
-                   {"time": 2.5, "from": "pregrasp", "to": "grasp", "cause": "localized"},
-                   {"time": 3.6, "from": "grasp", "to": "manipulate", "cause": "cone"},
-                   {"time": 6.2, "from": "manipulate", "to": "release", "cause": "palm"},
-                   {"time": 7.3, "from": "release", "to": "home", "cause": "leader home"}]
+    transitions = [
+        {"time": 1.2, "from": "home", "to": "pregrasp", "cause": "hold up"},
+        {"time": 2.5, "from": "pregrasp", "to": "grasp", "cause": "localized"},
+        {"time": 3.6, "from": "grasp", "to": "manipulate", "cause": "cone"},
+        {"time": 6.2, "from": "manipulate", "to": "release", "cause": "palm"},
+        {"time": 7.3, "from": "release", "to": "home", "cause": "leader home"},
+    ]
     state = np.zeros(n)
     for tr in transitions:
         state[t >= tr["time"] - 1e-9] = STATES.index(tr["to"])
@@ -46,16 +49,41 @@ def synthetic_trial(index=0, success=True, shift=(0.0, 0.0, 0.0), origin=None, p
     centroid[touching] = 0.0
     centroid[touching & (t >= 5.0)] = [0.002, 0.0, 0.0]  # one 2 mm slip in the object's frame
     gestures = np.column_stack([(t >= 1.0) & (t < palm), (t >= palm) & (t < 7.0), (t < 0.8) | (t >= 7.0)])
-    log = {"t": t, "state": state, "q": np.zeros((n, 7)), "wrist": wrist, "tcp": wrist,
-           "follower_origin": np.tile(np.zeros(3) if origin is None else origin, (n, 1)),
-           "leader_gestures": gestures.astype(float), "signal_grasp_established": touching.astype(float),
-           "contact_centroid": centroid, "pad_normal": np.zeros((n, 2)), "pad_tangential": np.zeros((n, 2, 3)),
-           "manipulability": np.full(n, np.nan), "joint_deviation": np.full(n, np.nan)}
-    events = {"leader_holds_up": 1.0, "left_home": 1.2, "object_localized": localized, "at_pregrasp": 2.4,
-              "grasp_established": 3.6, "lift_done": 4.7, "leader_open_palm": palm, "manipulation_end": 6.2,
-              "released": 6.25, "leader_at_home": 7.0, "follower_home": 8.5}
-    meta = {"index": index, "success": success, "failure": None if success else "timeout after 40 s in state "
-            "'manipulate' (leader: follow)", "events": events, "transitions": transitions}
+    log = {
+        "t": t,
+        "state": state,
+        "q": np.zeros((n, 7)),
+        "wrist": wrist,
+        "tcp": wrist,
+        "follower_origin": np.tile(np.zeros(3) if origin is None else origin, (n, 1)),
+        "leader_gestures": gestures.astype(float),
+        "signal_grasp_established": touching.astype(float),
+        "contact_centroid": centroid,
+        "pad_normal": np.zeros((n, 2)),
+        "pad_tangential": np.zeros((n, 2, 3)),
+        "manipulability": np.full(n, np.nan),
+        "joint_deviation": np.full(n, np.nan),
+    }
+    events = {
+        "leader_holds_up": 1.0,
+        "left_home": 1.2,
+        "object_localized": localized,
+        "at_pregrasp": 2.4,
+        "grasp_established": 3.6,
+        "lift_done": 4.7,
+        "leader_open_palm": palm,
+        "manipulation_end": 6.2,
+        "released": 6.25,
+        "leader_at_home": 7.0,
+        "follower_home": 8.5,
+    }
+    meta = {
+        "index": index,
+        "success": success,
+        "failure": None if success else "timeout after 40 s in state 'manipulate' (leader: follow)",
+        "events": events,
+        "transitions": transitions,
+    }
     return meta, log
 
 
@@ -91,19 +119,27 @@ def test_latency_windows_are_disjoint_and_separate_lag_from_motion():
     meta, log = synthetic_trial()
     lat = M.latency(log, meta["events"], meta["transitions"])
     # movement onsets: 5 mm/s is reached 20 ms into each minimum-jerk movement
-    expected_lags = {"hold_up -> reach": 1.32 - 1.0,
-                     "localized -> grasp": 2.62 - 2.4,  # localized at 1.8 s, during the reach: counts from arrival
-                     "contact -> lift": 3.82 - 3.5, "open_palm -> release": 6.25 - 6.0,
-                     "leader_home -> return": 7.42 - 7.0}
-    expected_motions = {"hold_up -> reach": 2.4 - 1.32, "localized -> grasp": 3.5 - 2.62,
-                        "contact -> lift": 4.7 - 3.82, "leader_home -> return": 8.5 - 7.42}
+    expected_lags = {
+        "hold_up -> reach": 1.32 - 1.0,
+        "localized -> grasp": 2.62 - 2.4,  # localized at 1.8 s, during the reach: counts from arrival
+        "contact -> lift": 3.82 - 3.5,
+        "open_palm -> release": 6.25 - 6.0,
+        "leader_home -> return": 7.42 - 7.0,
+    }
+    expected_motions = {
+        "hold_up -> reach": 2.4 - 1.32,
+        "localized -> grasp": 3.5 - 2.62,
+        "contact -> lift": 4.7 - 3.82,
+        "leader_home -> return": 8.5 - 7.42,
+    }
     assert lat.lags == pytest.approx(expected_lags, abs=0.015)
     assert lat.motions == pytest.approx(expected_motions, abs=0.015)
     assert lat.lag_s == pytest.approx(sum(lat.lags.values()))
     assert lat.motion_s == pytest.approx(sum(lat.motions.values()))
     # no interval twice: the windows add up to [cue, completion] of each, gaps between windows left out
-    assert lat.lag_s + lat.motion_s == pytest.approx((2.4 - 1.0) + (3.5 - 2.4) + (4.7 - 3.5) + (6.25 - 6.0)
-                                                     + (8.5 - 7.0))
+    assert lat.lag_s + lat.motion_s == pytest.approx(
+        (2.4 - 1.0) + (3.5 - 2.4) + (4.7 - 3.5) + (6.25 - 6.0) + (8.5 - 7.0)
+    )
 
 
 def test_a_cue_before_the_previous_completion_counts_from_it():
@@ -124,7 +160,8 @@ def test_latency_of_an_incomplete_trial_and_of_an_old_log():
     for k, name in enumerate(M.GESTURES):
         log["signal_leader_" + name] = np.roll(gestures[:, k], 10)  # perceived 0.1 s late
     assert M.latency(log, meta["events"], meta["transitions"]).lags["hold_up -> reach"] == pytest.approx(
-        1.32 - 1.1, abs=0.015)
+        1.32 - 1.1, abs=0.015
+    )
 
 
 def test_grasp_correction_is_the_centroid_path_in_millimetres():
@@ -196,26 +233,40 @@ def test_perception_errors_are_the_median_over_published_estimates():
     assert metrics["wrist_tracking_error_mm"] == pytest.approx(25.0)
     assert metrics["object_localization_error_mm"] == pytest.approx(5.0)
     assert perception_metrics({"tracked_wrist": np.full((3, 3), np.nan), "leader_wrist": np.zeros((3, 3))}) == {
-        "wrist_tracking_error_mm": None, "object_localization_error_mm": None}
+        "wrist_tracking_error_mm": None,
+        "object_localization_error_mm": None,
+    }
     assert summarize_perception([metrics, {"wrist_tracking_error_mm": None}])["wrist_tracking_error_mm"] == 25.0
 
 
 def test_failure_taxonomy_counts_by_state_and_cause():
     from isot_cli.metrics.run import failure_class, failure_taxonomy
 
-    rows = [{"success": False, "failure": "timeout after 40 s in state 'pregrasp' (leader: follow)",
-             "failure_state": "pregrasp"},
-            {"success": False, "failure": "timeout after 40 s in state 'pregrasp' (leader: wait)",
-             "failure_state": "pregrasp"},
-            {"success": False, "failure": "timeout after 40 s in state 'pregrasp' (leader: follow)",
-             "failure_state": "pregrasp"},
-            {"success": False, "failure": "limit: joint2 acceleration 1.004", "failure_state": "grasp"},
-            {"success": False, "failure": "worker died", "failure_state": None},
-            {"success": True, "failure": None, "failure_state": None}]
+    rows = [
+        {
+            "success": False,
+            "failure": "timeout after 40 s in state 'pregrasp' (leader: follow)",
+            "failure_state": "pregrasp",
+        },
+        {
+            "success": False,
+            "failure": "timeout after 40 s in state 'pregrasp' (leader: wait)",
+            "failure_state": "pregrasp",
+        },
+        {
+            "success": False,
+            "failure": "timeout after 40 s in state 'pregrasp' (leader: follow)",
+            "failure_state": "pregrasp",
+        },
+        {"success": False, "failure": "limit: joint2 acceleration 1.004", "failure_state": "grasp"},
+        {"success": False, "failure": "worker died", "failure_state": None},
+        {"success": True, "failure": None, "failure_state": None},
+    ]
     assert failure_taxonomy(rows) == [
         {"state": "pregrasp", "cause": "timeout (leader: follow)", "count": 2},
         {"state": "-", "cause": "worker died", "count": 1},
         {"state": "grasp", "cause": "limit: commanded acceleration over Franka's", "count": 1},
-        {"state": "pregrasp", "cause": "timeout (leader: wait)", "count": 1}]
+        {"state": "pregrasp", "cause": "timeout (leader: wait)", "count": 1},
+    ]
     assert failure_class("gave up: 4 grasps of the localized object failed") == "gave up: the grasps failed"
     assert failure_class("something new") == "something new"

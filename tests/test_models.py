@@ -71,7 +71,8 @@ def test_a_changed_model_file_is_one_line_naming_it_and_the_command(tmp_path):
 
     assert models.stale(with_record(tmp_path, older_robot)) == (
         f"made from robots/panda/panda.xml sha256 0123456789ab, now {now[:12]}; made with MuJoCo 3.9.0, now "
-        f"{models.mujoco.__version__}; regenerate with isot train tactile")
+        f"{models.mujoco.__version__}; regenerate with isot train tactile"
+    )
 
     def other_include(made):
         made["model_files"]["robots/panda/gripper.xml"] = "f" * 64
@@ -79,7 +80,8 @@ def test_a_changed_model_file_is_one_line_naming_it_and_the_command(tmp_path):
 
     assert models.stale(with_record(tmp_path, other_include)) == (
         "made from robots/panda/gripper.xml sha256 ffffffffffff, now not used; made without robots/panda/panda.xml, "
-        f"now sha256 {now[:12]}; regenerate with isot train tactile")
+        f"now sha256 {now[:12]}; regenerate with isot train tactile"
+    )
     assert models.stale(with_record(tmp_path, lambda made: made["options"].update(seed=7))) is None  # another set
 
 
@@ -96,14 +98,16 @@ def test_a_model_built_in_python_or_a_protocol_change_is_stale(monkeypatch):
 
     monkeypatch.setattr(detection_training, "HELD_CUT", (0.2, 0.5))
     assert models.stale(models.DEFAULT_DIR / models.DETECTOR_DATASET) == (
-        "made with HELD_CUT [0.2, 0.6], now [0.2, 0.5]; regenerate with isot train detector")
+        "made with HELD_CUT [0.2, 0.6], now [0.2, 0.5]; regenerate with isot train detector"
+    )
 
 
 def test_a_dataset_without_a_record_or_not_a_dataset(tmp_path):
     old = tmp_path / models.DETECTOR_DATASET
     np.savez_compressed(old, features=np.zeros((2, 3)))
-    assert models.stale(old) == ("records no model hashes (made before datasets recorded them); regenerate with "
-                                 "isot train detector")
+    assert models.stale(old) == (
+        "records no model hashes (made before datasets recorded them); regenerate with isot train detector"
+    )
     other = tmp_path / "trial_0000.npz"
     np.savez_compressed(other, time=np.zeros(3))
     with pytest.raises(ValueError, match="not a perception dataset"):
@@ -121,8 +125,10 @@ def test_isot_train_tactile_makes_the_shipped_dataset(tmp_path):
     result = tactile_training.train_tactile(tmp_path)
     shipped = json.loads((models.DEFAULT_DIR / models.TACTILE_SUMMARY).read_text())
     assert result.summary == shipped
-    with np.load(tmp_path / models.TACTILE_DATASET) as made, np.load(models.DEFAULT_DIR / models.TACTILE_DATASET) \
-            as ours:
+    with (
+        np.load(tmp_path / models.TACTILE_DATASET) as made,
+        np.load(models.DEFAULT_DIR / models.TACTILE_DATASET) as ours,
+    ):
         assert made.files == ours.files
         for key in made.files:
             if made[key].dtype.kind in "fc":

@@ -3,8 +3,8 @@ checked by the limits monitor."""
 
 import numpy as np
 import pytest
-
 from conftest import write
+
 from isot_cli import constants as C
 from isot_cli.config.stack import StackSpec
 from isot_cli.config.validation import load
@@ -49,8 +49,10 @@ def test_a_step_target_is_followed_within_the_limits(tmp_path, robot):
 
 def test_a_target_beyond_a_joint_limit_brakes_in_time(tmp_path, robot):
     """Joint 4 driven towards its upper limit at full speed: it stops inside the margin."""
-    text = ("name: j\nlevels:\n  - tasks: [{name: p, type: posture, target: {joint4: 1.0}, gain: 50.0, "
-            "max_speed: 5.0}]\nconstraints:\n  - {type: joint_limits, margin: 0.02}\n")
+    text = (
+        "name: j\nlevels:\n  - tasks: [{name: p, type: posture, target: {joint4: 1.0}, gain: 50.0, "
+        "max_speed: 5.0}]\nconstraints:\n  - {type: joint_limits, margin: 0.02}\n"
+    )
     stack, loop = monitored_loop(tmp_path, robot, text)
     highest = -np.inf
     for _ in range(3000):
@@ -63,8 +65,7 @@ def test_a_target_beyond_a_joint_limit_brakes_in_time(tmp_path, robot):
 
 def test_the_cross_fade_between_two_stacks_keeps_the_bounds(tmp_path, robot):
     fast = REACH.replace("scale: 0.8", "scale: 1.0")
-    hold = ("name: hold\nlevels:\n  - tasks: [{name: p, type: posture, target: current, gain: 5.0}]\n"
-            "blend_time: 0.3\n")
+    hold = "name: hold\nlevels:\n  - tasks: [{name: p, type: posture, target: current, gain: 5.0}]\nblend_time: 0.3\n"
     stack, loop = monitored_loop(tmp_path, robot, fast)
     other = compile_stack(load(StackSpec, write(tmp_path, "hold.yaml", hold)), robot)
     start = loop.configuration().pose(C.TCP_SITE).position
@@ -91,8 +92,12 @@ def test_the_logged_command_agrees_with_the_monitor(tmp_path, robot):
 
 @pytest.mark.parametrize("kind", ["velocity_limits", "acceleration_limits", "jerk_limits"])
 def test_a_scale_above_one_is_rejected(tmp_path, kind):
-    path = write(tmp_path, "s.yaml", f"name: s\nlevels:\n  - tasks: [{{name: r, type: regularization}}]\n"
-                                     f"constraints:\n  - {{type: {kind}, scale: 1.2}}\n")
+    path = write(
+        tmp_path,
+        "s.yaml",
+        f"name: s\nlevels:\n  - tasks: [{{name: r, type: regularization}}]\n"
+        f"constraints:\n  - {{type: {kind}, scale: 1.2}}\n",
+    )
     with pytest.raises(InputError) as info:
         load(StackSpec, path)
     (problem,) = info.value.problems

@@ -41,7 +41,9 @@ def scene_data(model, task, in_view: bool) -> mujoco.MjData:
     mujoco.mj_forward(model, data)
     if in_view:
         camera, site = data.cam_xpos[model.cam(C.DETECTION_CAMERA).id], data.site(task.object.grasp_site).xpos
-        place_objects(model, data, task.object, np.array([camera[0] + UNDER_CAMERA_DX - site[0], camera[1] - site[1], 0.0]))
+        place_objects(
+            model, data, task.object, np.array([camera[0] + UNDER_CAMERA_DX - site[0], camera[1] - site[1], 0.0])
+        )
     return data
 
 
@@ -149,6 +151,7 @@ def test_the_pipeline_detects_only_in_the_states_it_is_active_in(task):
     render = perception.detection.camera.render
     perception.detection.camera.render = lambda d: renders.append(d.time) or render(d)
     try:
+
         def at(t, state):
             data.time = t
             return perception.signals(data, state)

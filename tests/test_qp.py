@@ -2,8 +2,18 @@ import numpy as np
 import pytest
 
 from isot_cli.control.constraints import InequalityRows
-from isot_cli.control.qp import (Equality, Inequality, build_weighted, diagnose, inequality_block, merge_boxes,
-                                 null_space, solve, solve_lexicographic, stack_blocks)
+from isot_cli.control.qp import (
+    Equality,
+    Inequality,
+    build_weighted,
+    diagnose,
+    inequality_block,
+    merge_boxes,
+    null_space,
+    solve,
+    solve_lexicographic,
+    stack_blocks,
+)
 from isot_cli.errors import InfeasibleError
 
 N = 7
@@ -19,8 +29,9 @@ def test_lexicographic_equals_null_space_projection(rng):
     for _ in range(20):
         J0, v0 = rng.normal(size=(5, N)), rng.normal(size=5)
         J1, v1 = rng.normal(size=(2, N)), rng.normal(size=2)
-        qdot, freedom = solve_lexicographic(N, [[Equality("t0", J0, v0, 1.0)], [Equality("t1", J1, v1, 1.0)]],
-                                            [box(1e3)], 1e-12)
+        qdot, freedom = solve_lexicographic(
+            N, [[Equality("t0", J0, v0, 1.0)], [Equality("t1", J1, v1, 1.0)]], [box(1e3)], 1e-12
+        )
         P0 = np.linalg.pinv(J0)
         N0 = np.eye(N) - P0 @ J0
         expected = P0 @ v0 + np.linalg.pinv(J1 @ N0) @ (v1 - J1 @ P0 @ v0)
@@ -46,8 +57,9 @@ def test_lower_level_never_increases_higher_level_error(rng):
         J1, v1 = rng.normal(size=(3, N)), 3 * rng.normal(size=3)
         constraints = [box(0.8)]  # active: the top level cannot be met exactly
         top_only, _ = solve_lexicographic(N, [[Equality("t0", J0, v0, 1.0)]], constraints, 1e-9)
-        both, _ = solve_lexicographic(N, [[Equality("t0", J0, v0, 1.0)], [Equality("t1", J1, v1, 1.0)]],
-                                      constraints, 1e-9)
+        both, _ = solve_lexicographic(
+            N, [[Equality("t0", J0, v0, 1.0)], [Equality("t1", J1, v1, 1.0)]], constraints, 1e-9
+        )
         assert np.linalg.norm(J0 @ both - v0) <= np.linalg.norm(J0 @ top_only - v0) + 1e-6
         assert np.all(np.abs(both) <= 0.8 + 1e-5)  # lower levels get FEASIBILITY_TOLERANCE per depth
 
@@ -68,8 +80,11 @@ def test_infeasible_constraints_are_named():
     J = np.eye(N)[:1]
     over = Inequality("at_least_two", InequalityRows(J, np.array([2.0]), np.array([np.inf])))
     with pytest.raises(InfeasibleError):
-        solve(build_weighted(N, [], [Equality("rest", np.eye(N), np.zeros(N), 1.0)], [box(1.0, "velocity_limits"),
-                                                                                      over], 1e-9))
+        solve(
+            build_weighted(
+                N, [], [Equality("rest", np.eye(N), np.zeros(N), 1.0)], [box(1.0, "velocity_limits"), over], 1e-9
+            )
+        )
     assert diagnose(N, [box(1.0, "velocity_limits"), over], 1e-9) == "constraint 'velocity_limits'"
 
 

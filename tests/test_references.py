@@ -31,8 +31,12 @@ def study(root: Path) -> Path:
 
 def test_bare_name_lookup_order(tmp_path):
     folder = tmp_path / "study" / "tasks"
-    order = [folder / "s.yaml", folder / "stacks" / "s.yaml", tmp_path / "study" / "stacks" / "s.yaml",
-             C.STACKS_DIR / "s.yaml"]
+    order = [
+        folder / "s.yaml",
+        folder / "stacks" / "s.yaml",
+        tmp_path / "study" / "stacks" / "s.yaml",
+        C.STACKS_DIR / "s.yaml",
+    ]
     assert candidates("s", "stack", folder) == order
     assert candidates("s.yml", "stack", folder)[0] == folder / "s.yml"  # a name with its suffix is taken as is
     assert candidates("workcell", "scene", folder)[-1] == C.SCENES_DIR / "workcell.xml"
@@ -72,8 +76,10 @@ def test_unresolved_reference_lists_the_candidates_and_the_names(tmp_path):
         task_references(task)
     (problem,) = info.value.problems
     line = task.source.line(("states", "grasp", "stack"))
-    assert str(problem).startswith(f"{path}:{line}: states.grasp.stack: no stack 'grsp'; did you mean 'grasp'? "
-                                   f"(tried: {path.parent / 'grsp.yaml'}, {path.parent / 'stacks' / 'grsp.yaml'}, ")
+    assert str(problem).startswith(
+        f"{path}:{line}: states.grasp.stack: no stack 'grsp'; did you mean 'grasp'? "
+        f"(tried: {path.parent / 'grsp.yaml'}, {path.parent / 'stacks' / 'grsp.yaml'}, "
+    )
     assert str(C.STACKS_DIR / "grsp.yaml") in str(problem)
     assert "available: grasp, home, manipulate, pregrasp, pregrasp_weighted, release)" in str(problem)
     result = runner.invoke(app, ["validate", str(path)])
@@ -103,8 +109,11 @@ def test_loaded_task_holds_the_resolved_files_and_the_manifest_records_them(tmp_
     manifest = _manifest(RunSpec(plan_trial(task, "hrc"), 1, 0, tmp_path / "run"))
     files = manifest["files"]
     assert files["task"]["path"] == str(path.resolve())
-    assert files["stacks"]["pregrasp"] == {"reference": "pregrasp", "path": str(stack.resolve()),
-                                           "sha256": hashlib.sha256(stack.read_bytes()).hexdigest()}
+    assert files["stacks"]["pregrasp"] == {
+        "reference": "pregrasp",
+        "path": str(stack.resolve()),
+        "sha256": hashlib.sha256(stack.read_bytes()).hexdigest(),
+    }
     assert files["scene"]["path"] == str((C.SCENES_DIR / "bolt_nut.xml").resolve())
     json.dumps(manifest)
 
@@ -145,8 +154,10 @@ def test_a_scene_of_ones_own_is_checked_for_the_names_it_must_provide(tmp_path):
     assert result.exit_code == 2
     lines = result.stderr.strip().splitlines()
     assert any(line.startswith(f"{scene}: no camera 'tracking_camera' in {scene}") for line in lines)
-    assert any(f"object.grasp_site: no site 'nut_center' in {scene}" in line and "did you mean 'nut_centre'?" in line
-               for line in lines)
+    assert any(
+        f"object.grasp_site: no site 'nut_center' in {scene}" in line and "did you mean 'nut_centre'?" in line
+        for line in lines
+    )
 
 
 def test_resolve_task_of_a_model_read_from_no_file_uses_the_library():

@@ -10,8 +10,8 @@ from typer.testing import CliRunner
 from isot_cli import constants as C
 from isot_cli.cli.app import app
 from isot_cli.report.video import Playback
-from isot_cli.trial.replay import load_replay, qpos_at
 from isot_cli.trial.plan import plan_trial
+from isot_cli.trial.replay import load_replay, qpos_at
 from isot_cli.trial.runner import load_task, run_condition
 
 runner = CliRunner()
@@ -46,12 +46,30 @@ def test_replay_puts_the_robot_where_the_log_has_it(run_dir):
         assert np.allclose(qpos_at(replay, log["t"][row])[adr], log["q"][row], atol=1e-9)
 
 
-@pytest.mark.parametrize("suffix, camera", [(".mp4", "overview"), (".gif", "tracking_camera"),
-                                            (".gif", "detection_camera")])
+@pytest.mark.parametrize(
+    "suffix, camera", [(".mp4", "overview"), (".gif", "tracking_camera"), (".gif", "detection_camera")]
+)
 def test_render_one_second_excerpt(run_dir, tmp_path, suffix, camera):
     out = tmp_path / f"clip{suffix}"
-    result = runner.invoke(app, ["render", str(run_dir), "--camera", camera, "--fps", "12", "--size", "160x120",
-                                 "--start", "4", "--duration", "1", "-o", str(out)])
+    result = runner.invoke(
+        app,
+        [
+            "render",
+            str(run_dir),
+            "--camera",
+            camera,
+            "--fps",
+            "12",
+            "--size",
+            "160x120",
+            "--start",
+            "4",
+            "--duration",
+            "1",
+            "-o",
+            str(out),
+        ],
+    )
     assert result.exit_code == 0, result.output
     frames = [np.asarray(f)[..., :3].astype(float) for f in imageio.get_reader(out)]
     assert len(frames) == 12 and frames[0].shape == (120, 160, 3)
@@ -59,12 +77,18 @@ def test_render_one_second_excerpt(run_dir, tmp_path, suffix, camera):
     assert "12 frames" in result.output
 
 
-@pytest.mark.parametrize("args, message", [
-    (["--camera", "overveiw"], "--camera: camera: unknown camera 'overveiw' in this run's scene; did you mean "
-                               "'overview'? (valid: tracking_camera, overview, detection_camera)"),
-    (["--trial", "7"], "--trial: no trial 7 with a log in this run (valid: 0)"),
-    (["--size", "640by480"], "--size: size: '640by480' is not WxH with 16 <= W, H <= 4096 (e.g. 640x480)"),
-])
+@pytest.mark.parametrize(
+    "args, message",
+    [
+        (
+            ["--camera", "overveiw"],
+            "--camera: camera: unknown camera 'overveiw' in this run's scene; did you mean "
+            "'overview'? (valid: tracking_camera, overview, detection_camera)",
+        ),
+        (["--trial", "7"], "--trial: no trial 7 with a log in this run (valid: 0)"),
+        (["--size", "640by480"], "--size: size: '640by480' is not WxH with 16 <= W, H <= 4096 (e.g. 640x480)"),
+    ],
+)
 def test_render_bad_input_one_line_exit_2(run_dir, tmp_path, args, message):
     result = runner.invoke(app, ["render", str(run_dir), "-o", str(tmp_path / "x.mp4"), *args])
     assert result.exit_code == 2

@@ -9,8 +9,8 @@ from isot_cli import constants as C
 from isot_cli.report.figures import RunData, snapshot_instants, state_colours
 from isot_cli.report.markdown import render
 from isot_cli.report.video import REPORT_GIF_BYTES, report_gif
-from isot_cli.trial.replay import load_replay
 from isot_cli.trial.plan import plan_trial
+from isot_cli.trial.replay import load_replay
 from isot_cli.trial.runner import load_task, run_condition
 
 
@@ -26,11 +26,18 @@ def report(tmp_path_factory):
 def test_report_shows_the_new_figures_and_its_links_resolve(report):
     directory, text = report
     links = re.findall(r"\]\(([^)]+)\)", text)
-    assert all((directory / link).is_file() for link in links), [link for link in links
-                                                                  if not (directory / link).is_file()]
-    assert {"figures/snapshots_HRC_marker_cap.png", "figures/detection_HRC_marker_cap.png",
-            "figures/tracking_HRC_marker_cap.png", "figures/ee_trajectories.png", "figures/grasp_force.png",
-            "figures/manipulability_joint_deviation.png", "videos/HRC_marker_cap.gif"} <= set(links)
+    assert all((directory / link).is_file() for link in links), [
+        link for link in links if not (directory / link).is_file()
+    ]
+    assert {
+        "figures/snapshots_HRC_marker_cap.png",
+        "figures/detection_HRC_marker_cap.png",
+        "figures/tracking_HRC_marker_cap.png",
+        "figures/ee_trajectories.png",
+        "figures/grasp_force.png",
+        "figures/manipulability_joint_deviation.png",
+        "videos/HRC_marker_cap.gif",
+    } <= set(links)
     assert (directory / "videos/HRC_marker_cap.gif").stat().st_size <= REPORT_GIF_BYTES
     captions = re.findall(r"^\*(.+)\*$", text, flags=re.M)
     figures = [c for c in captions if "Counterpart of the paper's" in c]
@@ -59,7 +66,8 @@ def test_one_colour_per_state_across_runs():
     def run(states):
         return RunData(Path("."), {"config": {"states": dict.fromkeys(states, {})}}, [])
 
-    colours = state_colours({("HRC", "a"): run(["home", "pregrasp", "grasp"]),
-                             ("HHC", "b"): run(["home", "grasp", "release"])})
+    colours = state_colours(
+        {("HRC", "a"): run(["home", "pregrasp", "grasp"]), ("HHC", "b"): run(["home", "grasp", "release"])}
+    )
     assert list(colours) == ["home", "pregrasp", "grasp", "release"]
     assert len(set(colours.values())) == 4

@@ -1,8 +1,8 @@
 import mujoco
 import numpy as np
 import pytest
-
 from conftest import warnings_of
+
 from isot_cli import constants as C
 from isot_cli.models.scene import build_spec, load_scene, reset_home
 
@@ -70,7 +70,7 @@ def taxels(model, data):
     for sensor in C.TACTILE_SENSORS:
         sid = model.sensor(sensor).id
         adr, dim = model.sensor_adr[sid], model.sensor_dim[sid]
-        out.append(data.sensordata[adr:adr + dim].copy())
+        out.append(data.sensordata[adr : adr + dim].copy())
     return out
 
 

@@ -29,19 +29,32 @@ def perception_of(task, mode: str):
     and ``ground_truth`` for the robot follower, ``hhc`` for the human follower."""
     human = mode == "hhc"
     pipeline = mode == "pipeline"
-    model = copy.deepcopy(load_scene(task.scene, human_follower=human,
-                                     timing=sensor_timing(task.perception) if pipeline else None).model)
+    model = copy.deepcopy(
+        load_scene(task.scene, human_follower=human, timing=sensor_timing(task.perception) if pipeline else None).model
+    )
     data = mujoco.MjData(model)
     reset_home(model, data)
     place_objects(model, data, task.object, trial_setup(task, 0, 0).object_offset)
     leader = Leader(model, data, task.leader, task.object, draw_leader(task.leader, np.random.default_rng(1)))
     view = dict(camera=None, eye_site=C.HUMAN_FOLLOWER + "r_eye") if human else dict(camera=C.DETECTION_CAMERA)
-    truth = GroundTruthPerception(model, data, leader, task.object.grasp_body, task.object.grasp_site,
-                                  pad_bodies=C.FOLLOWER_PAD_BODIES if human else C.FINGER_BODIES, **view)
+    truth = GroundTruthPerception(
+        model,
+        data,
+        leader,
+        task.object.grasp_body,
+        task.object.grasp_site,
+        pad_bodies=C.FOLLOWER_PAD_BODIES if human else C.FINGER_BODIES,
+        **view,
+    )
     if pipeline:
         from isot_cli.perception.pipeline import PipelinePerception
 
-        return model, data, leader, PipelinePerception(model, task.perception, task.leader.side, truth, np.random.default_rng(3))
+        return (
+            model,
+            data,
+            leader,
+            PipelinePerception(model, task.perception, task.leader.side, truth, np.random.default_rng(3)),
+        )
     if human:
         return model, data, leader, HumanPerception(truth, task.human_follower.perception, np.random.default_rng(4))
     return model, data, leader, truth
@@ -74,5 +87,16 @@ def test_every_mode_emits_every_signal_in_every_state(task_name, mode):
 
 #: Signals that are NaN while there is nothing to measure: no sighting (object and axis), no grip (slip ratio and
 #: the felt margin), no tracked wrist yet (pipeline).
-NAN_ALLOWED = {"object_x", "object_y", "object_z", "object_axis_x", "object_axis_y", "object_axis_z", "slip_ratio",
-               "grip_margin", "leader_wrist_x", "leader_wrist_y", "leader_wrist_z"}
+NAN_ALLOWED = {
+    "object_x",
+    "object_y",
+    "object_z",
+    "object_axis_x",
+    "object_axis_y",
+    "object_axis_z",
+    "slip_ratio",
+    "grip_margin",
+    "leader_wrist_x",
+    "leader_wrist_y",
+    "leader_wrist_z",
+}

@@ -26,10 +26,10 @@ def test_wilson_matches_scipy(k, n):
 def test_bootstrap_of_the_mean_and_std_matches_scipy():
     x = np.array([2.1, 3.4, 1.9, 5.0, 2.8, 3.3])
     for statistic in (None, np.std):
-        reference = st.bootstrap((x,), statistic or np.mean, n_resamples=S.RESAMPLES, method="percentile",
-                                 rng=np.random.default_rng(7)).confidence_interval
-        assert S.bootstrap_interval(x, statistic, seed=7) == pytest.approx((reference.low, reference.high),
-                                                                           rel=1e-12)
+        reference = st.bootstrap(
+            (x,), statistic or np.mean, n_resamples=S.RESAMPLES, method="percentile", rng=np.random.default_rng(7)
+        ).confidence_interval
+        assert S.bootstrap_interval(x, statistic, seed=7) == pytest.approx((reference.low, reference.high), rel=1e-12)
 
 
 def test_bootstrap_is_deterministic_per_key_and_needs_two_values():
@@ -65,12 +65,22 @@ def test_ordered_and_similar_verdicts():
 
 
 def test_findings_per_claim():
-    hrc = {"grasp_correction_mm_ci95": [1.0, 3.0], "posture_deviation_pct_ci95": [0.1, 0.2],
-           "repeatability_C_ci95": [0.5, 0.9], "latency_s_ci95": [20.0, 30.0],
-           "approach_dr_mean_m_ci95": [0.60, 0.62], "approach_dtheta_mean_rad_ci95": [0.60, 0.62]}
-    hhc = {"grasp_correction_mm_ci95": [10.0, 30.0], "posture_deviation_pct_ci95": [0.15, 5.0],
-           "repeatability_C_ci95": [0.95, 0.99], "latency_s_ci95": None,
-           "approach_dr_mean_m_ci95": [0.61, 0.63], "approach_dtheta_mean_rad_ci95": [1.0, 1.2]}
+    hrc = {
+        "grasp_correction_mm_ci95": [1.0, 3.0],
+        "posture_deviation_pct_ci95": [0.1, 0.2],
+        "repeatability_C_ci95": [0.5, 0.9],
+        "latency_s_ci95": [20.0, 30.0],
+        "approach_dr_mean_m_ci95": [0.60, 0.62],
+        "approach_dtheta_mean_rad_ci95": [0.60, 0.62],
+    }
+    hhc = {
+        "grasp_correction_mm_ci95": [10.0, 30.0],
+        "posture_deviation_pct_ci95": [0.15, 5.0],
+        "repeatability_C_ci95": [0.95, 0.99],
+        "latency_s_ci95": None,
+        "approach_dr_mean_m_ci95": [0.61, 0.63],
+        "approach_dtheta_mean_rad_ci95": [1.0, 1.2],
+    }
     assert [verdict(claim, hrc, hhc) for claim in CLAIMS] == ["yes", "inconclusive", "no", "inconclusive", "no"]
     hhc["approach_dtheta_mean_rad_ci95"] = [0.61, 0.63]
     assert verdict(CLAIMS[-1], hrc, hhc) == "yes"

@@ -13,15 +13,24 @@ from pathlib import Path
 import numpy as np
 import pytest
 import scipy.stats as st
+from conftest import write
 from typer.testing import CliRunner
 
-from conftest import write
 from isot_cli import constants as C
 from isot_cli.cli.app import app
 from isot_cli.errors import InputError
 from isot_cli.metrics.statistics import RESAMPLES, seed_of
-from isot_cli.trial.sweep import (SUMMARY, TRIALS, draws, open_sweep, plan_sweep, read_records, record_line,
-                                  summarize, trial_seed)
+from isot_cli.trial.sweep import (
+    SUMMARY,
+    TRIALS,
+    draws,
+    open_sweep,
+    plan_sweep,
+    read_records,
+    record_line,
+    summarize,
+    trial_seed,
+)
 
 runner = CliRunner()
 ROOT = Path(__file__).resolve().parent.parent
@@ -56,29 +65,41 @@ def test_bundled_sweeps_validate():
 
 def test_unknown_sweep_key_has_did_you_mean(tmp_path):
     path = write(tmp_path, "s.yaml", f"name: s\ntask: {TASK}\ncondition: hrcc\ntrails: 5\ngrid:\n  timeout: [10]\n")
-    assert _errors(path) == [f"{path}:3: condition: 'hrcc' is not valid; did you mean 'hrc'? (valid: hrc, hhc)",
-                             f"{path}:4: trails: unknown key; did you mean 'trials'?"]
+    assert _errors(path) == [
+        f"{path}:3: condition: 'hrcc' is not valid; did you mean 'hrc'? (valid: hrc, hhc)",
+        f"{path}:4: trails: unknown key; did you mean 'trials'?",
+    ]
 
 
 def test_unknown_grid_and_random_keys_name_the_nearest_task_key(tmp_path):
-    path = write(tmp_path, "s.yaml", f"name: s\ntask: {TASK}\ngrid:\n  perception.tracking.dely: [0.1]\n"
-                                     f"  perception.trackin.rate: [5]\nrandom:\n  states.grasp.retrys: {{uniform: "
-                                     f"[0, 1]}}\n  perception.tracking.dely: {{normal: [0.1, 0.01]}}\n")
+    path = write(
+        tmp_path,
+        "s.yaml",
+        f"name: s\ntask: {TASK}\ngrid:\n  perception.tracking.dely: [0.1]\n"
+        f"  perception.trackin.rate: [5]\nrandom:\n  states.grasp.retrys: {{uniform: "
+        f"[0, 1]}}\n  perception.tracking.dely: {{normal: [0.1, 0.01]}}\n",
+    )
     assert _errors(path) == [
         f"{path}:4: grid.perception.tracking.dely: unknown key; did you mean 'delay'?",
         f"{path}:5: grid.perception.trackin: unknown key; did you mean 'tracking'?",
         f"{path}:7: random.states.grasp.retrys: unknown key; did you mean 'retries'?",
         f"{path}:8: random.perception.tracking.dely: unknown key; did you mean 'delay'?",
-        f"{path}:8: random.perception.tracking.dely: swept twice (a key is in grid or random once)"]
+        f"{path}:8: random.perception.tracking.dely: swept twice (a key is in grid or random once)",
+    ]
 
 
 def test_out_of_range_and_wrong_type_values_name_the_key_and_line(tmp_path):
-    path = write(tmp_path, "s.yaml", f"name: s\ntask: {TASK}\ngrid:\n  perception.tracking.delay: [0.1, 2.0, fast]\n"
-                                     f"random:\n  states.grasp.retries: {{uniform: [0, 3]}}\n"
-                                     f"  object.pose_variation.yaw: {{normal: [0.0, 0.01]}}\n"
-                                     f"  leader.start_delay: {{uniform: [1, 0]}}\n")
-    assert _errors(path) == [f"{path}:8: random.leader.start_delay.uniform: expected finite [lo, hi] with lo <= hi, "
-                             f"got [1.0, 0.0]"]
+    path = write(
+        tmp_path,
+        "s.yaml",
+        f"name: s\ntask: {TASK}\ngrid:\n  perception.tracking.delay: [0.1, 2.0, fast]\n"
+        f"random:\n  states.grasp.retries: {{uniform: [0, 3]}}\n"
+        f"  object.pose_variation.yaw: {{normal: [0.0, 0.01]}}\n"
+        f"  leader.start_delay: {{uniform: [1, 0]}}\n",
+    )
+    assert _errors(path) == [
+        f"{path}:8: random.leader.start_delay.uniform: expected finite [lo, hi] with lo <= hi, got [1.0, 0.0]"
+    ]
     path.write_text(path.read_text().replace("[1, 0]", "[0, 1]"))
     assert _errors(path) == [
         f"{path}:4: grid.perception.tracking.delay[1]: input should be less than or equal to 1 (value 2.0)",
@@ -86,7 +107,8 @@ def test_out_of_range_and_wrong_type_values_name_the_key_and_line(tmp_path):
         f"number (value 'fast')",
         f"{path}:6: random.states.grasp.retries: input should be a valid integer, got a number with a fractional "
         f"part (a draw 1.146)",
-        f"{path}:7: random.object.pose_variation.yaw: input should be greater than or equal to 0 (lowest draw -0.04)"]
+        f"{path}:7: random.object.pose_variation.yaw: input should be greater than or equal to 0 (lowest draw -0.04)",
+    ]
 
 
 def test_task_reference_and_set_are_checked(tmp_path):
@@ -106,13 +128,19 @@ def test_schema_of_a_sweep():
 
 
 def test_points_seeds_and_draws_are_deterministic(tmp_path):
-    path = write(tmp_path, "s.yaml", f"name: s\ntask: {TASK}\ntrials: 3\nseed: 7\ngrid:\n  timeout: [30, 40]\n"
-                                     f"  'object.pose_variation.x, object.pose_variation.y': [0.0, 0.01, 0.02]\n"
-                                     f"random:\n  leader.start_delay: {{normal: [0.5, 0.1]}}\n"
-                                     f"  leader.reach_time: {{uniform: [1.0, 1.4]}}\n")
+    path = write(
+        tmp_path,
+        "s.yaml",
+        f"name: s\ntask: {TASK}\ntrials: 3\nseed: 7\ngrid:\n  timeout: [30, 40]\n"
+        f"  'object.pose_variation.x, object.pose_variation.y': [0.0, 0.01, 0.02]\n"
+        f"random:\n  leader.start_delay: {{normal: [0.5, 0.1]}}\n"
+        f"  leader.reach_time: {{uniform: [1.0, 1.4]}}\n",
+    )
     plan = plan_sweep(path, ["states.grasp.retries=4"])
-    assert len(plan.points) == 6 and plan.points[1].params == {"timeout": 30, "object.pose_variation.x, "
-                                                                                 "object.pose_variation.y": 0.01}
+    assert len(plan.points) == 6 and plan.points[1].params == {
+        "timeout": 30,
+        "object.pose_variation.x, object.pose_variation.y": 0.01,
+    }
     task = plan.points[5].task
     assert (task.timeout, task.object.pose_variation.x, task.object.pose_variation.y) == (40, 0.02, 0.02)
     assert task.states["grasp"].retries == 4  # --set applies to the task
@@ -143,8 +171,11 @@ def _study(tmp_path) -> Path:
     """A sweep over a task of its own folder, whose stacks are copies of the bundled ones."""
     for folder in ("tasks", "stacks"):
         shutil.copytree(ROOT / folder, tmp_path / folder)
-    return write(tmp_path, "sweep.yaml", "name: study\ntask: tasks/bolt_nut.yaml\ncondition: hhc\ntrials: 2\n"
-                                         "grid:\n  timeout: [30, 40]\n")
+    return write(
+        tmp_path,
+        "sweep.yaml",
+        "name: study\ntask: tasks/bolt_nut.yaml\ncondition: hhc\ntrials: 2\ngrid:\n  timeout: [30, 40]\n",
+    )
 
 
 def test_resume_refuses_a_changed_sweep_task_or_stack_naming_it(tmp_path):
@@ -161,7 +192,8 @@ def test_resume_refuses_a_changed_sweep_task_or_stack_naming_it(tmp_path):
     with pytest.raises(InputError) as info:
         open_sweep(plan_sweep(path), out, resume=True)
     assert "the sweep has changed since" in str(info.value) and f"the stack 'grasp' ({grasp.resolve()})" in str(
-        info.value)
+        info.value
+    )
     grasp.write_text(grasp.read_text().replace("mu: 0.7", "mu: 0.75"))
     with pytest.raises(InputError) as info:
         open_sweep(plan_sweep(path, ["timeout=20"], seed=3), out, resume=True)
@@ -181,16 +213,31 @@ def test_resume_refuses_a_changed_sweep_task_or_stack_naming_it(tmp_path):
 def test_summary_intervals_match_reference_values(tmp_path):
     plan = plan_sweep(_study(tmp_path), trials=10)
     latency = [2.1, 3.4, 1.9, 5.0, 2.8, 3.3, 4.1, 2.2]
-    records = [{"point": 0, "index": k, "success": k < 8, "failure": None if k < 8 else "timeout",
-                "metrics": {"latency_s": latency[k] if k < 8 else None}} for k in range(10)]
-    records += [{"point": 1, "index": k, "success": k == 0, "failure": None if k == 0 else "x", "metrics": {}}
-                for k in range(12)]  # two beyond the plan's 10 trials: left out
+    records = [
+        {
+            "point": 0,
+            "index": k,
+            "success": k < 8,
+            "failure": None if k < 8 else "timeout",
+            "metrics": {"latency_s": latency[k] if k < 8 else None},
+        }
+        for k in range(10)
+    ]
+    records += [
+        {"point": 1, "index": k, "success": k == 0, "failure": None if k == 0 else "x", "metrics": {}}
+        for k in range(12)
+    ]  # two beyond the plan's 10 trials: left out
     first, second = summarize(plan, list(reversed(records)))["points"]
     assert first["success_rate"] == 0.8 and first["success_rate_ci95"] == pytest.approx([0.4902, 0.9433], abs=1e-4)
     wilson = st.binomtest(8, 10).proportion_ci(confidence_level=0.95, method="wilson")
     assert first["success_rate_ci95"] == pytest.approx([wilson.low, wilson.high], abs=2e-5)  # z = 1.96
-    reference = st.bootstrap((np.array(latency),), np.mean, n_resamples=RESAMPLES, method="percentile",
-                             rng=np.random.default_rng(seed_of("latency_s"))).confidence_interval
+    reference = st.bootstrap(
+        (np.array(latency),),
+        np.mean,
+        n_resamples=RESAMPLES,
+        method="percentile",
+        rng=np.random.default_rng(seed_of("latency_s")),
+    ).confidence_interval
     assert first["latency_s"] == pytest.approx(np.mean(latency)) and first["latency_s_n"] == 8
     assert first["latency_s_ci95"] == pytest.approx([reference.low, reference.high], rel=1e-12)
     assert first["failures"] == {"timeout": 2}
@@ -223,8 +270,9 @@ def test_sweep_outputs(uninterrupted):
     assert 0.05 <= record["draws"]["human_follower.fitts_b"] <= 0.15 and len(record["object_offset"]) == 3
     assert {"latency_s", "grasp_correction_mm"} <= set(record["metrics"])
     summary = json.loads((out / SUMMARY).read_text())
-    assert [p["params"] for p in summary["points"]] == [{"human_follower.perception.visual_delay": v}
-                                                        for v in (0.05, 0.3)]
+    assert [p["params"] for p in summary["points"]] == [
+        {"human_follower.perception.visual_delay": v} for v in (0.05, 0.3)
+    ]
     assert all(p["trials"] == 4 and len(p["success_rate_ci95"]) == 2 for p in summary["points"])
     report = (out / "report.md").read_text()
     assert "plots/human_follower_perception_visual_delay.png" in report and (out / "plots").is_dir()
@@ -238,9 +286,13 @@ def test_kill_9_then_resume_equals_an_uninterrupted_run(uninterrupted, tmp_path)
     path, whole = uninterrupted
     out = tmp_path / "killed"
     command = [sys.executable, "-c", "from isot_cli.cli.app import main; main()", "sweep", str(path)]
-    process = subprocess.Popen([*command, "--out", str(out), "--jobs", "2", "--keep-logs"], cwd=tmp_path,
-                               start_new_session=True,
-                               stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
+    process = subprocess.Popen(
+        [*command, "--out", str(out), "--jobs", "2", "--keep-logs"],
+        cwd=tmp_path,
+        start_new_session=True,
+        stdout=subprocess.DEVNULL,
+        stderr=subprocess.DEVNULL,
+    )
     deadline = time.monotonic() + 300
     while time.monotonic() < deadline and process.poll() is None:
         if (out / TRIALS).exists() and len((out / TRIALS).read_text().splitlines()) >= 3:

@@ -1,4 +1,5 @@
-"""Tactile force mapping (paper Section III-D): skin deflection, numpy MLP, shipped dataset, friction-cone guard, Eq. 12."""
+"""Tactile force mapping (paper Section III-D): skin deflection, numpy MLP, shipped dataset, friction-cone guard,
+Eq. 12."""
 
 from __future__ import annotations
 
@@ -62,8 +63,11 @@ def test_skin_deflection_recovers_the_skin_joints():
         for p, (finger, surface) in enumerate(zip(C.FINGER_BODIES, C.TACTILE_SURFACES)):
             mount = model.body(C.FINGER_MOUNTS[p]).id
             shift = data.xmat[mount].reshape(3, 3).T @ (data.xpos[model.body(finger).id] - data.xpos[mount])
-            rot_s = (data.xmat[mount].reshape(3, 3).T @ data.geom_xmat[model.geom(surface).id].reshape(3, 3)
-                     @ T.SENSOR_IN_GEOM)
+            rot_s = (
+                data.xmat[mount].reshape(3, 3).T
+                @ data.geom_xmat[model.geom(surface).id].reshape(3, 3)
+                @ T.SENSOR_IN_GEOM
+            )
             assert np.allclose(skin.read(data)[p], -rot_s.T @ shift, atol=1e-10)
 
 

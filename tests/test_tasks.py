@@ -1,13 +1,26 @@
 import mujoco
 import numpy as np
 import pytest
-
 from conftest import random_q
+
 from isot_cli import constants as C
-from isot_cli.config.stack import (CartesianSpec, JointLimitAvoidanceSpec, ManipulabilitySpec, OrientationSpec,
-                                   PositionSpec, PostureSpec, RegularizationSpec)
-from isot_cli.control.tasks import (TASK_TYPES, CartesianTask, JointLimitAvoidanceTask, ManipulabilityTask,
-                                    PositionTask, PostureTask, RegularizationTask)
+from isot_cli.config.stack import (
+    CartesianSpec,
+    JointLimitAvoidanceSpec,
+    ManipulabilitySpec,
+    OrientationSpec,
+    PositionSpec,
+    PostureSpec,
+    RegularizationSpec,
+)
+from isot_cli.control.tasks import (
+    TASK_TYPES,
+    CartesianTask,
+    JointLimitAvoidanceTask,
+    ManipulabilityTask,
+    PostureTask,
+    RegularizationTask,
+)
 from isot_cli.control.tasks.cartesian import minimum_jerk, orientation_error
 from isot_cli.control.tasks.manipulability import jacobian_derivatives
 from isot_cli.geometry import matrix_to_quat
@@ -38,15 +51,17 @@ def _skew(v):
 
 
 #: One spec of every registered task type (and the target-frame variant of the masked orientation error).
-EVERY_TASK = [CartesianSpec(name="c", type="cartesian"),
-              CartesianSpec(name="c", type="cartesian", orientation_mask=[1, 1, 0], orientation_frame="target"),
-              PositionSpec(name="p", type="position", mask=[1, 0, 1]),
-              OrientationSpec(name="o", type="orientation"),
-              PostureSpec(name="q", type="posture", target="home"),
-              ManipulabilitySpec(name="m", type="manipulability", form="paper_eq7"),
-              ManipulabilitySpec(name="m", type="manipulability", form="yoshikawa"),
-              JointLimitAvoidanceSpec(name="j", type="joint_limit_avoidance"),
-              RegularizationSpec(name="r", type="regularization")]
+EVERY_TASK = [
+    CartesianSpec(name="c", type="cartesian"),
+    CartesianSpec(name="c", type="cartesian", orientation_mask=[1, 1, 0], orientation_frame="target"),
+    PositionSpec(name="p", type="position", mask=[1, 0, 1]),
+    OrientationSpec(name="o", type="orientation"),
+    PostureSpec(name="q", type="posture", target="home"),
+    ManipulabilitySpec(name="m", type="manipulability", form="paper_eq7"),
+    ManipulabilitySpec(name="m", type="manipulability", form="yoshikawa"),
+    JointLimitAvoidanceSpec(name="j", type="joint_limit_avoidance"),
+    RegularizationSpec(name="r", type="regularization"),
+]
 
 
 def test_every_task_type_is_covered():
@@ -66,8 +81,12 @@ def test_every_task_jacobian_matches_finite_differences_away_from_the_target(rob
         task.set_target(q + 0.3)
     elif hasattr(task, "set_target"):  # a pose 6 cm and 0.5 rad away
         pose = cfg.pose(task.frame)
-        task.set_target(cfg, 0.0, position=pose.position + [0.05, -0.02, 0.03],
-                        rotation=rotation_about([0.3, -0.5, 0.8], 0.5) @ pose.rotation)
+        task.set_target(
+            cfg,
+            0.0,
+            position=pose.position + [0.05, -0.02, 0.03],
+            rotation=rotation_about([0.3, -0.5, 0.8], 0.5) @ pose.rotation,
+        )
     rows = task.rows(cfg, 1e9)
     if spec.type == "regularization":
         np.testing.assert_array_equal(rows.jacobian, np.eye(7))
@@ -105,12 +124,15 @@ def test_orientation_error_is_eq6_and_points_to_the_target():
     np.testing.assert_allclose(orientation_error(R1, R2), expected, atol=1e-12)
 
 
-@pytest.mark.parametrize("spec", [
-    ManipulabilitySpec(name="m", type="manipulability", form="paper_eq7"),
-    ManipulabilitySpec(name="m", type="manipulability", form="yoshikawa"),
-    JointLimitAvoidanceSpec(name="j", type="joint_limit_avoidance"),
-    JointLimitAvoidanceSpec(name="j", type="joint_limit_avoidance", joints=["joint2", "joint4"]),
-])
+@pytest.mark.parametrize(
+    "spec",
+    [
+        ManipulabilitySpec(name="m", type="manipulability", form="paper_eq7"),
+        ManipulabilitySpec(name="m", type="manipulability", form="yoshikawa"),
+        JointLimitAvoidanceSpec(name="j", type="joint_limit_avoidance"),
+        JointLimitAvoidanceSpec(name="j", type="joint_limit_avoidance", joints=["joint2", "joint4"]),
+    ],
+)
 def test_scalar_task_gradient_matches_finite_differences(robot, rng, spec):
     cls = ManipulabilityTask if spec.type == "manipulability" else JointLimitAvoidanceTask
     for _ in range(5):
@@ -148,7 +170,7 @@ def test_joint_limit_avoidance_value_hand_computed(robot):
     q[3] += 0.25 * span[3]
     cfg = robot.configuration(q)
     value, gradient = task.value_and_gradient(cfg)
-    assert value == pytest.approx(0.25 ** 2 / 14)
+    assert value == pytest.approx(0.25**2 / 14)
     assert gradient[3] == pytest.approx(0.25 / (7 * span[3]))
 
 
@@ -169,8 +191,9 @@ def test_jacobian_derivatives_match_finite_differences(robot, rng):
 
 def test_posture_and_regularization_rows(robot):
     cfg = robot.configuration(C.HOME_Q)
-    posture = PostureTask(PostureSpec(name="p", type="posture", target={"joint4": -1.5}, gain=2.0, max_speed=10.0),
-                          robot)
+    posture = PostureTask(
+        PostureSpec(name="p", type="posture", target={"joint4": -1.5}, gain=2.0, max_speed=10.0), robot
+    )
     rows = posture.rows(cfg, 0.0)
     np.testing.assert_allclose(rows.jacobian, np.eye(7))
     expected = np.zeros(7)
@@ -189,9 +212,12 @@ def test_cartesian_rate_is_capped_and_reference_is_minimum_jerk(robot):
     assert np.linalg.norm(task.rows(cfg, 10.0).target[:3]) == pytest.approx(0.1)
     position_mid, _, _, twist = task.reference.at(1.0)
     np.testing.assert_allclose(position_mid, start + [0.15, 0.0, 0.0], atol=1e-12)
-    np.testing.assert_allclose(twist, [30 * 0.5 ** 4 / 2.0 * 0.3, 0, 0, 0, 0, 0], atol=1e-12)  # min-jerk speed
-    assert minimum_jerk(0.0) == 0.0 and minimum_jerk(1.0) == 1.0 and minimum_jerk(0.25) == pytest.approx(
-        0.25 ** 3 * (10 - 15 * 0.25 + 6 * 0.25 ** 2))
+    np.testing.assert_allclose(twist, [30 * 0.5**4 / 2.0 * 0.3, 0, 0, 0, 0, 0], atol=1e-12)  # min-jerk speed
+    assert (
+        minimum_jerk(0.0) == 0.0
+        and minimum_jerk(1.0) == 1.0
+        and minimum_jerk(0.25) == pytest.approx(0.25**3 * (10 - 15 * 0.25 + 6 * 0.25**2))
+    )
 
 
 def test_reference_twist_is_the_derivative_of_the_reference(robot):
@@ -206,6 +232,7 @@ def test_reference_twist_is_the_derivative_of_the_reference(robot):
         np.testing.assert_allclose(twist[:3], (p1 - p0) / 1e-6, atol=1e-5)
         omega = np.empty(3)
         import mujoco
+
         mujoco.mju_subQuat(omega, q1, q0)  # body-frame rotation vector over dt
         world = np.empty(3)
         mujoco.mju_rotVecQuat(world, omega / 1e-6, q0)

@@ -5,7 +5,6 @@ import pytest
 from isot_cli import constants as C
 from isot_cli.config.experiment import TrackingSpec
 from isot_cli.models.scene import SensorTiming, build_spec, reset_home
-from isot_cli.perception.camera import camera_pose
 from isot_cli.perception.tracking import SkeletonTracker, gestures
 
 SPEC = TrackingSpec()
@@ -52,8 +51,9 @@ def test_tracked_wrist_follows_the_keypoint_site():
     model's."""
     model, data = _tracked_scene()
     truth = data.site_xpos[model.site(C.LEADER + "r_wrist").id]
-    exact = SkeletonTracker(model, SPEC.model_copy(update={"pixel_noise": 0.0, "depth_noise": 0.0}),
-                            np.random.default_rng(0))
+    exact = SkeletonTracker(
+        model, SPEC.model_copy(update={"pixel_noise": 0.0, "depth_noise": 0.0}), np.random.default_rng(0)
+    )
     _run(model, data, exact, 1.0)
     assert np.linalg.norm(exact.keypoint("r_wrist") - truth) < 0.01
     medians, final = [], []
@@ -61,7 +61,7 @@ def test_tracked_wrist_follows_the_keypoint_site():
         model, data = _tracked_scene()
         noisy = SkeletonTracker(model, SPEC, np.random.default_rng(seed))
         errors = []
-        _run(model, data, noisy, 3.0, lambda f: errors.append(np.linalg.norm(f.measured[WRIST] - truth)))
+        _run(model, data, noisy, 3.0, lambda f, errors=errors: errors.append(np.linalg.norm(f.measured[WRIST] - truth)))
         medians.append(np.median(errors))
         final.append(np.linalg.norm(noisy.keypoint("r_wrist") - truth))
     assert np.median(medians) < 0.02 and max(medians) < 0.05
@@ -77,7 +77,7 @@ def test_ray_cast_depth_is_the_rendered_depth():
     tracker = SkeletonTracker(model, SPEC, np.random.default_rng(0))
     rendered = tracker.camera.render(data)
     k = tracker.camera.intrinsics
-    v, u = np.mgrid[0:k.height:3, 0:k.width:3]
+    v, u = np.mgrid[0 : k.height : 3, 0 : k.width : 3]
     cast = tracker.camera.depth_at(data, u.ravel(), v.ravel())
     image = rendered[v.ravel(), u.ravel()]
     hit = np.isfinite(cast)
@@ -88,8 +88,9 @@ def test_ray_cast_depth_is_the_rendered_depth():
 
 def test_an_occluded_keypoint_is_rejected_and_holds_its_estimate():
     model, data = _tracked_scene(occluder=True)
-    tracker = SkeletonTracker(model, SPEC.model_copy(update={"pixel_noise": 0.0, "depth_noise": 0.0}),
-                              np.random.default_rng(0))
+    tracker = SkeletonTracker(
+        model, SPEC.model_copy(update={"pixel_noise": 0.0, "depth_noise": 0.0}), np.random.default_rng(0)
+    )
     _run(model, data, tracker, 1.0)
     held = tracker.keypoint("r_wrist").copy()
     assert tracker.last_frame.accepted[WRIST]
@@ -102,8 +103,9 @@ def test_an_occluded_keypoint_is_rejected_and_holds_its_estimate():
     assert np.allclose(tracker.keypoint("r_wrist"), held)
 
 
-@pytest.mark.parametrize("wrist_z, expected", [(-0.09, (False, False, True)), (0.12, (True, False, False)),
-                                               (0.48, (False, True, False))])
+@pytest.mark.parametrize(
+    "wrist_z, expected", [(-0.09, (False, False, True)), (0.12, (True, False, False)), (0.48, (False, True, False))]
+)
 def test_gestures_from_wrist_and_shoulder_heights(wrist_z, expected):
     home = np.array([0.59, 0.68, -0.09])
     shoulder = np.array([0.5, 0.6, 0.49])

@@ -3,7 +3,6 @@
 import json
 
 import numpy as np
-
 import pytest
 from typer.testing import CliRunner
 
@@ -35,8 +34,10 @@ def test_hrc_trial_reaches_release_and_home(name, mode):
         assert np.nanmedian(wrist) < 0.05
         seen = np.all(np.isfinite(result.log["object_estimate"]), axis=1)
         assert seen.any()
-        assert np.median(np.linalg.norm(result.log["object_estimate"][seen] - result.log["grasp_site"][seen],
-                                        axis=1)) < 0.015
+        assert (
+            np.median(np.linalg.norm(result.log["object_estimate"][seen] - result.log["grasp_site"][seen], axis=1))
+            < 0.015
+        )
 
 
 class _Built(Exception):
@@ -51,8 +52,14 @@ def test_run_trial_drives_its_followers_and_perceptions_through_the_protocols(mo
     built = []
 
     def recorder(self, model, states, obj, leader, follower, perception):
-        built.append((type(follower).__name__, type(perception).__name__, isinstance(follower, Follower),
-                      isinstance(perception, Perception)))
+        built.append(
+            (
+                type(follower).__name__,
+                type(perception).__name__,
+                isinstance(follower, Follower),
+                isinstance(perception, Perception),
+            )
+        )
         raise _Built
 
     monkeypatch.setattr(collab.Recorder, "__init__", recorder)
@@ -60,14 +67,27 @@ def test_run_trial_drives_its_followers_and_perceptions_through_the_protocols(mo
         task = load_task(C.TASKS_DIR / "bolt_nut.yaml", [f"perception.mode={mode}"])
         with pytest.raises(_Built):
             run_trial(plan_trial(task, condition), trial_setup(task, 0, 0))
-    assert built == [("RobotFollower", "PipelinePerception", True, True),
-                     ("RobotFollower", "GroundTruthPerception", True, True),
-                     ("HumanFollower", "HumanPerception", True, True)]
+    assert built == [
+        ("RobotFollower", "PipelinePerception", True, True),
+        ("RobotFollower", "GroundTruthPerception", True, True),
+        ("HumanFollower", "HumanPerception", True, True),
+    ]
 
 
 def test_unknown_condition_exit_2(tmp_path):
-    result = runner.invoke(app, ["run", str(C.TASKS_DIR / "bolt_nut.yaml"), "--condition", "hhr", "--trials", "1",
-                                 "--out", str(tmp_path / "r")])
+    result = runner.invoke(
+        app,
+        [
+            "run",
+            str(C.TASKS_DIR / "bolt_nut.yaml"),
+            "--condition",
+            "hhr",
+            "--trials",
+            "1",
+            "--out",
+            str(tmp_path / "r"),
+        ],
+    )
     assert result.exit_code == 2 and "unknown condition 'hhr'" in result.stderr and "Traceback" not in result.output
 
 
@@ -82,8 +102,10 @@ def test_hhc_trial_uses_the_same_setup_and_completes():
 
 
 def test_bad_override_exit_2(tmp_path):
-    result = runner.invoke(app, ["run", str(C.TASKS_DIR / "bolt_nut.yaml"), "--set", "leader.action.turns=-1",
-                                 "--out", str(tmp_path / "r")])
+    result = runner.invoke(
+        app,
+        ["run", str(C.TASKS_DIR / "bolt_nut.yaml"), "--set", "leader.action.turns=-1", "--out", str(tmp_path / "r")],
+    )
     assert result.exit_code == 2 and "leader.action.turns" in result.stderr
 
 
@@ -92,8 +114,21 @@ def test_run_is_deterministic_and_reports(tmp_path):
     outputs = []
     for name in ("a", "b"):
         out = tmp_path / name
-        result = runner.invoke(app, ["run", str(C.TASKS_DIR / "bolt_nut.yaml"), "--trials", "1", "--seed", "0",
-                                     "--out", str(out), "--jobs", "1"])
+        result = runner.invoke(
+            app,
+            [
+                "run",
+                str(C.TASKS_DIR / "bolt_nut.yaml"),
+                "--trials",
+                "1",
+                "--seed",
+                "0",
+                "--out",
+                str(out),
+                "--jobs",
+                "1",
+            ],
+        )
         assert result.exit_code == 0, result.output
         outputs.append((out / "metrics.json").read_bytes())
     assert outputs[0] == outputs[1]
@@ -106,8 +141,11 @@ def test_run_is_deterministic_and_reports(tmp_path):
     result = runner.invoke(app, ["report", str(tmp_path / "a")])
     assert result.exit_code == 0
     report = (tmp_path / "a" / "report.md").read_text()
-    assert "## Table I" in report and "paper: 0.9142" in report and (tmp_path / "a" / "figures" /
-                                                                       "grasp_force.png").exists()
+    assert (
+        "## Table I" in report
+        and "paper: 0.9142" in report
+        and (tmp_path / "a" / "figures" / "grasp_force.png").exists()
+    )
 
 
 @pytest.mark.slow
@@ -135,8 +173,9 @@ def test_weak_grip_triggers_contact_recovery(robot):
     stacks = {}
     for name, spec in load_stacks(task).items():
         if spec.grip_force is not None:  # a grip-force task that holds too lightly and ignores the shear
-            spec = spec.model_copy(update={"grip_force": spec.grip_force.model_copy(
-                update={"min_force": 8.0, "safety": 1.0, "mu": 10.0})})
+            spec = spec.model_copy(
+                update={"grip_force": spec.grip_force.model_copy(update={"min_force": 8.0, "safety": 1.0, "mu": 10.0})}
+            )
         stacks[name] = compile_stack(spec, robot)
     result = run_trial(plan_trial(task, "hrc")._replace(stacks=stacks, robot=robot), trial_setup(task, 0, 0))
     recoveries = [t for t in result.transitions if t["from"] == "manipulate" and t["to"] == "grasp"]

@@ -9,7 +9,8 @@ approach, and when a closing grasp has failed. How each moves, grips and recover
 
 from __future__ import annotations
 
-from typing import TYPE_CHECKING, Mapping, NamedTuple, Protocol, runtime_checkable
+from collections.abc import Mapping
+from typing import TYPE_CHECKING, NamedTuple, Protocol, runtime_checkable
 
 import numpy as np
 
@@ -113,8 +114,10 @@ class PregraspGoal(NamedTuple):
 def pregrasp_goal(spec: StateSpec, signals: Mapping[str, float]) -> PregraspGoal:
     """Where the hand goes in a pregrasp state ``spec`` (Algorithm 1): over the leader's wrist."""
     wrist_height = abs(signals["leader_wrist_z"])
-    return PregraspGoal(wrist_height, np.array([signals["leader_wrist_x"], signals["leader_wrist_y"],
-                                                spec.height_factor * wrist_height]))
+    return PregraspGoal(
+        wrist_height,
+        np.array([signals["leader_wrist_x"], signals["leader_wrist_y"], spec.height_factor * wrist_height]),
+    )
 
 
 def lift_height(spec: StateSpec, wrist_height: float | None, z: float) -> float:

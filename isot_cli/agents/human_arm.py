@@ -39,8 +39,12 @@ class HumanArm:
         self.twist_qpos = model.jnt_qposadr[model.joint(f"{prefix}{side}_grip_twist").id]
         hand = model.body(f"{prefix}{side}_hand").id
         self.tool_site, self.axis_body, self.axis_column = (
-            (self.grip_site, self.grip_body, 1) if tool == "grip" else (model.site(f"{prefix}{side}_pinch").id, hand, 0))
-        self._gains = (model.actuator_gainprm[self.actuators, 0].copy(), model.actuator_biasprm[self.actuators, 1:3].copy())
+            (self.grip_site, self.grip_body, 1) if tool == "grip" else (model.site(f"{prefix}{side}_pinch").id, hand, 0)
+        )
+        self._gains = (
+            model.actuator_gainprm[self.actuators, 0].copy(),
+            model.actuator_biasprm[self.actuators, 1:3].copy(),
+        )
         self._scratch = mujoco.MjData(model)
         self._jacp = np.zeros((3, model.nv))
         self._jacr = np.zeros((3, model.nv))
@@ -61,9 +65,16 @@ class HumanArm:
         """The twist axis of the grip (the held object's axis) in the base frame."""
         return data.xmat[self.grip_body].reshape(3, 3)[:, 1].copy()
 
-    def solve(self, data: mujoco.MjData, position: np.ndarray, axis: np.ndarray | None = None,
-              q_start: np.ndarray | None = None, iterations: int = 80, damping: float = 0.05,
-              perpendicular_to: np.ndarray | None = None) -> np.ndarray:
+    def solve(
+        self,
+        data: mujoco.MjData,
+        position: np.ndarray,
+        axis: np.ndarray | None = None,
+        q_start: np.ndarray | None = None,
+        iterations: int = 80,
+        damping: float = 0.05,
+        perpendicular_to: np.ndarray | None = None,
+    ) -> np.ndarray:
         r"""Joint angles that put the tool at ``position`` with its axis along ``axis`` (damped least
         squares, :math:`\Delta q = J^T (J J^T + \lambda^2 I)^{-1} e`, on a scratch copy of ``data``). With
         ``perpendicular_to`` instead, the tool axis is only kept at right angles to that direction (a pinch closing
@@ -89,12 +100,11 @@ class HumanArm:
                 rows.append((np.cross(current, perpendicular_to) @ self._jacr[:, self.dofs])[None, :])
             e = np.concatenate(error)
             J = np.vstack(rows)
-            step = J.T @ np.linalg.solve(J @ J.T + damping ** 2 * np.eye(len(e)), e)
+            step = J.T @ np.linalg.solve(J @ J.T + damping**2 * np.eye(len(e)), e)
             scratch.qpos[self.qpos] = np.clip(scratch.qpos[self.qpos] + step, self.lower, self.upper)
             if np.linalg.norm(e) < 1e-5:
                 break
         return scratch.qpos[self.qpos].copy()
-
 
     def tool_pose(self, data: mujoco.MjData, q: np.ndarray) -> ToolPose:
         """The tool's pose with the arm at ``q`` (the rest of the body as in ``data``)."""
@@ -102,11 +112,19 @@ class HumanArm:
         scratch.qpos[:] = data.qpos
         scratch.qpos[self.qpos] = q
         mujoco.mj_kinematics(self.model, scratch)
-        return ToolPose(scratch.site_xpos[self.tool_site].copy(),
-                        scratch.xmat[self.axis_body].reshape(3, 3)[:, self.axis_column].copy())
+        return ToolPose(
+            scratch.site_xpos[self.tool_site].copy(),
+            scratch.xmat[self.axis_body].reshape(3, 3)[:, self.axis_column].copy(),
+        )
 
-    def straight_path(self, data: mujoco.MjData, q_start: np.ndarray, q_end: np.ndarray, spacing: float = 0.02,
-                      tolerance: float = 0.005) -> np.ndarray | None:
+    def straight_path(
+        self,
+        data: mujoco.MjData,
+        q_start: np.ndarray,
+        q_end: np.ndarray,
+        spacing: float = 0.02,
+        tolerance: float = 0.005,
+    ) -> np.ndarray | None:
         """Postures that carry the tool along the straight line from its pose at ``q_start`` to its pose at
         ``q_end``, its axis turning uniformly (slerp), one every ``spacing`` [m] at most, each solved from the one
         before: hand paths of reaching are about straight (Morasso 1981; Flash & Hogan 1985). None when a waypoint
@@ -118,16 +136,20 @@ class HumanArm:
         for j in range(1, steps + 1):
             u = j / steps
             position = start.position + u * (end.position - start.position)
-            axis = (start.axis if angle < 1e-6 else (math.sin((1 - u) * angle) * start.axis
-                                                     + math.sin(u * angle) * end.axis) / math.sin(angle))
+            axis = (
+                start.axis
+                if angle < 1e-6
+                else (math.sin((1 - u) * angle) * start.axis + math.sin(u * angle) * end.axis) / math.sin(angle)
+            )
             q = self.solve(data, position, axis=axis, q_start=path[-1], iterations=40)
             if np.linalg.norm(self.tool_pose(data, q).position - position) > tolerance:
                 return None
             path.append(q)
         return np.array(path)
 
-    def solve_best(self, data: mujoco.MjData, position: np.ndarray, starts, tolerance: float = 0.0,
-                   **kwargs) -> np.ndarray:
+    def solve_best(
+        self, data: mujoco.MjData, position: np.ndarray, starts, tolerance: float = 0.0, **kwargs
+    ) -> np.ndarray:
         """:meth:`solve` from several start postures (damped least squares gets caught on joint limits): the first
         solution within ``tolerance`` [m] of ``position``, else the one with the smallest tool position error."""
         best, best_error = None, np.inf

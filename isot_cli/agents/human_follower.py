@@ -8,14 +8,23 @@ placement noise, and a grip force that follows the felt load. Parameters:
 from __future__ import annotations
 
 import math
-from typing import Mapping
+from collections.abc import Mapping
 
 import mujoco
 import numpy as np
 
 from isot_cli import constants as C
-from isot_cli.agents.follower import (MIN_LIFT, REOPEN_TIME, approach_opening, closed_on_nothing, closing_too_long,
-                                      lift_height, pregrasp_goal, seen_object, seen_position)
+from isot_cli.agents.follower import (
+    MIN_LIFT,
+    REOPEN_TIME,
+    approach_opening,
+    closed_on_nothing,
+    closing_too_long,
+    lift_height,
+    pregrasp_goal,
+    seen_object,
+    seen_position,
+)
 from isot_cli.agents.human_arm import HumanArm
 from isot_cli.config.experiment import ExGaussian, HumanFollowerSpec, Latency, ObjectSpec, StateSpec
 from isot_cli.control.tasks.cartesian import minimum_jerk
@@ -48,8 +57,15 @@ class HumanFollower:
     without the robot's limits, limits monitor and grip-force task). Every draw comes from ``rng`` in the order of
     the trial's events, so a seed repeats a trial exactly."""
 
-    def __init__(self, model: mujoco.MjModel, data: mujoco.MjData, spec: HumanFollowerSpec,
-                 states: Mapping[str, StateSpec], obj: ObjectSpec, rng: np.random.Generator):
+    def __init__(
+        self,
+        model: mujoco.MjModel,
+        data: mujoco.MjData,
+        spec: HumanFollowerSpec,
+        states: Mapping[str, StateSpec],
+        obj: ObjectSpec,
+        rng: np.random.Generator,
+    ):
         """``spec``: the person (the task's ``human_follower``); ``states``: the task's states; ``obj``: its
         object."""
         self.model, self.data, self.states, self.obj, self.rng = model, data, states, obj, rng
@@ -114,7 +130,8 @@ class HumanFollower:
         """The pinch has been closing for CLOSE_TIME and closed on nothing, or does not feel the object between
         both digits (it closed on another part)."""
         return closing_too_long(self.spec, self.phase, self.phase_time, self.data.time) and (
-            closed_on_nothing(self.data.qpos[self.pinch_qpos], self.obj.width) or not self.feels_object)
+            closed_on_nothing(self.data.qpos[self.pinch_qpos], self.obj.width) or not self.feels_object
+        )
 
     # -- timing ----------------------------------------------------------------------------------------------------
     def _seen_response(self) -> float:
@@ -127,8 +144,15 @@ class HumanFollower:
         return max(draw_latency(self.h.contact_latency, self.rng) - self.h.perception.tactile_delay, 0.0)
 
     # -- motor control ---------------------------------------------------------------------------------------------
-    def _reach(self, position: np.ndarray | None, delay: float, axis: np.ndarray | None = None,
-               q_goal: np.ndarray | None = None, keep_orientation: bool = False, over: bool = False) -> None:
+    def _reach(
+        self,
+        position: np.ndarray | None,
+        delay: float,
+        axis: np.ndarray | None = None,
+        q_goal: np.ndarray | None = None,
+        keep_orientation: bool = False,
+        over: bool = False,
+    ) -> None:
         """Plan a reach with onset ``delay`` [s] from now: to ``position`` with the pinch closing across ``axis``
         (or in its current direction with ``keep_orientation``), or to the posture ``q_goal``. With ``over`` a hand
         below the goal rises to its height first and comes to it from the side, clear of what lies below it."""
@@ -152,8 +176,9 @@ class HumanFollower:
             noisy = position + self.rng.normal(0.0, h.endpoint_noise * distance, 3)
             orientation = dict(axis=self._closing_axis()) if keep else dict(perpendicular_to=axis)
             starts = (q, self.q_home, *READY_POSTURES)
-            q_goal = self.arm.solve_best(self.data, noisy, starts, tolerance=IK_TOLERANCE, iterations=150,
-                                         **orientation)
+            q_goal = self.arm.solve_best(
+                self.data, noisy, starts, tolerance=IK_TOLERANCE, iterations=150, **orientation
+            )
             path, distance = self._hand_path(q, q_goal, here, noisy, over)
         else:  # back to the resting posture
             path, distance = None, float(np.linalg.norm(self.home_tool - here))
@@ -162,8 +187,9 @@ class HumanFollower:
         self.path = np.array([q, q_goal]) if path is None else path
         self.reach_start, self.reach_end = self.data.time, self.data.time + duration
 
-    def _hand_path(self, q: np.ndarray, q_goal: np.ndarray, here: np.ndarray, goal: np.ndarray,
-                   over: bool) -> tuple[np.ndarray | None, float]:
+    def _hand_path(
+        self, q: np.ndarray, q_goal: np.ndarray, here: np.ndarray, goal: np.ndarray, over: bool
+    ) -> tuple[np.ndarray | None, float]:
         """Postures of a straight hand path to ``q_goal`` (None when it is not reachable: the reach then
         interpolates joints) and the path's length [m]; with ``over``, via the point above ``here`` at the goal's
         height when the goal is higher."""
@@ -184,8 +210,11 @@ class HumanFollower:
 
     def _holding(self) -> bool:
         kind = None if self.spec is None else self.spec.kind
-        return (kind == "grasp" and self.phase == "closing") or kind == "manipulate" or (
-            kind == "release" and self.open_at is not None)
+        return (
+            (kind == "grasp" and self.phase == "closing")
+            or kind == "manipulate"
+            or (kind == "release" and self.open_at is not None)
+        )
 
     def _update_grip(self, signals: dict[str, float]) -> None:
         """Grip force per digit coupled to the felt load (Johansson & Westling 1984; Flanagan & Wing 1995):
@@ -196,8 +225,13 @@ class HumanFollower:
             self.grip = h.grip_baseline
         elif signals.get("grasp_established", 0.0) > 0.5 and math.isfinite(signals.get("load_force", math.nan)):
             load = signals["load_force"]
-            self.grip = float(np.clip(h.grip_baseline + h.grip_safety_margin * load / (2.0 * self.skin_friction),
-                                      h.grip_baseline, h.max_grip))
+            self.grip = float(
+                np.clip(
+                    h.grip_baseline + h.grip_safety_margin * load / (2.0 * self.skin_friction),
+                    h.grip_baseline,
+                    h.max_grip,
+                )
+            )
         self._set_grip_limit()
 
     def _set_grip_limit(self) -> None:

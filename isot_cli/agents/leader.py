@@ -67,8 +67,7 @@ class Leader:
     """Drives the leader's active arm; ``phase`` names what it is doing ("rest", "reach", "lift", "wait",
     "follow", "act", "palm", "return", "done")."""
 
-    def __init__(self, model: mujoco.MjModel, data: mujoco.MjData, spec: LeaderSpec, obj: ObjectSpec,
-                 draw: LeaderDraw):
+    def __init__(self, model: mujoco.MjModel, data: mujoco.MjData, spec: LeaderSpec, obj: ObjectSpec, draw: LeaderDraw):
         self.model, self.spec, self.obj, self.draw = model, spec, obj, draw
         self.arm = HumanArm(model, C.LEADER, spec.side)
         self.weld = Weld(model, C.LEADER_GRIP_WELD)
@@ -205,8 +204,9 @@ class Leader:
             self.next_follow = data.time + FOLLOW_PERIOD
             s = minimum_jerk((data.time - self.phase_start) / action.duration)
             target = self.pull_start + np.array([0.0, 0.0, -action.distance * s])
-            self.action_q = self.arm.solve(data, target, axis=self.arm.grip_axis(data), q_start=self.action_q,
-                                           iterations=10)
+            self.action_q = self.arm.solve(
+                data, target, axis=self.arm.grip_axis(data), q_start=self.action_q, iterations=10
+            )
             self.arm.command(data, self.action_q)
         done = self.progress(data) >= 1.0 or data.time - self.phase_start > 20.0
         if done:

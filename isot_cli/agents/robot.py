@@ -2,14 +2,22 @@
 
 from __future__ import annotations
 
-from typing import Callable, Mapping, Sequence
+from collections.abc import Callable, Mapping, Sequence
 
 import mujoco
 import numpy as np
 
 from isot_cli import constants as C
-from isot_cli.agents.follower import (REOPEN_TIME, approach_opening, closed_on_nothing, closing_too_long, lift_height,
-                                      pregrasp_goal, seen_object, seen_position)
+from isot_cli.agents.follower import (
+    REOPEN_TIME,
+    approach_opening,
+    closed_on_nothing,
+    closing_too_long,
+    lift_height,
+    pregrasp_goal,
+    seen_object,
+    seen_position,
+)
 from isot_cli.config.experiment import ObjectSpec, StateSpec, TaskFile
 from isot_cli.control.compiler import CompiledStack
 from isot_cli.control.controller import StackController
@@ -37,9 +45,20 @@ class RobotFollower:
     target and the gripper), ticks the control loop, and reports the follower-side signals (``at_target``,
     ``grasp_failed``)."""
 
-    def __init__(self, model: mujoco.MjModel, data: mujoco.MjData, states: Mapping[str, StateSpec],
-                 obj: ObjectSpec, stacks: Mapping[str, CompiledStack], robot: RobotKinematics, *, horizon: float,
-                 contact_force: float, mu: float = np.inf, pad_forces: PadForces | None = None):
+    def __init__(
+        self,
+        model: mujoco.MjModel,
+        data: mujoco.MjData,
+        states: Mapping[str, StateSpec],
+        obj: ObjectSpec,
+        stacks: Mapping[str, CompiledStack],
+        robot: RobotKinematics,
+        *,
+        horizon: float,
+        contact_force: float,
+        mu: float = np.inf,
+        pad_forces: PadForces | None = None,
+    ):
         """``states``: the task's states; ``obj``: its object; ``horizon``: the trial's timeout, the length of the
         limits monitor's record [s]; ``contact_force``: a pad touches above this [N] (``perception.tactile``);
         ``mu``: the friction coefficient of the grasp's friction-cone guard (:func:`friction_threshold`).
@@ -48,8 +67,9 @@ class RobotFollower:
         self.model, self.data, self.states, self.obj, self.stacks, self.robot = model, data, states, obj, stacks, robot
         self.controller = StackController(robot, model.opt.timestep)
         self.loop = ControlLoop(model, data, self.controller, HumanCapsules(model))
-        self.monitor = self.loop.monitor = LimitsMonitor(robot.limits, int(round(horizon / model.opt.timestep)) + 1,
-                                                         model.opt.timestep)
+        self.monitor = self.loop.monitor = LimitsMonitor(
+            robot.limits, int(round(horizon / model.opt.timestep)) + 1, model.opt.timestep
+        )
         self.gripper = model.actuator(C.GRIPPER_ACTUATOR).id
         self.finger = model.jnt_qposadr[model.joint(C.FINGER_JOINTS[0]).id]
         self.hand = model.body(C.HAND_BODY).id
@@ -107,7 +127,9 @@ class RobotFollower:
             return False
         if self.spec.kind == "home":
             task = next(iter(stack.tasks.values()))
-            return isinstance(task, PostureTask) and float(np.abs(self.loop.q - task.q_target).max()) < POSTURE_TOLERANCE
+            return (
+                isinstance(task, PostureTask) and float(np.abs(self.loop.q - task.q_target).max()) < POSTURE_TOLERANCE
+            )
         task = stack.task("ee")
         reference_done = t >= task.reference.t0 + task.reference.duration
         config = self.loop.configuration()
@@ -116,8 +138,9 @@ class RobotFollower:
 
     def grasp_failed(self) -> bool:
         """The fingers have been closing for CLOSE_TIME and closed on nothing."""
-        return (closing_too_long(self.spec, self.phase, self.phase_time, self.data.time)
-                and closed_on_nothing(self.data.qpos[self.finger], self.obj.width))
+        return closing_too_long(self.spec, self.phase, self.phase_time, self.data.time) and closed_on_nothing(
+            self.data.qpos[self.finger], self.obj.width
+        )
 
     # -- states ----------------------------------------------------------------------------------------------------
     def enter(self, name: str, signals: dict[str, float]) -> None:
@@ -177,8 +200,13 @@ class RobotFollower:
         elif self.phase == "descend" and self._arrived(ee):
             self._grip(self._closed())
             self.phase, self.phase_time = "closing", t
-        elif (self.phase == "closing" and not self.reseated and t - self.phase_time > SETTLE_TIME
-              and signals["grasp_established"] > 0.5 and not signals["slip_ratio"] < self.mu):
+        elif (
+            self.phase == "closing"
+            and not self.reseated
+            and t - self.phase_time > SETTLE_TIME
+            and signals["grasp_established"] > 0.5
+            and not signals["slip_ratio"] < self.mu
+        ):
             # the closing fingers locked in shear against the leader's hold: let go briefly and close again
             self._grip(0.5 * self.obj.width + RESEAT_CLEARANCE)
             self.phase, self.phase_time, self.reseated = "reopen", t, True
@@ -187,12 +215,16 @@ class RobotFollower:
         """The grip-force task (in manipulate, and in a grasp while closing, once both pads touch), then the
         control tick."""
         grip = self.controller.active.grip if self.controller.active is not None else None
-        if grip is not None and self.pad_forces is not None and (self.spec.kind == "manipulate"
-                                                                  or self.phase == "closing"):
+        if (
+            grip is not None
+            and self.pad_forces is not None
+            and (self.spec.kind == "manipulate" or self.phase == "closing")
+        ):
             pads = self.pad_forces(self.data)
             if all(p.normal > self.contact_force for p in pads):  # chi_f acts once both pads touch
-                command = grip.command(float(self.data.ctrl[self.gripper]), pads, self.model.opt.timestep,
-                                       self.recoveries)
+                command = grip.command(
+                    float(self.data.ctrl[self.gripper]), pads, self.model.opt.timestep, self.recoveries
+                )
                 self._grip(command.opening)
                 self.grip_log = (command.desired, command.normal)
         self.loop.tick()
@@ -219,8 +251,9 @@ class RobotFollower:
         self.data.ctrl[self.gripper] = opening
 
     def _move(self, task: PoseTask, position, rotation, duration: float) -> None:
-        task.set_target(self.loop.configuration(), self.data.time, position=position, rotation=rotation,
-                        duration=duration)
+        task.set_target(
+            self.loop.configuration(), self.data.time, position=position, rotation=rotation, duration=duration
+        )
 
     def _arrived(self, task: PoseTask) -> bool:
         done = self.data.time >= task.reference.t0 + task.reference.duration

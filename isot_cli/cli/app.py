@@ -20,8 +20,13 @@ from isot_cli.cli.train import train_app
 from isot_cli.cli.validate import validate
 from isot_cli.cli.view import view
 
-app = typer.Typer(name="isot", no_args_is_help=True, add_completion=False, pretty_exceptions_enable=False,
-                  help="Intuitive stack-of-tasks experiment runner: YAML stacks -> PlaCo controller -> MuJoCo trials.")
+app = typer.Typer(
+    name="isot",
+    no_args_is_help=True,
+    add_completion=False,
+    pretty_exceptions_enable=False,
+    help="Intuitive stack-of-tasks experiment runner: YAML stacks -> PlaCo controller -> MuJoCo trials.",
+)
 
 
 def _version(value: bool) -> None:
@@ -31,8 +36,11 @@ def _version(value: bool) -> None:
 
 
 @app.callback()
-def root(version: Annotated[bool, typer.Option("--version", callback=_version, is_eager=True,
-                                               help="print the version and exit")] = False) -> None:
+def root(
+    version: Annotated[
+        bool, typer.Option("--version", callback=_version, is_eager=True, help="print the version and exit")
+    ] = False,
+) -> None:
     """isot: visuo-tactile human-robot collaboration experiments (iSoT)."""
 
 

@@ -23,14 +23,17 @@ compare_app = typer.Typer(help="Comparative experiments.", no_args_is_help=True)
 
 
 @compare_app.command("hhc-hrc")
-def hhc_hrc(protocol_file: Annotated[Path, typer.Argument(help="protocol file")] = C.TASKS_DIR / "protocol.yaml",
-            trials: Annotated[int | None, typer.Option(min=1, help="override the protocol's trials")] = None,
-            seed: Annotated[int | None, typer.Option(min=0, help="override the protocol's seed")] = None,
-            jobs: Annotated[int | None, typer.Option(min=1, help="parallel processes; default one per core")] = None,
-            out: Annotated[Path | None, typer.Option(help="default: ./reports/compare-<time>")] = None,
-            set_: Annotated[list[str] | None, typer.Option("--set", help="override in every task: dotted.key=value "
-                                                                         "(e.g. states.grasp.retries=5)")] = None
-            ) -> None:
+def hhc_hrc(
+    protocol_file: Annotated[Path, typer.Argument(help="protocol file")] = C.TASKS_DIR / "protocol.yaml",
+    trials: Annotated[int | None, typer.Option(min=1, help="override the protocol's trials")] = None,
+    seed: Annotated[int | None, typer.Option(min=0, help="override the protocol's seed")] = None,
+    jobs: Annotated[int | None, typer.Option(min=1, help="parallel processes; default one per core")] = None,
+    out: Annotated[Path | None, typer.Option(help="default: ./reports/compare-<time>")] = None,
+    set_: Annotated[
+        list[str] | None,
+        typer.Option("--set", help="override in every task: dotted.key=value (e.g. states.grasp.retries=5)"),
+    ] = None,
+) -> None:
     """Run every task of the protocol under HHC and HRC (paired trials); write DIR/table.json, DIR/report.md,
     DIR/figures/*.png and one run directory per task and condition. The protocol's tasks resolve from the protocol
     file (a path, or a name looked up next to it, in its tasks/, then in the bundled library)."""
@@ -43,14 +46,34 @@ def hhc_hrc(protocol_file: Annotated[Path, typer.Argument(help="protocol file")]
         tasks = [load_task(path, set_ or [], record) for path in paths]
         directory = out or C.REPORTS_DIR / f"compare-{datetime.datetime.now().strftime('%Y%m%d-%H%M%S')}"
         table = {"protocol": protocol.name, "conditions": {}}
-        runs = [(number, plan_trial(task, condition.lower()), condition) for number, task in enumerate(tasks)
-                for condition in protocol.conditions]
+        runs = [
+            (number, plan_trial(task, condition.lower()), condition)
+            for number, task in enumerate(tasks)
+            for condition in protocol.conditions
+        ]
         if protocol.ablation and "HRC" in protocol.conditions:  # the pipeline tasks once more with the oracle
-            runs += [(number, plan_trial(load_task(paths[number], [*(set_ or []), "perception.mode=ground_truth"],
-                                                   record), "hrc"), "HRC-oracle")
-                     for number, task in enumerate(tasks) if plan_trial(task, "hrc").pipeline]
-        specs = [RunSpec(plan, trials, seed, directory / f"{label}_{plan.task.name}", number,
-                         ablation=label != plan.condition.upper()) for number, plan, label in runs]
+            runs += [
+                (
+                    number,
+                    plan_trial(
+                        load_task(paths[number], [*(set_ or []), "perception.mode=ground_truth"], record), "hrc"
+                    ),
+                    "HRC-oracle",
+                )
+                for number, task in enumerate(tasks)
+                if plan_trial(task, "hrc").pipeline
+            ]
+        specs = [
+            RunSpec(
+                plan,
+                trials,
+                seed,
+                directory / f"{label}_{plan.task.name}",
+                number,
+                ablation=label != plan.condition.upper(),
+            )
+            for number, plan, label in runs
+        ]
         with Progress(console=console, transient=True) as progress:
             bar = progress.add_task("trials", total=trials * len(runs))
             results = run_all(specs, jobs, progress=lambda n: progress.advance(bar, n))

@@ -59,8 +59,15 @@ def _rewrite(text: str, task: TaskFile, key: tuple, field: str, written: str, na
     pattern = rf"(\b{field}\s*:\s*)(['\"]?){re.escape(written)}\2"
     line, count = re.subn(pattern, lambda m: m.group(1) + name, lines[number], count=1)
     if not count:
-        raise InputError([task.source.problem(key, f"cannot rewrite the reference {written!r} to {name!r}: write "
-                                                   f"it on one line as '{field}: {written}'")])
+        raise InputError(
+            [
+                task.source.problem(
+                    key,
+                    f"cannot rewrite the reference {written!r} to {name!r}: write "
+                    f"it on one line as '{field}: {written}'",
+                )
+            ]
+        )
     lines[number] = line
     return "".join(lines)
 
@@ -73,29 +80,44 @@ def copy_task(path: Path) -> Copied:
     text, stacks = path.read_text(encoding="utf-8"), {}
     scene = references[0]
     if scene.path.resolve().parent != C.SCENES_DIR.resolve():
-        raise InputError([task.source.problem(("scene",), f"{scene.reference!r} is not a bundled scene: copy it "
-                                                          f"into the experiment's scenes/ yourself")])
+        raise InputError(
+            [
+                task.source.problem(
+                    ("scene",),
+                    f"{scene.reference!r} is not a bundled scene: copy it into the experiment's scenes/ yourself",
+                )
+            ]
+        )
     text = _rewrite(text, task, scene.key, "scene", scene.reference, scene.path.stem)
     for reference in references[1:]:
         name = reference.path.stem
         if stacks.setdefault(name, reference.path).resolve() != reference.path.resolve():
-            raise InputError([task.source.problem(reference.key, f"two different stack files named {name}: "
-                                                                 f"{stacks[name]} and {reference.path}")])
+            raise InputError(
+                [
+                    task.source.problem(
+                        reference.key, f"two different stack files named {name}: {stacks[name]} and {reference.path}"
+                    )
+                ]
+            )
         text = _rewrite(text, task, reference.key, "stack", reference.reference, name)
     return Copied(path.stem, text, stacks)
 
 
 def _readme(name: str, tasks: list[str], scenes: bool) -> str:
-    scene_line = ("* `scenes/`, `robots/panda/`: copies of the bundled scenes and the Panda they include; a task's "
-                  "`scene:` name resolves here first. The controller's model is always the bundled Panda: edit "
-                  "the scenes, keep the robot's kinematics.\n" if scenes else "")
+    scene_line = (
+        "* `scenes/`, `robots/panda/`: copies of the bundled scenes and the Panda they include; a task's "
+        "`scene:` name resolves here first. The controller's model is always the bundled Panda: edit "
+        "the scenes, keep the robot's kinematics.\n"
+        if scenes
+        else ""
+    )
     return f"""# {name}
 
 An isot experiment, written by `isot init` (isot {__version__}) from the bundled defaults.
 
 * `protocol.yaml`: the comparison of the tasks under HHC and HRC; its `tasks:` name files in `tasks/`.
-* `tasks/*.yaml`: the task files ({', '.join(tasks)}); each state's `stack:` names a file in `stacks/`, `scene:` a
-  bundled scene{' (or one in `scenes/`)' if scenes else ''}.
+* `tasks/*.yaml`: the task files ({", ".join(tasks)}); each state's `stack:` names a file in `stacks/`, `scene:` a
+  bundled scene{" (or one in `scenes/`)" if scenes else ""}.
 * `stacks/*.yaml`: the stacks of tasks the states run.
 {scene_line}
 A name is looked up next to the file that makes the reference, in that folder's and the sibling `stacks/`,
@@ -112,13 +134,15 @@ isot compare hhc-hrc protocol.yaml
 
 def _protocol(name: str, tasks: list[str]) -> str:
     bundled = load(ProtocolSpec, C.TASKS_DIR / PROTOCOL)
-    return (f"# The comparison (isot compare hhc-hrc protocol.yaml): every task under every condition; trial k of a\n"
-            f"# task sees the same object pose and leader variation in every condition. Tasks resolve to tasks/.\n"
-            f"name: {name}\n"
-            f"tasks: [{', '.join(tasks)}]\n"
-            f"conditions: [{', '.join(bundled.conditions)}]\n"
-            f"trials: {bundled.trials}\n"
-            f"seed: {bundled.seed}\n")
+    return (
+        f"# The comparison (isot compare hhc-hrc protocol.yaml): every task under every condition; trial k of a\n"
+        f"# task sees the same object pose and leader variation in every condition. Tasks resolve to tasks/.\n"
+        f"name: {name}\n"
+        f"tasks: [{', '.join(tasks)}]\n"
+        f"conditions: [{', '.join(bundled.conditions)}]\n"
+        f"trials: {bundled.trials}\n"
+        f"seed: {bundled.seed}\n"
+    )
 
 
 def experiment_files(name: str, sources: list[Path], scenes: bool) -> dict[Path, str | Path]:
@@ -133,8 +157,16 @@ def experiment_files(name: str, sources: list[Path], scenes: bool) -> dict[Path,
         for stack, path in task.stacks.items():
             target = Path("stacks", f"{stack}.yaml")
             if target in files and Path(files[target]).read_bytes() != path.read_bytes():
-                raise InputError([Problem("--from", None, stack, f"two different stack files named {stack}.yaml: "
-                                                                 f"{files[target]} and {path}")])
+                raise InputError(
+                    [
+                        Problem(
+                            "--from",
+                            None,
+                            stack,
+                            f"two different stack files named {stack}.yaml: {files[target]} and {path}",
+                        )
+                    ]
+                )
             files[target] = path
     names = [task.name for task in copied]
     files[Path(PROTOCOL)] = _protocol(name, names)
@@ -145,14 +177,25 @@ def experiment_files(name: str, sources: list[Path], scenes: bool) -> dict[Path,
     return files
 
 
-def init(directory: Annotated[Path, typer.Argument(help="the experiment folder to write")],
-         from_: Annotated[list[str] | None, typer.Option("--from", help="a task to copy: a bundled task's name or a "
-                                                                        "task file (repeatable); default: the "
-                                                                        "bundled protocol's tasks")] = None,
-         scenes: Annotated[bool, typer.Option("--scenes", help="also copy the bundled scenes and the robot they "
-                                                               "include, to edit them")] = False,
-         force: Annotated[bool, typer.Option("--force", help="write into an existing non-empty folder (the files "
-                                                             "init writes are replaced)")] = False) -> None:
+def init(
+    directory: Annotated[Path, typer.Argument(help="the experiment folder to write")],
+    from_: Annotated[
+        list[str] | None,
+        typer.Option(
+            "--from",
+            help="a task to copy: a bundled task's name or a "
+            "task file (repeatable); default: the "
+            "bundled protocol's tasks",
+        ),
+    ] = None,
+    scenes: Annotated[
+        bool, typer.Option("--scenes", help="also copy the bundled scenes and the robot they include, to edit them")
+    ] = False,
+    force: Annotated[
+        bool,
+        typer.Option("--force", help="write into an existing non-empty folder (the files init writes are replaced)"),
+    ] = False,
+) -> None:
     """Write a self-contained experiment folder: tasks/, stacks/, protocol.yaml and a README, copied from the
     bundled defaults, every reference a name that resolves inside the folder."""
     with error_edge():
@@ -171,5 +214,6 @@ def init(directory: Annotated[Path, typer.Argument(help="the experiment folder t
     for relative in files:
         console.print(f"wrote {directory / relative}")
     first = next(p for p in files if p.parts[0] == "tasks")
-    console.print(f"next: isot validate {directory}; isot run {directory / first}; "
-                  f"isot compare hhc-hrc {directory / PROTOCOL}")
+    console.print(
+        f"next: isot validate {directory}; isot run {directory / first}; isot compare hhc-hrc {directory / PROTOCOL}"
+    )

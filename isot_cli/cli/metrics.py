@@ -29,8 +29,16 @@ def recompute(directory: Path) -> dict[Path, str]:
         runs = sorted(p.parent for p in directory.glob("*/manifest.json"))
         table = {"protocol": json.loads((directory / "table.json").read_text())["protocol"], "conditions": {}}
     else:
-        raise InputError([Problem(str(directory), None, "", "neither a run directory (manifest.json) nor a compare "
-                                                            "directory (table.json)")])
+        raise InputError(
+            [
+                Problem(
+                    str(directory),
+                    None,
+                    "",
+                    "neither a run directory (manifest.json) nor a compare directory (table.json)",
+                )
+            ]
+        )
     files = {}
     for run in runs:
         if not any(run.glob("trial_*.json")):
@@ -39,15 +47,17 @@ def recompute(directory: Path) -> dict[Path, str]:
         files[run / "metrics.json"] = metrics_text(metrics)
         if table is not None:
             manifest = json.loads((run / "manifest.json").read_text())
-            table["conditions"].setdefault(_run_label(manifest), {})[manifest["task"]] = table_cell(
-                metrics["summary"])
+            table["conditions"].setdefault(_run_label(manifest), {})[manifest["task"]] = table_cell(metrics["summary"])
     if table is not None:
         files[directory / "table.json"] = table_text(table)
     return files
 
 
-def metrics(directory: Annotated[Path, typer.Argument(help="a run directory, or a compare directory (run "
-                                                            "directories and table.json)")]) -> None:
+def metrics(
+    directory: Annotated[
+        Path, typer.Argument(help="a run directory, or a compare directory (run directories and table.json)")
+    ],
+) -> None:
     """Recompute metrics.json of a run directory - or of every run of a compare directory, and its table.json and
     report.md - from the saved trials (trial_*.json and .npz). Prints each file and whether its bytes changed."""
     with error_edge():

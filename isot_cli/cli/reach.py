@@ -17,12 +17,12 @@ from isot_cli.errors import InputError
 from isot_cli.trial.reach import DEFAULT_TARGET, check_target, run_reach
 
 
-def reach(stack: Annotated[Path, typer.Argument(help="stack file")] = C.STACKS_DIR / "pregrasp.yaml",
-          target: Annotated[tuple[float, float, float], typer.Option(help="x y z [m], robot base frame")]
-          = DEFAULT_TARGET,
-          duration: Annotated[float, typer.Option(min=0.01, help="simulated time [s]")] = 4.0,
-          approach_time: Annotated[float, typer.Option(min=0.0, help="minimum-jerk reference duration [s]")] = 2.0
-          ) -> None:
+def reach(
+    stack: Annotated[Path, typer.Argument(help="stack file")] = C.STACKS_DIR / "pregrasp.yaml",
+    target: Annotated[tuple[float, float, float], typer.Option(help="x y z [m], robot base frame")] = DEFAULT_TARGET,
+    duration: Annotated[float, typer.Option(min=0.01, help="simulated time [s]")] = 4.0,
+    approach_time: Annotated[float, typer.Option(min=0.0, help="minimum-jerk reference duration [s]")] = 2.0,
+) -> None:
     """Drive the stack's primary task from home to TARGET at 1 kHz in MuJoCo; print the errors and limit checks.
 
     Exit code 1 when the target is not reached (1 mm / 0.01 rad) or a limit is exceeded. The last line of output is
@@ -36,8 +36,12 @@ def reach(stack: Annotated[Path, typer.Argument(help="stack file")] = C.STACKS_D
     table = Table(title=f"reach: {result.stack} -> {result.target} in {result.duration_s:g} s")
     for column in ("position error (mm)", "orientation error (rad)", "max |qdot| / qdot_max", "min limit margin (rad)"):
         table.add_column(column, justify="right")
-    table.add_row(f"{result.position_error_mm:.4f}", f"{result.orientation_error_rad:.5f}",
-                  f"{result.max_velocity_ratio:.3f}", f"{result.min_limit_margin_rad:.3f}")
+    table.add_row(
+        f"{result.position_error_mm:.4f}",
+        f"{result.orientation_error_rad:.5f}",
+        f"{result.max_velocity_ratio:.3f}",
+        f"{result.min_limit_margin_rad:.3f}",
+    )
     console.print(table)
     summary = result._asdict() | {"converged": result.converged, "within_limits": result.within_limits}
     typer.echo(json.dumps(summary))

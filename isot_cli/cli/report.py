@@ -12,10 +12,11 @@ from isot_cli.errors import InputError, Problem
 from isot_cli.report.markdown import find_runs, render
 
 
-def report(directory: Annotated[Path, typer.Argument(help="a run directory, or a folder of them")],
-           format: Annotated[str, typer.Option("--format", help="markdown")] = "markdown",
-           output: Annotated[Path | None, typer.Option("-o", "--output", help="default: DIR/report.md")] = None
-           ) -> None:
+def report(
+    directory: Annotated[Path, typer.Argument(help="a run directory, or a folder of them")],
+    format: Annotated[str, typer.Option("--format", help="markdown")] = "markdown",
+    output: Annotated[Path | None, typer.Option("-o", "--output", help="default: DIR/report.md")] = None,
+) -> None:
     """Write the Table-I-style report (and its figures) of saved runs."""
     with error_edge():
         if format != "markdown":
@@ -26,4 +27,3 @@ def report(directory: Annotated[Path, typer.Argument(help="a run directory, or a
     target = output or directory / "report.md"
     target.write_text(text)
     typer.echo(str(target))
-

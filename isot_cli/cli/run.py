@@ -21,15 +21,18 @@ def default_out(task: str, condition: str) -> Path:
     return C.REPORTS_DIR / "runs" / f"{stamp}-{task}-{condition}"
 
 
-def run(task_file: Annotated[Path, typer.Argument(help="task file, e.g. tasks/bolt_nut.yaml")],
-        condition: Annotated[str, typer.Option(help="hrc (the Panda) or hhc (a human follower)")] = "hrc",
-        trials: Annotated[int, typer.Option(min=1)] = 5,
-        seed: Annotated[int, typer.Option(min=0)] = 0,
-        out: Annotated[Path | None, typer.Option(help="run directory; default under ./reports/runs/")] = None,
-        jobs: Annotated[int | None, typer.Option(min=1, help="parallel processes; default one per core")] = None,
-        set_: Annotated[list[str] | None, typer.Option("--set", help="override: dotted.key=value (value as YAML; "
-                                                                     "list items as levels[0].tasks[1].gain)")] = None
-        ) -> None:
+def run(
+    task_file: Annotated[Path, typer.Argument(help="task file, e.g. tasks/bolt_nut.yaml")],
+    condition: Annotated[str, typer.Option(help="hrc (the Panda) or hhc (a human follower)")] = "hrc",
+    trials: Annotated[int, typer.Option(min=1)] = 5,
+    seed: Annotated[int, typer.Option(min=0)] = 0,
+    out: Annotated[Path | None, typer.Option(help="run directory; default under ./reports/runs/")] = None,
+    jobs: Annotated[int | None, typer.Option(min=1, help="parallel processes; default one per core")] = None,
+    set_: Annotated[
+        list[str] | None,
+        typer.Option("--set", help="override: dotted.key=value (value as YAML; list items as levels[0].tasks[1].gain)"),
+    ] = None,
+) -> None:
     """Run the trials; write manifest.json, trial_KK.npz/json, metrics.json and report.md. The task's scene and
     stacks resolve from the task file (a path, or a name looked up next to it, in the sibling stacks/ and scenes/,
     then in the bundled library)."""
@@ -43,5 +46,6 @@ def run(task_file: Annotated[Path, typer.Argument(help="task file, e.g. tasks/bo
         (directory / "report.md").write_text(render(directory))
     summary = metrics["summary"]
     latency = "n/a" if summary["latency_s"] is None else f"{summary['latency_s']:.2f} s"
-    console.print(f"{task.name} {condition.upper()}: success {summary['success_rate']:.2f}, latency {latency} "
-                  f"-> {directory}")
+    console.print(
+        f"{task.name} {condition.upper()}: success {summary['success_rate']:.2f}, latency {latency} -> {directory}"
+    )

@@ -13,13 +13,15 @@ from isot_cli.config.kinds import KINDS
 from isot_cli.config.source import did_you_mean
 
 
-def schema(kind: Annotated[str | None, typer.Argument(help=f"one of: {', '.join(KINDS)}; default: all")] = None,
-           out: Annotated[Path | None, typer.Option(help="write <kind>.schema.json files into this folder")] = None
-           ) -> None:
+def schema(
+    kind: Annotated[str | None, typer.Argument(help=f"one of: {', '.join(KINDS)}; default: all")] = None,
+    out: Annotated[Path | None, typer.Option(help="write <kind>.schema.json files into this folder")] = None,
+) -> None:
     """Print (or write) the JSON Schema of the file kinds."""
     if kind is not None and kind not in KINDS:
-        typer.echo(f"schema: kind: unknown kind {kind!r}{did_you_mean(kind, KINDS)} (valid: {', '.join(KINDS)})",
-                   err=True)
+        typer.echo(
+            f"schema: kind: unknown kind {kind!r}{did_you_mean(kind, KINDS)} (valid: {', '.join(KINDS)})", err=True
+        )
         raise typer.Exit(EXIT_INPUT)
     schemas = {name: k.model.model_json_schema() for name, k in KINDS.items() if kind in (None, name)}
     if out is not None:

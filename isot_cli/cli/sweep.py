@@ -6,8 +6,15 @@ from pathlib import Path
 from typing import Annotated
 
 import typer
-from rich.progress import (BarColumn, MofNCompleteColumn, Progress, ProgressColumn, TextColumn, TimeElapsedColumn,
-                           TimeRemainingColumn)
+from rich.progress import (
+    BarColumn,
+    MofNCompleteColumn,
+    Progress,
+    ProgressColumn,
+    TextColumn,
+    TimeElapsedColumn,
+    TimeRemainingColumn,
+)
 from rich.text import Text
 
 from isot_cli import constants as C
@@ -34,22 +41,27 @@ def _duration(seconds: float) -> str:
     return f"{hours}h{minutes:02d}m{seconds:02d}s" if hours else f"{minutes}m{seconds:02d}s"
 
 
-def sweep(file: Annotated[Path, typer.Argument(help="sweep file, e.g. sweeps/latency.yaml")],
-          out: Annotated[Path | None, typer.Option(help="sweep directory; default ./reports/sweeps/<name>")] = None,
-          jobs: Annotated[int | None, typer.Option(min=1, help="parallel trials; default one per core (local) or "
-                                                               "the cluster's CPUs (ray)")] = None,
-          backend: Annotated[str, typer.Option(help=f"where trials run: {' or '.join(BACKENDS)}")] = "local",
-          address: Annotated[str | None, typer.Option(help="Ray cluster address (default: RAY_ADDRESS, else a "
-                                                           "local Ray instance)")] = None,
-          resume: Annotated[bool, typer.Option("--resume", help="continue the sweep in --out: run only the "
-                                                                "missing trials")] = False,
-          trials: Annotated[int | None, typer.Option(min=1, help="trials per grid point (override the file's)")
-                            ] = None,
-          seed: Annotated[int | None, typer.Option(min=0, help="override the file's seed")] = None,
-          keep_logs: Annotated[bool, typer.Option("--keep-logs", help="also write every trial's time series "
-                                                                      "(logs/point_PPPP/trial_KKKK.npz)")] = False,
-          set_: Annotated[list[str] | None, typer.Option("--set", help="override in the task: dotted.key=value")]
-          = None) -> None:
+def sweep(
+    file: Annotated[Path, typer.Argument(help="sweep file, e.g. sweeps/latency.yaml")],
+    out: Annotated[Path | None, typer.Option(help="sweep directory; default ./reports/sweeps/<name>")] = None,
+    jobs: Annotated[
+        int | None,
+        typer.Option(min=1, help="parallel trials; default one per core (local) or the cluster's CPUs (ray)"),
+    ] = None,
+    backend: Annotated[str, typer.Option(help=f"where trials run: {' or '.join(BACKENDS)}")] = "local",
+    address: Annotated[
+        str | None, typer.Option(help="Ray cluster address (default: RAY_ADDRESS, else a local Ray instance)")
+    ] = None,
+    resume: Annotated[
+        bool, typer.Option("--resume", help="continue the sweep in --out: run only the missing trials")
+    ] = False,
+    trials: Annotated[int | None, typer.Option(min=1, help="trials per grid point (override the file's)")] = None,
+    seed: Annotated[int | None, typer.Option(min=0, help="override the file's seed")] = None,
+    keep_logs: Annotated[
+        bool, typer.Option("--keep-logs", help="also write every trial's time series (logs/point_PPPP/trial_KKKK.npz)")
+    ] = False,
+    set_: Annotated[list[str] | None, typer.Option("--set", help="override in the task: dotted.key=value")] = None,
+) -> None:
     """Run every trial of the sweep: trials per grid point, each with its own seed and random draws; write
     DIR/manifest.json, DIR/trials.jsonl (one line per trial as it finishes), DIR/summary.json and DIR/report.md
     with plots. Killed, it loses at most the trials in flight: --resume runs the rest."""
@@ -61,13 +73,22 @@ def sweep(file: Annotated[Path, typer.Argument(help="sweep file, e.g. sweeps/lat
         failed = sum(not r["success"] for r in state.done)
         todo = len(state.jobs)
         if todo:
-            console.print(f"{plan.sweep.name}: {len(plan.points)} points x {plan.trials} trials, {plan.task.name} "
-                          f"{plan.sweep.condition.upper()}; {todo} to run" + (f", {len(state.done)} done before"
-                                                                               if state.done else "")
-                          + f" -> {directory}")
-        columns = (TextColumn("{task.description}"), BarColumn(), MofNCompleteColumn(),
-                   TextColumn("[red]{task.fields[failed]} failed"), RateColumn(), TextColumn("ETA"),
-                   TimeRemainingColumn(), TimeElapsedColumn())
+            console.print(
+                f"{plan.sweep.name}: {len(plan.points)} points x {plan.trials} trials, {plan.task.name} "
+                f"{plan.sweep.condition.upper()}; {todo} to run"
+                + (f", {len(state.done)} done before" if state.done else "")
+                + f" -> {directory}"
+            )
+        columns = (
+            TextColumn("{task.description}"),
+            BarColumn(),
+            MofNCompleteColumn(),
+            TextColumn("[red]{task.fields[failed]} failed"),
+            RateColumn(),
+            TextColumn("ETA"),
+            TimeRemainingColumn(),
+            TimeElapsedColumn(),
+        )
         try:
             with Progress(*columns, console=console, transient=True) as progress:
                 bar = progress.add_task(plan.sweep.name, total=total, completed=len(state.done), failed=failed)
@@ -80,12 +101,15 @@ def sweep(file: Annotated[Path, typer.Argument(help="sweep file, e.g. sweeps/lat
                 pool = make_backend(backend, jobs, address) if todo else None
                 result = run_sweep(plan, state, pool, keep_logs, advance, backend, jobs)
         except KeyboardInterrupt:
-            console.print(f"{plan.sweep.name}: interrupted; the finished trials are in {directory / 'trials.jsonl'}"
-                          f"; isot sweep {file} --out {directory} --resume runs the rest")
+            console.print(
+                f"{plan.sweep.name}: interrupted; the finished trials are in {directory / 'trials.jsonl'}"
+                f"; isot sweep {file} --out {directory} --resume runs the rest"
+            )
             raise typer.Exit(EXIT_INTERRUPTED) from None
         report = write_report(directory)
     rate = f", {result.ran / result.wall_time_s:.2f} trials/s" if result.ran and result.wall_time_s else ""
-    console.print(f"{plan.sweep.name}: {result.trials} trials ({result.ran} run now"
-                  f"{rate}, {_duration(result.wall_time_s)}), {result.trials - result.failed} succeeded, "
-                  f"{result.failed} failed, {len(plan.points)} points -> {directory / 'summary.json'}, {report}")
-
+    console.print(
+        f"{plan.sweep.name}: {result.trials} trials ({result.ran} run now"
+        f"{rate}, {_duration(result.wall_time_s)}), {result.trials - result.failed} succeeded, "
+        f"{result.failed} failed, {len(plan.points)} points -> {directory / 'summary.json'}, {report}"
+    )

@@ -19,10 +19,12 @@ SeedOption = Annotated[int, typer.Option(help="seed of the dataset and of the fi
 
 
 @train_app.command()
-def detector(out: OutOption = trained.DEFAULT_DIR, seed: SeedOption = 0,
-             orientations: Annotated[int, typer.Option(min=2, help="orientations rendered per class")] = 60,
-             test_fraction: Annotated[float, typer.Option(min=0.05, max=0.9, help="held-out share")] = 0.25
-             ) -> None:
+def detector(
+    out: OutOption = trained.DEFAULT_DIR,
+    seed: SeedOption = 0,
+    orientations: Annotated[int, typer.Option(min=2, help="orientations rendered per class")] = 60,
+    test_fraction: Annotated[float, typer.Option(min=0.05, max=0.9, help="held-out share")] = 0.25,
+) -> None:
     """Render the 24-class object dataset with the eye-in-hand depth camera, fit the SVM, write the normalized
     confusion matrix (PNG) and report the held-out accuracy."""
     from isot_cli.perception.detection_training import train_detector
@@ -33,9 +35,12 @@ def detector(out: OutOption = trained.DEFAULT_DIR, seed: SeedOption = 0,
 
 
 @train_app.command()
-def tactile(out: OutOption = trained.DEFAULT_DIR, seed: SeedOption = 0,
-            train_samples: Annotated[int, typer.Option(min=10, help="training grasps")] = 100,
-            test_samples: Annotated[int, typer.Option(min=5, help="held-out grasps")] = 20) -> None:
+def tactile(
+    out: OutOption = trained.DEFAULT_DIR,
+    seed: SeedOption = 0,
+    train_samples: Annotated[int, typer.Option(min=10, help="training grasps")] = 100,
+    test_samples: Annotated[int, typer.Option(min=5, help="held-out grasps")] = 20,
+) -> None:
     """Grasp objects in simulation, fit the tactile force map f = Neural(D_x, D_y, D_z) (MLP, 5 hidden neurons)
     against ``mj_contactForce`` labels and report its held-out R^2 and RMSE [N]."""
     from isot_cli.perception.tactile_training import train_tactile

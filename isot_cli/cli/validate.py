@@ -32,8 +32,9 @@ def shown(path: Path) -> str:
     return str(path.relative_to(Path.cwd())) if path.is_relative_to(Path.cwd()) else str(path)
 
 
-def validate(paths: Annotated[list[Path] | None, typer.Argument(
-        help="files or folders; default: every bundled file")] = None) -> None:
+def validate(
+    paths: Annotated[list[Path] | None, typer.Argument(help="files or folders; default: every bundled file")] = None,
+) -> None:
     """Validate stack, task and protocol files, MJCF models and perception datasets (.npz, named explicitly):
     schema, references (printed as they resolved), names, dimensions, rank, compilation; a dataset made from other
     models than the current ones is a warning. A problem found through several files is printed once."""

@@ -29,16 +29,16 @@ def no_display() -> str | None:
     return None
 
 
-def view(run_dir: Annotated[Path, typer.Argument(help="a run directory (isot run, or one of isot compare's)")],
-         trial: Annotated[int | None, typer.Option(min=0, help="trial index; default: the first with a log")] = None
-         ) -> None:
+def view(
+    run_dir: Annotated[Path, typer.Argument(help="a run directory (isot run, or one of isot compare's)")],
+    trial: Annotated[int | None, typer.Option(min=0, help="trial index; default: the first with a log")] = None,
+) -> None:
     """Replay a trial in MuJoCo's viewer at real time: space pauses and resumes, the right / left arrow steps one
     replay sample."""
     with error_edge():
         replay = load_replay(run_dir, trial)
     problem = no_display()
     if problem is not None:
-        print(f"error: isot view needs a display: {problem}; `isot render` writes a video without one",
-              file=sys.stderr)
+        print(f"error: isot view needs a display: {problem}; `isot render` writes a video without one", file=sys.stderr)
         raise typer.Exit(EXIT_INPUT)
     watch(replay)

@@ -3,7 +3,7 @@ The friction coefficient of the friction-cone criterion is the threshold of the 
 
 from __future__ import annotations
 
-from typing import Annotated, ClassVar, Literal, Union
+from typing import Annotated, ClassVar, Literal
 
 from pydantic import Field, model_validator
 
@@ -64,9 +64,10 @@ class LeaderSpec(StrictModel):
     reach_time: float = Field(1.2, gt=0, description="reach to the object's base [s]")
     lift_time: float = Field(1.0, gt=0, description="lift it to the hold-up pose [s]")
     hold_height: float = Field(0.12, gt=0, description="object base above the table while held up [m]")
-    hold_offset: tuple[float, float] = Field((-0.05, 0.0), description="hold-up position relative to the object's "
-                                                                       "start, towards the leader (x, y) [m]")
-    action: Annotated[Union[ScrewAction, PullAction], Field(discriminator="type")]
+    hold_offset: tuple[float, float] = Field(
+        (-0.05, 0.0), description="hold-up position relative to the object's start, towards the leader (x, y) [m]"
+    )
+    action: Annotated[ScrewAction | PullAction, Field(discriminator="type")]
     action_delay: float = Field(0.5, ge=0, description="pause after the follower's lift before acting [s]")
     palm_move_time: float = Field(0.8, gt=0, description="raise the hand to the open-palm pose [s]")
     palm_time: float = Field(1.0, gt=0, description="duration of the open-palm gesture [s]")
@@ -87,13 +88,21 @@ class StateSpec(StrictModel):
     height_factor: float = Field(4.0, gt=0, description="pregrasp: hand above the leader's wrist at factor x |Z_w|")
     lift_factor: float = Field(2.0, gt=0, description="manipulate: lift the object to factor x |Z_w|")
     approach_height: float = Field(0.06, gt=0, description="grasp: descend from this height above the grasp [m]")
-    squeeze: float = Field(0.004, ge=0, description="grasp: commanded finger opening below the object's half "
-                                                    "width, sets the grip force with the gripper's stiffness [m]")
+    squeeze: float = Field(
+        0.004,
+        ge=0,
+        description="grasp: commanded finger opening below the object's half "
+        "width, sets the grip force with the gripper's stiffness [m]",
+    )
     move_time: float = Field(1.5, gt=0, description="minimum-jerk duration of the state's hand motion [s]")
-    retries: int = Field(3, ge=0, description="grasp: grasps of a freshly localized object after the first one "
-                                              "(each failure sends the follower back to re-localize), and "
-                                              "pregrasp: withdrawals without finding the object, before the "
-                                              "follower gives up and the trial fails with the cause [-]")
+    retries: int = Field(
+        3,
+        ge=0,
+        description="grasp: grasps of a freshly localized object after the first one "
+        "(each failure sends the follower back to re-localize), and "
+        "pregrasp: withdrawals without finding the object, before the "
+        "follower gives up and the trial fails with the cause [-]",
+    )
 
 
 class Guard(StrictModel):
@@ -106,10 +115,12 @@ class Guard(StrictModel):
     model_config = StrictModel.model_config | {"populate_by_name": True}
 
     @model_validator(mode="after")
-    def _check(self) -> "Guard":
+    def _check(self) -> Guard:
         if self.signal not in self.known:
-            raise ValueError(f"unknown signal {self.signal!r}{did_you_mean(self.signal, self.known)} "
-                             f"(valid: {', '.join(self.known)})")
+            raise ValueError(
+                f"unknown signal {self.signal!r}{did_you_mean(self.signal, self.known)} "
+                f"(valid: {', '.join(self.known)})"
+            )
         if (self.above is None) == (self.below is None):
             raise ValueError("give exactly one of 'above' and 'below'")
         return self
@@ -152,7 +163,7 @@ class LogNormal(StrictModel):
     sigma_log: float = Field(ge=0, description="SD of ln x [-]")
 
 
-Latency = Annotated[Union[ExGaussian, LogNormal], Field(discriminator="type")]
+Latency = Annotated[ExGaussian | LogNormal, Field(discriminator="type")]
 
 
 class HumanPerceptionSpec(StrictModel):
@@ -160,12 +171,15 @@ class HumanPerceptionSpec(StrictModel):
     late. Every seen signal is the state ``visual_delay`` ago, every felt one the state ``tactile_delay`` ago."""
 
     visual_delay: float = Field(0.11, ge=0, le=0.5, description="visual feedback delay [s]")
-    position_noise: float = Field(0.005, ge=0, description="SD per axis of the seen object and leader wrist "
-                                                           "positions, drawn per fixation [m]")
-    axis_noise: float = Field(0.05, ge=0, description="SD of the seen object axis' tilt per tangent direction, "
-                                                      "drawn per fixation [rad]")
-    tactile_delay: float = Field(0.074, ge=0, le=0.5, description="delay of the felt contact, load and slip: the "
-                                                                  "grip's reflex loop [s]")
+    position_noise: float = Field(
+        0.005, ge=0, description="SD per axis of the seen object and leader wrist positions, drawn per fixation [m]"
+    )
+    axis_noise: float = Field(
+        0.05, ge=0, description="SD of the seen object axis' tilt per tangent direction, drawn per fixation [rad]"
+    )
+    tactile_delay: float = Field(
+        0.074, ge=0, le=0.5, description="delay of the felt contact, load and slip: the grip's reflex loop [s]"
+    )
 
 
 class HumanFollowerSpec(StrictModel):
@@ -173,32 +187,45 @@ class HumanFollowerSpec(StrictModel):
     (``docs/human_follower.md``). Literature values or declared assumptions, none fitted to the paper's Table I;
     sources in the bundled task files."""
 
-    reaction_time: Latency = Field(ExGaussian(type="ex_gaussian", mu=0.18, sigma=0.02, tau=0.05),
-                                   description="visual reaction time, seen cue -> onset of the response (visual_delay "
-                                               "included), drawn per response [s]")
-    contact_latency: Latency = Field(ExGaussian(type="ex_gaussian", mu=0.15, sigma=0.015, tau=0.03),
-                                     description="felt secure contact -> onset of the lift (tactile_delay included), "
-                                                 "drawn per grasp [s]")
+    reaction_time: Latency = Field(
+        ExGaussian(type="ex_gaussian", mu=0.18, sigma=0.02, tau=0.05),
+        description="visual reaction time, seen cue -> onset of the response (visual_delay "
+        "included), drawn per response [s]",
+    )
+    contact_latency: Latency = Field(
+        ExGaussian(type="ex_gaussian", mu=0.15, sigma=0.015, tau=0.03),
+        description="felt secure contact -> onset of the lift (tactile_delay included), drawn per grasp [s]",
+    )
     fitts_a: float = Field(0.1, ge=0, description="Fitts' law intercept, MT = a + b log2(D / W + 1) [s]")
     fitts_b: float = Field(0.1, ge=0, description="Fitts' law slope [s/bit]")
     target_width: float = Field(0.02, gt=0, description="W of Fitts' law: the width of the grasped part [m]")
-    movement_time_cv: float = Field(0.1, ge=0, description="scatter of each movement's duration around Fitts' "
-                                                           "law: MT exp(N(0, cv^2)) [-]")
-    endpoint_noise: float = Field(0.03, ge=0, description="SD of the endpoint error per metre moved (signal-"
-                                                          "dependent noise) [-]")
-    grasp_noise: float = Field(0.004, ge=0, description="SD of the pinch placement along the object's axis, drawn "
-                                                        "per grasp [m]")
+    movement_time_cv: float = Field(
+        0.1, ge=0, description="scatter of each movement's duration around Fitts' law: MT exp(N(0, cv^2)) [-]"
+    )
+    endpoint_noise: float = Field(
+        0.03, ge=0, description="SD of the endpoint error per metre moved (signal-dependent noise) [-]"
+    )
+    grasp_noise: float = Field(
+        0.004, ge=0, description="SD of the pinch placement along the object's axis, drawn per grasp [m]"
+    )
     grip_baseline: float = Field(2.0, gt=0, description="grip force per digit with no load [N]")
-    grip_safety_margin: float = Field(1.4, ge=1, description="gain of the grip-load coupling, grip = baseline + "
-                                                             "margin x slip force, slip force = load / (2 mu) [-]")
+    grip_safety_margin: float = Field(
+        1.4,
+        ge=1,
+        description="gain of the grip-load coupling, grip = baseline + "
+        "margin x slip force, slip force = load / (2 mu) [-]",
+    )
     max_grip: float = Field(20.0, gt=0, description="strongest pinch force per digit [N]")
     perception: HumanPerceptionSpec = HumanPerceptionSpec()
-    transitions: list[HumanTransitionSpec] | None = Field(None, description="the human's own decision rules, used "
-                                                          "under HHC (schema of transitions; guards may also name "
-                                                          "HUMAN_SIGNALS); not given: the task's transitions")
+    transitions: list[HumanTransitionSpec] | None = Field(
+        None,
+        description="the human's own decision rules, used "
+        "under HHC (schema of transitions; guards may also name "
+        "HUMAN_SIGNALS); not given: the task's transitions",
+    )
 
 
-ActiveStates = Union[Literal["all"], list[str]]
+ActiveStates = Literal["all"] | list[str]
 
 
 class TrackingSpec(StrictModel):
@@ -209,15 +236,22 @@ class TrackingSpec(StrictModel):
     delay: float = Field(0.1, ge=0, le=1, description="processing latency: the camprojection sensors' delay [s]")
     pixel_noise: float = Field(0.5, ge=0, description="SD of the keypoint pixel coordinates [px]")
     depth_noise: float = Field(0.004, ge=0, description="SD of the depth reading [m]")
-    depth_window: int = Field(2, ge=0, le=10, description="depth at a keypoint: median over this many pixels "
-                                                         "around it [px]")
-    surface_offset: float = Field(0.035, ge=0, description="a joint centre lies this far behind the visible "
-                                                           "surface (limb radius) [m]")
-    depth_band: tuple[float, float] = Field((0.3, 3.0), description="band-pass on depth: keypoints whose depth is "
-                                                                    "outside [near, far] are rejected [m]")
+    depth_window: int = Field(
+        2, ge=0, le=10, description="depth at a keypoint: median over this many pixels around it [px]"
+    )
+    surface_offset: float = Field(
+        0.035, ge=0, description="a joint centre lies this far behind the visible surface (limb radius) [m]"
+    )
+    depth_band: tuple[float, float] = Field(
+        (0.3, 3.0), description="band-pass on depth: keypoints whose depth is outside [near, far] are rejected [m]"
+    )
     cutoff: float = Field(2.0, gt=0, description="first-order low-pass on the accepted keypoints [Hz]")
-    bone_tolerance: float = Field(0.3, gt=0, description="a keypoint whose bone to its parent differs from the "
-                                                         "calibrated length by more than this share is occluded [-]")
+    bone_tolerance: float = Field(
+        0.3,
+        gt=0,
+        description="a keypoint whose bone to its parent differs from the "
+        "calibrated length by more than this share is occluded [-]",
+    )
     hold_rise: float = Field(0.15, gt=0, description="holding up: wrist raised this much above its home [m]")
     palm_below_shoulder: float = Field(-0.15, description="open palm: wrist higher than the shoulder plus this [m]")
     home_radius: float = Field(0.04, gt=0, description="at home: wrist within this of its calibrated home [m]")
@@ -228,27 +262,29 @@ class DetectorSettings(StrictModel):
     """The detection pipeline's parameters (paper III-C; ``docs/detection.md``). Those that change the features
     (FEATURE_FIELDS in ``perception/detection.py``) must equal the shipped dataset's, or retrain."""
 
-    crop_min: tuple[float, float, float] = Field((-0.2, -0.6, 0.01), description="workspace box, base frame, "
-                                                                                  "lower corner [m]")
+    crop_min: tuple[float, float, float] = Field(
+        (-0.2, -0.6, 0.01), description="workspace box, base frame, lower corner [m]"
+    )
     crop_max: tuple[float, float, float] = Field((0.9, 0.9, 0.8), description="workspace box, upper corner [m]")
     max_depth: float = Field(1.0, gt=0, description="farthest depth kept [m]")
-    focus_radius: float = Field(0.2, gt=0, description="with a focus point, points farther from it are "
-                                                       "dropped [m]")
+    focus_radius: float = Field(0.2, gt=0, description="with a focus point, points farther from it are dropped [m]")
     voxel_size: float = Field(0.003, gt=0, description="voxel down-sampling edge [m]")
     outlier_neighbors: int = Field(8, ge=1, description="statistical outlier removal: neighbours [-]")
     outlier_std_ratio: float = Field(3.0, gt=0, description="statistical outlier removal: SD ratio [-]")
     plane_distance: float = Field(0.005, gt=0, description="RANSAC inlier distance to the plane [m]")
     ransac_n: int = Field(3, ge=3, description="points per RANSAC hypothesis [-]")
     ransac_iterations: int = Field(60, ge=1, description="RANSAC hypotheses [-]")
-    plane_min_share: float = Field(0.2, gt=0, le=1, description="remove the plane only if it holds this share of "
-                                                                "the points [-]")
+    plane_min_share: float = Field(
+        0.2, gt=0, le=1, description="remove the plane only if it holds this share of the points [-]"
+    )
     plane_min_size: float = Field(0.3, gt=0, description="... and its inliers span at least this diagonal [m]")
     cluster_eps: float = Field(0.009, gt=0, description="Eq. 10 xi: DBSCAN neighbourhood radius [m]")
     cluster_min_points: int = Field(4, ge=1, description="Eq. 10 MinPts, the point itself included [-]")
     min_cluster_points: int = Field(15, ge=1, description="smaller clusters are dropped [-]")
     max_cluster_points: int = Field(4000, ge=1, description="larger clusters are dropped (background) [-]")
-    max_cluster_size: float = Field(0.4, gt=0, description="clusters with a larger bounding-box diagonal are "
-                                                           "dropped [m]")
+    max_cluster_size: float = Field(
+        0.4, gt=0, description="clusters with a larger bounding-box diagonal are dropped [m]"
+    )
     normal_radius: float = Field(0.01, gt=0, description="normal estimation radius (FPFH) [m]")
     fpfh_radius: float = Field(0.02, gt=0, description="FPFH feature radius [m]")
     seed: int = Field(0, ge=0, description="RANSAC random seed [-]")
@@ -261,18 +297,25 @@ class DetectionSpec(DetectorSettings):
     rate: float = Field(25.0, gt=0, le=100, description="frame rate [Hz]")
     delay: float = Field(0.04, ge=0, le=1, description="processing latency from capture to signal [s]")
     depth_noise: float = Field(0.001, ge=0, description="SD of the depth reading [m]")
-    object_class: str | None = Field(None, description="the detector class of the task object (required in "
-                                                       "pipeline mode; docs/detection.md lists the classes)")
+    object_class: str | None = Field(
+        None,
+        description="the detector class of the task object (required in "
+        "pipeline mode; docs/detection.md lists the classes)",
+    )
     window: int = Field(6, ge=1, description="the published grasp point is the median of this many sightings [-]")
-    hold: float = Field(0.2, ge=0, description="a sighting persists this long through frames that miss the "
-                                               "object [s]")
-    min_score: float = Field(0.3, ge=0, le=1, description="a detection of the class counts from this "
-                                                          "probability [-]")
+    hold: float = Field(0.2, ge=0, description="a sighting persists this long through frames that miss the object [s]")
+    min_score: float = Field(0.3, ge=0, le=1, description="a detection of the class counts from this probability [-]")
     focus_on_wrist: bool = Field(True, description="keep only points within focus_radius of the tracked wrist")
-    axis_prior: tuple[float, float, float] = Field((0.0, 0.0, 1.0), description="where the axis estimate starts "
-                                                   "from: the object's axis as it is held (up) [-]")
-    axis_face_angle: float = Field(20.0, gt=0, lt=45, description="a surface normal within this of the axis "
-                                   "belongs to an end face, within this of orthogonal to a side [deg]")
+    axis_prior: tuple[float, float, float] = Field(
+        (0.0, 0.0, 1.0), description="where the axis estimate starts from: the object's axis as it is held (up) [-]"
+    )
+    axis_face_angle: float = Field(
+        20.0,
+        gt=0,
+        lt=45,
+        description="a surface normal within this of the axis "
+        "belongs to an end face, within this of orthogonal to a side [deg]",
+    )
     active: ActiveStates = Field("all", description="states that run the pipeline")
 
 
@@ -281,8 +324,10 @@ class TactileSpec(StrictModel):
     f = Neural(D_x, D_y, D_z) -> Eq. 12 -> friction cone."""
 
     delay: float = Field(0.001, ge=0, le=0.1, description="sensor delay (MuJoCo sensor delay) [s]")
-    cone: Literal["coulomb", "paper"] = Field("coulomb", description="friction-cone form of slip_ratio: "
-                                              "|f_t| / f_n, or the paper's deformation ratio (docs/tactile.md)")
+    cone: Literal["coulomb", "paper"] = Field(
+        "coulomb",
+        description="friction-cone form of slip_ratio: |f_t| / f_n, or the paper's deformation ratio (docs/tactile.md)",
+    )
     contact_force: float = Field(0.3, gt=0, description="a pad is in contact above this estimated normal force [N]")
     active: ActiveStates = Field("all", description="states that run the pipeline")
 
@@ -290,20 +335,27 @@ class TactileSpec(StrictModel):
 class PerceptionSpec(StrictModel):
     """Where the guard signals come from: the three pipelines, or the declared ground-truth oracle."""
 
-    mode: Literal["pipeline", "ground_truth"] = Field("pipeline", description="pipeline (the paper's cameras and "
-                                                      "tactile sensors) or ground_truth (oracle: simulator state)")
+    mode: Literal["pipeline", "ground_truth"] = Field(
+        "pipeline",
+        description="pipeline (the paper's cameras and tactile sensors) or ground_truth (oracle: simulator state)",
+    )
     tracking: TrackingSpec = TrackingSpec()
     detection: DetectionSpec = DetectionSpec()
     tactile: TactileSpec = TactileSpec()
-    actuator_delay: float = Field(0.001, ge=0, le=0.1, description="action loop latency: the arm and gripper "
-                                                                   "actuators' delay [s]")
+    actuator_delay: float = Field(
+        0.001, ge=0, le=0.1, description="action loop latency: the arm and gripper actuators' delay [s]"
+    )
 
 
 class LogSpec(StrictModel):
     """What the trial log keeps besides its 100 Hz series (docs/logs.md)."""
 
-    replay_rate: float = Field(30.0, gt=0, le=1000, description="rate of the replay log, the whole scene's joint "
-                                                                "positions (replay_t, replay_qpos) [Hz]")
+    replay_rate: float = Field(
+        30.0,
+        gt=0,
+        le=1000,
+        description="rate of the replay log, the whole scene's joint positions (replay_t, replay_qpos) [Hz]",
+    )
 
 
 class TaskFile(FileModel):
@@ -321,7 +373,7 @@ class TaskFile(FileModel):
     log: LogSpec = LogSpec()
 
     @model_validator(mode="after")
-    def _check_machine(self) -> "TaskFile":
+    def _check_machine(self) -> TaskFile:
         names = list(self.states)
         machines = {"transitions": self.transitions}
         if self.human_follower.transitions is not None:
@@ -333,14 +385,17 @@ class TaskFile(FileModel):
             for i, t in enumerate(transitions):
                 for end in (t.from_, t.to):
                     if end not in self.states:
-                        problems.append(f"{key}[{i}]: unknown state {end!r}{did_you_mean(end, names)} "
-                                        f"(valid: {', '.join(names)})")
+                        problems.append(
+                            f"{key}[{i}]: unknown state {end!r}{did_you_mean(end, names)} (valid: {', '.join(names)})"
+                        )
         for pipeline in ("tracking", "detection", "tactile"):
             active = getattr(self.perception, pipeline).active
             for state in [] if active == "all" else active:
                 if state not in self.states:
-                    problems.append(f"perception.{pipeline}.active: unknown state {state!r}"
-                                    f"{did_you_mean(state, names)} (valid: {', '.join(names)})")
+                    problems.append(
+                        f"perception.{pipeline}.active: unknown state {state!r}"
+                        f"{did_you_mean(state, names)} (valid: {', '.join(names)})"
+                    )
         if problems:
             raise ValueError("; ".join(problems))
         for key, transitions in machines.items():

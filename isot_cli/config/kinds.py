@@ -2,10 +2,11 @@
 
 from __future__ import annotations
 
-from typing import Callable, NamedTuple
+from collections.abc import Callable
+from typing import NamedTuple
 
-from isot_cli.config.source import Source
 from isot_cli.config.experiment import ProtocolSpec, TaskFile
+from isot_cli.config.source import Source
 from isot_cli.config.stack import StackSpec
 from isot_cli.config.sweep import SweepFile
 from isot_cli.config.validation import FileModel, validate
@@ -21,12 +22,21 @@ class FileKind(NamedTuple):
 
 KINDS: dict[str, FileKind] = {
     "stack": FileKind("stack", StackSpec, lambda data: "levels" in data, "a stack of tasks (has 'levels')"),
-    "task": FileKind("task", TaskFile, lambda data: "states" in data and "transitions" in data,
-                     "a task file (has 'states' and 'transitions')"),
-    "sweep": FileKind("sweep", SweepFile, lambda data: "grid" in data or "random" in data,
-                      "a sweep (has 'grid' or 'random')"),  # before protocol: a sweep has 'trials' too
-    "protocol": FileKind("protocol", ProtocolSpec, lambda data: "conditions" in data or "trials" in data,
-                         "a protocol (has 'tasks', 'conditions', 'trials')"),
+    "task": FileKind(
+        "task",
+        TaskFile,
+        lambda data: "states" in data and "transitions" in data,
+        "a task file (has 'states' and 'transitions')",
+    ),
+    "sweep": FileKind(
+        "sweep", SweepFile, lambda data: "grid" in data or "random" in data, "a sweep (has 'grid' or 'random')"
+    ),  # before protocol: a sweep has 'trials' too
+    "protocol": FileKind(
+        "protocol",
+        ProtocolSpec,
+        lambda data: "conditions" in data or "trials" in data,
+        "a protocol (has 'tasks', 'conditions', 'trials')",
+    ),
 }
 
 

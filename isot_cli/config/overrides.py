@@ -20,7 +20,8 @@ import copy
 import re
 import types
 import typing
-from typing import Any, Iterable, NamedTuple
+from collections.abc import Iterable
+from typing import Any, NamedTuple
 
 import yaml
 from pydantic import BaseModel
@@ -51,8 +52,9 @@ def parse_key(key: str) -> Loc:
     """``levels[0].tasks[1].gain`` -> ``('levels', 0, 'tasks', 1, 'gain')``; a malformed key raises
     :class:`InputError`."""
     if not _KEY.fullmatch(key):
-        raise InputError([Problem(ORIGIN, None, key, "not a dotted key (e.g. states.grasp.retries or "
-                                                     "transitions[3].when[0].for)")])
+        raise InputError(
+            [Problem(ORIGIN, None, key, "not a dotted key (e.g. states.grasp.retries or transitions[3].when[0].for)")]
+        )
     return tuple(int(index) if index else name for name, index in _PART.findall(key))
 
 
@@ -65,8 +67,9 @@ def parse_override(text: str) -> Override:
     try:
         value = yaml.safe_load(raw)
     except yaml.YAMLError as exc:
-        raise InputError([Problem(ORIGIN, None, dotted(loc), f"value is not YAML: {' '.join(str(exc).split())}")]
-                         ) from None
+        raise InputError(
+            [Problem(ORIGIN, None, dotted(loc), f"value is not YAML: {' '.join(str(exc).split())}")]
+        ) from None
     return Override(loc, value, text)
 
 
@@ -92,8 +95,11 @@ def _models(annotation: Any, node: Any) -> list[type[BaseModel]]:
     """The models ``node`` may be: of a tagged union, the members whose ``type`` is the node's."""
     models = [m for m in _members(annotation) if _is_model(m)]
     tag = node.get("type") if isinstance(node, dict) else None
-    tagged = [m for m in models if tag is not None and "type" in m.model_fields
-              and tag in typing.get_args(m.model_fields["type"].annotation)]
+    tagged = [
+        m
+        for m in models
+        if tag is not None and "type" in m.model_fields and tag in typing.get_args(m.model_fields["type"].annotation)
+    ]
     return tagged or models
 
 
@@ -105,8 +111,7 @@ def _child(annotation: Any, part: str | int, node: Any) -> tuple[bool, bool, Any
             return True, False, Any
         origin, args = typing.get_origin(member), typing.get_args(member)
         if isinstance(part, int) and origin in (list, tuple):
-            return True, False, (args[0] if origin is list or args[-1] is Ellipsis or part >= len(args)
-                                 else args[part])
+            return True, False, (args[0] if origin is list or args[-1] is Ellipsis or part >= len(args) else args[part])
         if isinstance(part, str) and origin is dict:
             return True, False, args[1]
     if isinstance(part, str):
@@ -124,25 +129,27 @@ def _key_problem(loc: Loc, model: type[BaseModel], data: Any) -> tuple[Loc, str]
         allowed, is_field, child = _child(annotation, part, node)
         if isinstance(part, int):
             if node is _ABSENT:
-                return loc[:depth + 1], f"{where} is not in the file: no item {part} to set"
+                return loc[: depth + 1], f"{where} is not in the file: no item {part} to set"
             if (node is _UNKNOWN and not allowed) or (node is not _UNKNOWN and not isinstance(node, list)):
-                return loc[:depth + 1], f"{where} is not a list"
+                return loc[: depth + 1], f"{where} is not a list"
             if isinstance(node, list) and part >= len(node):
-                return loc[:depth + 1], f"index {part} out of range ({where} has {len(node)} items)"
+                return loc[: depth + 1], f"index {part} out of range ({where} has {len(node)} items)"
             node = node[part] if isinstance(node, list) else _UNKNOWN
         else:
             if node is not _ABSENT and node is not _UNKNOWN and not isinstance(node, dict):
-                return loc[:depth + 1], f"{where} is not a mapping"
+                return loc[: depth + 1], f"{where} is not a mapping"
             if isinstance(node, dict) and part in node:
                 node = node[part]
             elif is_field or (allowed and node is _UNKNOWN):
                 node = _UNKNOWN if node is _UNKNOWN else _ABSENT
             else:
-                names = sorted((set(node) if isinstance(node, dict) else set())
-                               | {k for m in _models(annotation, node) for k in _fields(m)})
+                names = sorted(
+                    (set(node) if isinstance(node, dict) else set())
+                    | {k for m in _models(annotation, node) for k in _fields(m)}
+                )
                 hint = did_you_mean(part, names)
                 valid = f" (valid keys: {', '.join(names)})" if names and not hint else ""
-                return loc[:depth + 1], f"unknown key{hint}{valid}"
+                return loc[: depth + 1], f"unknown key{hint}{valid}"
         annotation = child
     return None
 
@@ -198,5 +205,9 @@ def validate_overridden(cls: type[M], source: Source, overrides: Iterable[str] =
     try:
         return validate(cls, overridden)
     except InputError as exc:
-        raise InputError([Problem(ORIGIN, None, p.key, p.message) if any(_under(p.key, k) for k in keys) else p
-                          for p in exc.problems]) from None
+        raise InputError(
+            [
+                Problem(ORIGIN, None, p.key, p.message) if any(_under(p.key, k) for k in keys) else p
+                for p in exc.problems
+            ]
+        ) from None

@@ -95,16 +95,24 @@ def available(kind: str, tried: list[Path], exclude: Path | None = None) -> list
     names = set()
     for folder in dict.fromkeys(path.parent for path in tried):
         if folder.is_dir():
-            names |= {p.stem for p in folder.iterdir() if p.suffix.lower() in spec.suffixes and p.is_file()
-                      and (exclude is None or p.resolve() != exclude.resolve()) and _is_kind(p, kind)}
+            names |= {
+                p.stem
+                for p in folder.iterdir()
+                if p.suffix.lower() in spec.suffixes
+                and p.is_file()
+                and (exclude is None or p.resolve() != exclude.resolve())
+                and _is_kind(p, kind)
+            }
     return sorted(names)
 
 
 def unresolved(reference: str, kind: str, tried: list[Path], exclude: Path | None = None) -> str:
     """``no stack 'x'; did you mean 'y'? (tried: …; available: …)``."""
     names = available(kind, tried, exclude)
-    return (f"no {kind} {reference!r}{did_you_mean(Path(reference).stem, names)} (tried: "
-            f"{', '.join(str(p) for p in tried)}; available: {', '.join(names) or 'none'})")
+    return (
+        f"no {kind} {reference!r}{did_you_mean(Path(reference).stem, names)} (tried: "
+        f"{', '.join(str(p) for p in tried)}; available: {', '.join(names) or 'none'})"
+    )
 
 
 def locate(reference: str, kind: str, folder: Path | None, exclude: Path | None = None) -> Path:
@@ -169,8 +177,10 @@ def resolve_task(task: TaskFile, protocol: dict | None = None) -> TaskFile:
     :func:`file_record` of the protocol that named the task."""
     references = task_references(task)
     paths = {r.key: str(r.path.resolve()) for r in references}
-    states = {name: state.model_copy(update={"stack": paths[("states", name, "stack")]})
-              for name, state in task.states.items()}
+    states = {
+        name: state.model_copy(update={"stack": paths[("states", name, "stack")]})
+        for name, state in task.states.items()
+    }
     out = task.model_copy(update={"scene": paths[("scene",)], "states": states})
     files = {} if protocol is None else {"protocol": protocol}
     if task.source.path != MEMORY:

@@ -5,7 +5,7 @@ Each task turns into rows ``J qdot = Omega e`` of a QP (paper Eq. 1-9); see ``do
 
 from __future__ import annotations
 
-from typing import Annotated, Literal, Union
+from typing import Annotated, Literal
 
 from pydantic import Field, field_validator, model_validator
 
@@ -14,13 +14,21 @@ from isot_cli.config.validation import FileModel, StrictModel
 Mask = Annotated[list[Literal[0, 1]], Field(min_length=3, max_length=3)]
 Gain = Annotated[float, Field(gt=0, description="Omega: task gain [1/s]; the error is driven as e(t) ~ exp(-gain t)")]
 Weight = Annotated[float, Field(gt=0, description="alpha: relative weight inside a level / of a soft task [-]")]
-OrientationFrame = Annotated[Literal["base", "target"], Field(
-    description="axes of the orientation error the mask selects: 'base' (the paper's Gamma on base-frame "
-                "components) or 'target' (the desired tool frame: orientation_mask [1, 1, 0] then aligns the "
-                "approach axis and leaves the rotation about it free, whatever the target's tilt)")]
-Priority = Annotated[Literal["hard", "soft"] | None, Field(
-    description="weighted resolution only: 'hard' = equality constraint, 'soft' = weighted cost. "
-                "Default: hard in the first level, soft below.")]
+OrientationFrame = Annotated[
+    Literal["base", "target"],
+    Field(
+        description="axes of the orientation error the mask selects: 'base' (the paper's Gamma on base-frame "
+        "components) or 'target' (the desired tool frame: orientation_mask [1, 1, 0] then aligns the "
+        "approach axis and leaves the rotation about it free, whatever the target's tilt)"
+    ),
+]
+Priority = Annotated[
+    Literal["hard", "soft"] | None,
+    Field(
+        description="weighted resolution only: 'hard' = equality constraint, 'soft' = weighted cost. "
+        "Default: hard in the first level, soft below."
+    ),
+]
 
 
 class TaskSpec(StrictModel):
@@ -36,8 +44,11 @@ class CartesianSpec(TaskSpec):
     type: Literal["cartesian"]
     frame: str = Field("tcp", description="robot frame (body or site) that is controlled")
     position_mask: Mask = Field([1, 1, 1], description="which base-frame position components are controlled")
-    orientation_mask: Mask = Field([1, 1, 1], description="Gamma: which base-frame orientation-error components "
-                                                          "are controlled; [1, 1, 0] leaves the yaw free (5-D task)")
+    orientation_mask: Mask = Field(
+        [1, 1, 1],
+        description="Gamma: which base-frame orientation-error components "
+        "are controlled; [1, 1, 0] leaves the yaw free (5-D task)",
+    )
     max_speed: float = Field(0.5, gt=0, description="cap on the commanded linear speed [m/s]")
     max_angular_speed: float = Field(1.0, gt=0, description="cap on the commanded angular speed [rad/s]")
     orientation_frame: OrientationFrame = "base"
@@ -63,7 +74,8 @@ class PostureSpec(TaskSpec):
 
     type: Literal["posture"]
     target: dict[str, float] | Literal["home", "current"] = Field(
-        "current", description="joint -> angle [rad], 'home' (Franka ready pose) or 'current'")
+        "current", description="joint -> angle [rad], 'home' (Franka ready pose) or 'current'"
+    )
     max_speed: float = Field(1.0, gt=0, description="[rad/s]")
 
 
@@ -74,8 +86,9 @@ class ManipulabilitySpec(TaskSpec):
     type: Literal["manipulability"]
     form: Literal["paper_eq7", "yoshikawa"] = "paper_eq7"
     frame: str = Field("tcp", description="frame whose Jacobian defines the yoshikawa measure")
-    target: float | None = Field(None, ge=0, description="chi_m^d; default: the measure's supremum for "
-                                                          "paper_eq7 ((n-2)/2), 0.2 for yoshikawa")
+    target: float | None = Field(
+        None, ge=0, description="chi_m^d; default: the measure's supremum for paper_eq7 ((n-2)/2), 0.2 for yoshikawa"
+    )
 
 
 class JointLimitAvoidanceSpec(TaskSpec):
@@ -91,8 +104,16 @@ class RegularizationSpec(TaskSpec):
     type: Literal["regularization"]
 
 
-AnyTask = Annotated[Union[CartesianSpec, PositionSpec, OrientationSpec, PostureSpec, ManipulabilitySpec,
-                          JointLimitAvoidanceSpec, RegularizationSpec], Field(discriminator="type")]
+AnyTask = Annotated[
+    CartesianSpec
+    | PositionSpec
+    | OrientationSpec
+    | PostureSpec
+    | ManipulabilitySpec
+    | JointLimitAvoidanceSpec
+    | RegularizationSpec,
+    Field(discriminator="type"),
+]
 
 
 class JointLimitsSpec(StrictModel):
@@ -134,8 +155,9 @@ class SelfCollisionSpec(StrictModel):
     type: Literal["self_collision"]
     margin: float = Field(0.005, ge=0, description="minimum distance kept [m]")
     activation: float = Field(0.05, gt=0, description="pairs farther apart than this are ignored [m]")
-    gain: float = Field(5.0, gt=0, description="velocity damper gain: allowed approach speed per metre of "
-                                                "clearance [1/s]")
+    gain: float = Field(
+        5.0, gt=0, description="velocity damper gain: allowed approach speed per metre of clearance [1/s]"
+    )
 
 
 class HumanDistanceSpec(StrictModel):
@@ -149,8 +171,15 @@ class HumanDistanceSpec(StrictModel):
     gain: float = Field(5.0, gt=0, description="velocity damper gain [1/s]")
 
 
-AnyConstraint = Annotated[Union[JointLimitsSpec, VelocityLimitsSpec, AccelerationLimitsSpec, JerkLimitsSpec,
-                                SelfCollisionSpec, HumanDistanceSpec], Field(discriminator="type")]
+AnyConstraint = Annotated[
+    JointLimitsSpec
+    | VelocityLimitsSpec
+    | AccelerationLimitsSpec
+    | JerkLimitsSpec
+    | SelfCollisionSpec
+    | HumanDistanceSpec,
+    Field(discriminator="type"),
+]
 
 
 class GripForceSpec(StrictModel):
@@ -166,9 +195,13 @@ class GripForceSpec(StrictModel):
     max_force: float = Field(40.0, gt=0, description="cap on f_d per pad [N]")
     gain: float = Field(0.002, gt=0, description="k: opening rate per newton of force error [m/(N s)]")
     max_rate: float = Field(0.05, gt=0, description="cap on the opening rate [m/s]")
-    recovery_boost: float = Field(1.5, ge=1, description="each contact recovery (the friction cone violated while "
-                                                         "manipulating) multiplies f_min by this, up to max_force, "
-                                                         "so that the regrasp holds harder [-]")
+    recovery_boost: float = Field(
+        1.5,
+        ge=1,
+        description="each contact recovery (the friction cone violated while "
+        "manipulating) multiplies f_min by this, up to max_force, "
+        "so that the regrasp holds harder [-]",
+    )
 
 
 class LevelSpec(StrictModel):
@@ -181,18 +214,25 @@ class StackSpec(FileModel):
     name: str
     description: str = ""
     resolution: Literal["weighted", "lexicographic"] = Field(
-        "lexicographic", description="'lexicographic': Eq. 9 cascade of QPs, each level inside the solution set "
-                                     "of the levels above; 'weighted': one QP with hard/soft priorities (Eq. 4-5)")
+        "lexicographic",
+        description="'lexicographic': Eq. 9 cascade of QPs, each level inside the solution set "
+        "of the levels above; 'weighted': one QP with hard/soft priorities (Eq. 4-5)",
+    )
     levels: list[LevelSpec] = Field(min_length=1)
     constraints: list[AnyConstraint] = []
-    grip_force: GripForceSpec | None = Field(None, description="the gripper's force-based primary task (grasp and "
-                                                               "manipulate stacks)")
-    blend_time: float = Field(0.0, ge=0, description="switching into this stack cross-fades the commanded joint "
-                                                     "velocity from the previous stack over this time [s]")
+    grip_force: GripForceSpec | None = Field(
+        None, description="the gripper's force-based primary task (grasp and manipulate stacks)"
+    )
+    blend_time: float = Field(
+        0.0,
+        ge=0,
+        description="switching into this stack cross-fades the commanded joint "
+        "velocity from the previous stack over this time [s]",
+    )
     regularization: float = Field(1e-6, ge=0, description="damping added to every QP (min-norm tie-break) [-]")
 
     @model_validator(mode="after")
-    def _unique_names(self) -> "StackSpec":
+    def _unique_names(self) -> StackSpec:
         names = [t.name for level in self.levels for t in level.tasks]
         duplicates = sorted({n for n in names if names.count(n) > 1})
         if duplicates:

@@ -40,7 +40,7 @@ class Draw(StrictModel):
         return value
 
     @model_validator(mode="after")
-    def _one(self) -> "Draw":
+    def _one(self) -> Draw:
         if (self.uniform is None) == (self.normal is None):
             raise ValueError("give exactly one of 'uniform' and 'normal'")
         return self
@@ -61,20 +61,30 @@ class SweepFile(FileModel):
 
     name: str = Field(description="the sweep's name (its default output folder: reports/sweeps/<name>)")
     description: str = Field("", description="what the sweep asks, for its report")
-    task: str = Field(description="the task file: a path relative to this file (or absolute), or a bare name "
-                                  "looked up next to it, in its tasks/ and the sibling tasks/, then the library")
-    condition: Literal["hrc", "hhc"] = Field("hrc", description="hrc (the Panda follows) or hhc (a second person "
-                                                                        "follows)")
+    task: str = Field(
+        description="the task file: a path relative to this file (or absolute), or a bare name "
+        "looked up next to it, in its tasks/ and the sibling tasks/, then the library"
+    )
+    condition: Literal["hrc", "hhc"] = Field(
+        "hrc", description="hrc (the Panda follows) or hhc (a second person follows)"
+    )
     trials: int = Field(10, ge=1, description="trials per grid point [-]")
     seed: int = Field(0, ge=0, description="trial k of point p uses numpy SeedSequence(seed, p, k) [-]")
-    set: list[str] = Field(default_factory=list, description="task-file overrides for every point, dotted.key=value "
-                                                             "as --set takes them (e.g. perception.mode=ground_truth)")
-    grid: dict[str, list[Any]] = Field(default_factory=dict,
-                                       description="task-file key(s) -> the values to sweep; the sweep runs every "
-                                                   "combination (Cartesian product, the last key varying fastest)")
-    random: dict[str, Draw] = Field(default_factory=dict,
-                                    description="task-file key -> a draw per trial: {uniform: [lo, hi]} or "
-                                                "{normal: [mean, sd]} (truncated at 4 sd)")
+    set: list[str] = Field(
+        default_factory=list,
+        description="task-file overrides for every point, dotted.key=value "
+        "as --set takes them (e.g. perception.mode=ground_truth)",
+    )
+    grid: dict[str, list[Any]] = Field(
+        default_factory=dict,
+        description="task-file key(s) -> the values to sweep; the sweep runs every "
+        "combination (Cartesian product, the last key varying fastest)",
+    )
+    random: dict[str, Draw] = Field(
+        default_factory=dict,
+        description="task-file key -> a draw per trial: {uniform: [lo, hi]} or "
+        "{normal: [mean, sd]} (truncated at 4 sd)",
+    )
 
     @field_validator("grid")
     @classmethod

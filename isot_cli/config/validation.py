@@ -76,8 +76,10 @@ def _walk(root: type[BaseModel], loc: Loc) -> tuple[Loc, Any]:
             if part in tagged:
                 current = tagged[part]
                 continue
-            current = next((m for m in members if isinstance(m, type) and issubclass(m, BaseModel)
-                            and part in m.model_fields), current)
+            current = next(
+                (m for m in members if isinstance(m, type) and issubclass(m, BaseModel) and part in m.model_fields),
+                current,
+            )
         holder = current
         clean.append(part)
         if isinstance(current, type) and issubclass(current, BaseModel) and isinstance(part, str):
@@ -103,8 +105,10 @@ def _message(error: dict[str, Any], holder: Any, loc: Loc) -> str:
     if kind == "union_tag_invalid":
         expected = [t.strip(" '") for t in str(ctx.get("expected_tags", "")).split(",")]
         tag = ctx.get("tag")
-        return (f"unknown {ctx.get('discriminator', 'type').strip(chr(39))} {tag!r}{did_you_mean(tag, expected)}"
-                f" (valid: {', '.join(expected)})")
+        return (
+            f"unknown {ctx.get('discriminator', 'type').strip(chr(39))} {tag!r}{did_you_mean(tag, expected)}"
+            f" (valid: {', '.join(expected)})"
+        )
     if kind == "union_tag_not_found":
         return f"required key {str(ctx.get('discriminator', 'type')).strip(chr(39))!r} is missing"
     if kind in ("literal_error", "enum"):
@@ -113,7 +117,7 @@ def _message(error: dict[str, Any], holder: Any, loc: Loc) -> str:
         return f"{value!r} is not valid{did_you_mean(value, expected)} (valid: {', '.join(expected)})"
     msg = error["msg"]
     if msg.startswith("Value error, "):
-        msg = msg[len("Value error, "):]
+        msg = msg[len("Value error, ") :]
     return msg[0].lower() + msg[1:] if msg else kind
 
 
@@ -128,8 +132,9 @@ def problems_from(exc: ValidationError, root: type[BaseModel], source: Source, p
 def validate(cls: type[M], source: Source) -> M:
     """Validate ``source.data`` as ``cls``; raises :class:`InputError` listing every problem."""
     if not isinstance(source.data, dict):
-        raise InputError([Problem(source.path, 1, "", f"expected a mapping at the top level, got "
-                                                        f"{type(source.data).__name__}")])
+        raise InputError(
+            [Problem(source.path, 1, "", f"expected a mapping at the top level, got {type(source.data).__name__}")]
+        )
     try:
         model = cls.model_validate(source.data)
     except ValidationError as exc:

@@ -8,13 +8,19 @@ import numpy as np
 
 from isot_cli import constants as C
 from isot_cli.config.source import did_you_mean
-from isot_cli.config.stack import StackSpec
+from isot_cli.config.stack import AccelerationLimitsSpec, JerkLimitsSpec, JointLimitsSpec, StackSpec, VelocityLimitsSpec
 from isot_cli.control import qp
+from isot_cli.control.constraints import (
+    CONSTRAINT_TYPES,
+    BoxConstraint,
+    CommandHistory,
+    Constraint,
+    HumanDistanceConstraint,
+    InequalityRows,
+    JointLimitsConstraint,
+    VelocityLimitsConstraint,
+)
 from isot_cli.control.grip import GripForceTask
-from isot_cli.config.stack import (AccelerationLimitsSpec, JerkLimitsSpec, JointLimitsSpec, VelocityLimitsSpec)
-from isot_cli.control.constraints import (CONSTRAINT_TYPES, BoxConstraint, CommandHistory, Constraint,
-                                          HumanDistanceConstraint, InequalityRows, JointLimitsConstraint,
-                                          VelocityLimitsConstraint)
 from isot_cli.control.kinematics import Configuration, RobotKinematics, robot_mj_model
 from isot_cli.control.tasks import TASK_TYPES, RegularizationTask, Task
 from isot_cli.errors import CompileError, InfeasibleError, Problem
@@ -31,15 +37,17 @@ class StackSolution(NamedTuple):
 def robot_frames() -> tuple[str, ...]:
     """Bodies and sites of the robot file: the frames a task may name."""
     model = robot_mj_model()
-    return tuple(model.body(i).name for i in range(1, model.nbody)) + tuple(model.site(i).name
-                                                                            for i in range(model.nsite))
+    return tuple(model.body(i).name for i in range(1, model.nbody)) + tuple(
+        model.site(i).name for i in range(model.nsite)
+    )
 
 
 class CompiledStack:
     """A stack ready to solve: task objects per level, constraint objects, the resolution."""
 
-    def __init__(self, spec: StackSpec, levels: list[list[Task]], constraints: list[Constraint],
-                 warnings: list[Problem]):
+    def __init__(
+        self, spec: StackSpec, levels: list[list[Task]], constraints: list[Constraint], warnings: list[Problem]
+    ):
         self.spec = spec
         self.name = spec.name
         self.resolution = spec.resolution
@@ -91,8 +99,9 @@ class CompiledStack:
         self._eye = np.eye(n)
         self._box_rows = np.vstack([self._eye, -self._eye])
 
-    def _rows(self, tasks: list[Task], config: Configuration, t: float, errors: dict[str, np.ndarray]
-              ) -> list[qp.Equality]:
+    def _rows(
+        self, tasks: list[Task], config: Configuration, t: float, errors: dict[str, np.ndarray]
+    ) -> list[qp.Equality]:
         out = []
         for task in tasks:
             r = task.rows(config, t)
@@ -100,8 +109,7 @@ class CompiledStack:
             out.append(qp.Equality(task.name, r.jacobian, r.target, task.weight))
         return out
 
-    def _box(self, config: Configuration, dt: float, history: CommandHistory
-             ) -> tuple[np.ndarray, np.ndarray] | None:
+    def _box(self, config: Configuration, dt: float, history: CommandHistory) -> tuple[np.ndarray, np.ndarray] | None:
         r"""The intersection (l, u) [rad/s] of the box constraints, or None without any.
 
         The dynamic bounds (acceleration, jerk) around the last command always leave room (the last command met
@@ -132,13 +140,15 @@ class CompiledStack:
                 out.append(qp.Inequality(constraint.name, rows))
         return out
 
-    def _block(self, config: Configuration, dt: float, history: CommandHistory
-               ) -> tuple[qp.InequalityBlock | None, tuple[np.ndarray, np.ndarray] | None]:
+    def _block(
+        self, config: Configuration, dt: float, history: CommandHistory
+    ) -> tuple[qp.InequalityBlock | None, tuple[np.ndarray, np.ndarray] | None]:
         r""":meth:`inequalities` as one :math:`G\dot q \le h` block, without the intermediate objects (the box rows
         :math:`[I; -I]` are fixed; the other constraints' rows are soft, with a slack), and the box."""
         box = self._box(config, dt, history)
-        general = [qp.Inequality(c.name, rows) for c in self._general
-                   if (rows := c.rows(config, dt, history)) is not None]
+        general = [
+            qp.Inequality(c.name, rows) for c in self._general if (rows := c.rows(config, dt, history)) is not None
+        ]
         rest = qp.inequality_block(general, soft=True)
         if box is None:
             return rest, None
@@ -157,8 +167,9 @@ class CompiledStack:
                 qdot, _ = qp.solve_lexicographic(n, levels, block, reg, self.workspace)
             except InfeasibleError as exc:
                 merged = self.inequalities(config, dt, history)
-                raise InfeasibleError(f"stack {self.name!r}: QP infeasible", qp.diagnose(n, merged, reg),
-                                      exc.qp) from exc
+                raise InfeasibleError(
+                    f"stack {self.name!r}: QP infeasible", qp.diagnose(n, merged, reg), exc.qp
+                ) from exc
             return StackSolution(_inside(qdot, box), errors)
         hard = self._rows(self._hard, config, t, errors)
         soft = self._rows(self._soft, config, t, errors)
@@ -167,10 +178,8 @@ class CompiledStack:
             qdot = qp.solve(built, self.workspace)
         except InfeasibleError as exc:
             merged = self.inequalities(config, dt, history)
-            raise InfeasibleError(f"stack {self.name!r}: QP infeasible", qp.diagnose(n, merged, reg),
-                                  built) from exc
+            raise InfeasibleError(f"stack {self.name!r}: QP infeasible", qp.diagnose(n, merged, reg), built) from exc
         return StackSolution(_inside(qdot, box), errors)
-
 
 
 def _check_names(spec: StackSpec, levels: list[list[Task]], constraints: list[Constraint]) -> list[Problem]:
@@ -180,28 +189,42 @@ def _check_names(spec: StackSpec, levels: list[list[Task]], constraints: list[Co
         for j, task in enumerate(level):
             for frame in task.frames():
                 if frame not in frames:
-                    problems.append(source.problem(("levels", i, "tasks", j, "frame"),
-                                                   f"unknown frame {frame!r}{did_you_mean(frame, frames)} "
-                                                   f"(valid: {', '.join(frames)})"))
+                    problems.append(
+                        source.problem(
+                            ("levels", i, "tasks", j, "frame"),
+                            f"unknown frame {frame!r}{did_you_mean(frame, frames)} (valid: {', '.join(frames)})",
+                        )
+                    )
             for index, joint in enumerate(task.joints()):
                 if joint not in C.ARM_JOINTS:
                     key = ("target", joint) if task.spec.type == "posture" else ("joints", index)
-                    problems.append(source.problem(("levels", i, "tasks", j) + key,
-                                                   f"unknown joint {joint!r}{did_you_mean(joint, C.ARM_JOINTS)} "
-                                                   f"(valid: {', '.join(C.ARM_JOINTS)})"))
+                    problems.append(
+                        source.problem(
+                            ("levels", i, "tasks", j) + key,
+                            f"unknown joint {joint!r}{did_you_mean(joint, C.ARM_JOINTS)} "
+                            f"(valid: {', '.join(C.ARM_JOINTS)})",
+                        )
+                    )
     for k, constraint in enumerate(constraints):
         if isinstance(constraint, HumanDistanceConstraint):
             for body in constraint.robot_links:
                 if body not in frames:
-                    problems.append(source.problem(("constraints", k, "robot_links"),
-                                                   f"unknown robot link {body!r}{did_you_mean(body, C.ROBOT_BODIES)}"
-                                                   f" (valid: {', '.join(C.ROBOT_BODIES)})"))
+                    problems.append(
+                        source.problem(
+                            ("constraints", k, "robot_links"),
+                            f"unknown robot link {body!r}{did_you_mean(body, C.ROBOT_BODIES)}"
+                            f" (valid: {', '.join(C.ROBOT_BODIES)})",
+                        )
+                    )
             for body in constraint.human_links:
                 if body not in C.HUMAN_LINK_BODIES:
-                    problems.append(source.problem(
-                        ("constraints", k, "human_links"),
-                        f"unknown human link {body!r}{did_you_mean(body, C.HUMAN_LINK_BODIES)} "
-                        f"(valid: {', '.join(C.HUMAN_LINK_BODIES)})"))
+                    problems.append(
+                        source.problem(
+                            ("constraints", k, "human_links"),
+                            f"unknown human link {body!r}{did_you_mean(body, C.HUMAN_LINK_BODIES)} "
+                            f"(valid: {', '.join(C.HUMAN_LINK_BODIES)})",
+                        )
+                    )
     return problems
 
 
@@ -211,8 +234,12 @@ def _check_dimensions(spec: StackSpec, levels: list[list[Task]], n: int) -> tupl
     dims = [sum(t.dim for t in level if not isinstance(t, RegularizationTask)) for level in levels]
     if spec.resolution == "weighted":
         stack = CompiledStack(spec, levels, [], [])
-        hard = sum(t.dim for i, level in enumerate(levels) for t in level
-                   if stack.is_hard(i, t) and not isinstance(t, RegularizationTask))
+        hard = sum(
+            t.dim
+            for i, level in enumerate(levels)
+            for t in level
+            if stack.is_hard(i, t) and not isinstance(t, RegularizationTask)
+        )
         if hard > n:
             errors.append(source.problem(("levels",), f"hard tasks need {hard} rows but the arm has n = {n} joints"))
         return errors, warnings
@@ -220,17 +247,24 @@ def _check_dimensions(spec: StackSpec, levels: list[list[Task]], n: int) -> tupl
     for k, dim in enumerate(dims):
         remaining = n - used
         if k > 0 and dim > 0 and remaining <= 0:
-            errors.append(source.problem(("levels", k), f"level {k} has no freedom left: the levels above use "
-                                                        f"{used} of the n = {n} joint directions"))
+            errors.append(
+                source.problem(
+                    ("levels", k),
+                    f"level {k} has no freedom left: the levels above use {used} of the n = {n} joint directions",
+                )
+            )
         elif k > 0 and dim > remaining:
-            warnings.append(source.problem(("levels", k), f"n - (dims above) = {remaining} < {dim} = this level's "
-                                                          f"dimension: it can only be met in part"))
+            warnings.append(
+                source.problem(
+                    ("levels", k),
+                    f"n - (dims above) = {remaining} < {dim} = this level's dimension: it can only be met in part",
+                )
+            )
         used += dim
     return errors, warnings
 
 
-def _check_rank(spec: StackSpec, stack: CompiledStack, config: Configuration
-                ) -> tuple[list[Problem], list[Problem]]:
+def _check_rank(spec: StackSpec, stack: CompiledStack, config: Configuration) -> tuple[list[Problem], list[Problem]]:
     """Rank of each level's stacked Jacobian (projected into the null space above) at the start configuration."""
     source, errors, warnings = spec.source, [], []
     basis = np.eye(config.n)
@@ -244,12 +278,22 @@ def _check_rank(spec: StackSpec, stack: CompiledStack, config: Configuration
         expected = min(J.shape[0], basis.shape[1])
         names = ", ".join(t.name for t in tasks)
         if k == 0 and rank < expected:
-            errors.append(source.problem(("levels", 0), f"stacked Jacobian of level 0 ({names}) is rank deficient "
-                                                        f"at the start configuration: rank {rank} < {expected}"))
+            errors.append(
+                source.problem(
+                    ("levels", 0),
+                    f"stacked Jacobian of level 0 ({names}) is rank deficient "
+                    f"at the start configuration: rank {rank} < {expected}",
+                )
+            )
         elif rank == 0:
-            warnings.append(source.problem(("levels", k), f"level {k} ({names}) cannot act at the start "
-                                                          f"configuration: its Jacobian vanishes in the null space "
-                                                          f"of the levels above"))
+            warnings.append(
+                source.problem(
+                    ("levels", k),
+                    f"level {k} ({names}) cannot act at the start "
+                    f"configuration: its Jacobian vanishes in the null space "
+                    f"of the levels above",
+                )
+            )
         basis = basis @ qp.null_space(projected)
     return errors, warnings
 
@@ -260,19 +304,24 @@ def _inside(qdot: np.ndarray, box: tuple[np.ndarray, np.ndarray] | None) -> np.n
     return qdot if box is None else np.clip(qdot, box[0], box[1])
 
 
-def _intersect(boxes: list[BoxConstraint], config: Configuration, dt: float, history: CommandHistory
-               ) -> tuple[np.ndarray, np.ndarray]:
+def _intersect(
+    boxes: list[BoxConstraint], config: Configuration, dt: float, history: CommandHistory
+) -> tuple[np.ndarray, np.ndarray]:
     lower, upper = boxes[0].bounds(config, dt, history)
     for box in boxes[1:]:
-        l, u = box.bounds(config, dt, history)
-        lower, upper = np.maximum(lower, l), np.minimum(upper, u)
+        box_lower, box_upper = box.bounds(config, dt, history)
+        lower, upper = np.maximum(lower, box_lower), np.minimum(upper, box_upper)
     return lower, upper
 
 
 #: The robot's limits hold in every stack: a stack that does not declare one of these constraints gets it at
 #: scale 1 (the published limits); a declared one may only scale it down.
-ROBOT_LIMITS = (JointLimitsSpec(type="joint_limits"), VelocityLimitsSpec(type="velocity_limits"),
-                AccelerationLimitsSpec(type="acceleration_limits"), JerkLimitsSpec(type="jerk_limits"))
+ROBOT_LIMITS = (
+    JointLimitsSpec(type="joint_limits"),
+    VelocityLimitsSpec(type="velocity_limits"),
+    AccelerationLimitsSpec(type="acceleration_limits"),
+    JerkLimitsSpec(type="jerk_limits"),
+)
 
 
 def _constraints(spec: StackSpec, robot: RobotKinematics) -> list[Constraint]:

@@ -9,8 +9,14 @@ from typing import NamedTuple
 import numpy as np
 
 from isot_cli import constants as C
-from isot_cli.config.stack import (AccelerationLimitsSpec, HumanDistanceSpec, JerkLimitsSpec, JointLimitsSpec,
-                                   SelfCollisionSpec, VelocityLimitsSpec)
+from isot_cli.config.stack import (
+    AccelerationLimitsSpec,
+    HumanDistanceSpec,
+    JerkLimitsSpec,
+    JointLimitsSpec,
+    SelfCollisionSpec,
+    VelocityLimitsSpec,
+)
 from isot_cli.control.kinematics import Configuration, RobotKinematics, cross, robot_mj_model
 from isot_cli.geometry import Capsules, geom_capsule, segment_closest_points
 
@@ -33,7 +39,7 @@ class CommandHistory(NamedTuple):
     acceleration: np.ndarray  #: its change over that tick, divided by the period [rad/s^2]
 
     @classmethod
-    def at_rest(cls, n: int) -> "CommandHistory":
+    def at_rest(cls, n: int) -> CommandHistory:
         return cls(np.zeros(n), np.zeros(n))
 
 
@@ -90,15 +96,20 @@ class JointLimitsConstraint(BoxConstraint):
 
     name = "joint_limits"
 
-    def __init__(self, spec: JointLimitsSpec, robot: RobotKinematics, acceleration: np.ndarray | None = None,
-                 jerk: np.ndarray | None = None):
+    def __init__(
+        self,
+        spec: JointLimitsSpec,
+        robot: RobotKinematics,
+        acceleration: np.ndarray | None = None,
+        jerk: np.ndarray | None = None,
+    ):
         """``acceleration`` and ``jerk`` are the stack's limits [rad/s^2], [rad/s^3] (default: the robot's)."""
         super().__init__(robot)
         self.margin, self.gain = spec.margin, spec.gain
         limits = robot.limits
         self.deceleration = limits.acceleration if acceleration is None else acceleration
         jerk = limits.jerk if jerk is None else jerk
-        self.ramp = (limits.velocity + self.deceleration ** 2 / (2 * jerk)) * 2 * self.deceleration / jerk  #: [rad]
+        self.ramp = (limits.velocity + self.deceleration**2 / (2 * jerk)) * 2 * self.deceleration / jerk  #: [rad]
         self._lower_stop = limits.lower + spec.margin + self.ramp
         self._upper_stop = limits.upper - spec.margin - self.ramp
         self._lower = spec.gain * (limits.lower + spec.margin)
@@ -109,8 +120,9 @@ class JointLimitsConstraint(BoxConstraint):
         q = config.q
         room = np.stack([self._upper_stop - q, q - self._lower_stop])  # to where braking must have stopped it
         braking = braking_speed(room, self._decelerations, dt)
-        approach = np.stack([np.maximum(self._upper - self.gain * q, 0.0),
-                             np.maximum(self.gain * q - self._lower, 0.0)])
+        approach = np.stack(
+            [np.maximum(self._upper - self.gain * q, 0.0), np.maximum(self.gain * q - self._lower, 0.0)]
+        )
         upper, lower = np.minimum(approach, braking)
         return -lower, upper
 
@@ -220,8 +232,9 @@ class DistanceModel:
         active = distance <= activation
         if not active.any():
             return None
-        return InequalityRows(self.rows[active], _damper_bound(distance[active], margin, gain), _NO_UPPER,
-                              lower_only=True)
+        return InequalityRows(
+            self.rows[active], _damper_bound(distance[active], margin, gain), _NO_UPPER, lower_only=True
+        )
 
 
 class SelfCollisionConstraint(Constraint):
@@ -267,8 +280,11 @@ class SelfCollisionConstraint(Constraint):
 def robot_capsules(bodies: tuple[str, ...]) -> list[tuple[str, np.ndarray, np.ndarray, float]]:
     """(body, local start, local end, radius) of the collision geoms of ``bodies`` (see :func:`geom_capsule`)."""
     model = robot_mj_model()
-    return [(model.body(model.geom_bodyid[g]).name, *geom_capsule(model, g)) for g in range(model.ngeom)
-            if model.geom_contype[g] and model.body(model.geom_bodyid[g]).name in bodies]
+    return [
+        (model.body(model.geom_bodyid[g]).name, *geom_capsule(model, g))
+        for g in range(model.ngeom)
+        if model.geom_contype[g] and model.body(model.geom_bodyid[g]).name in bodies
+    ]
 
 
 class CapsulePairs(NamedTuple):
@@ -341,8 +357,10 @@ class HumanDistanceConstraint(Constraint):
         poses = [config.pose(body) for body in self.bodies]
         rotation = np.array([p.rotation for p in poses])[self._body_of]
         position = np.array([p.position for p in poses])[self._body_of]
-        return (position + np.einsum("cij,cj->ci", rotation, self._start),
-                position + np.einsum("cij,cj->ci", rotation, self._end))
+        return (
+            position + np.einsum("cij,cj->ci", rotation, self._start),
+            position + np.einsum("cij,cj->ci", rotation, self._end),
+        )
 
     def closest(self, config: Configuration, within: float = np.inf) -> CapsulePairs | None:
         """The pairs whose bounding spheres are less than ``within`` [m] apart, with their exact closest points
@@ -351,8 +369,7 @@ class HumanDistanceConstraint(Constraint):
             return None
         start, end = self.segments(config)
         offsets = self._obstacle_centre[None] - 0.5 * (start + end)[:, None]  # (C, H, 3)
-        gaps = (np.sqrt(np.einsum("chi,chi->ch", offsets, offsets)) - self._bound[:, None]
-                - self._obstacle_bound[None])
+        gaps = np.sqrt(np.einsum("chi,chi->ch", offsets, offsets)) - self._bound[:, None] - self._obstacle_bound[None]
         robot, obstacle = np.nonzero(gaps <= within)
         if len(robot) == 0:
             return None
@@ -380,8 +397,9 @@ class HumanDistanceConstraint(Constraint):
             origins[b] = config.pose(self.bodies[b]).position
         # d_dot = -n . (v + omega x r) = -(n . v + (r x n) . omega), r from the body origin to the closest point
         arm = cross(pa - origins[body], normal)
-        rows = -(np.einsum("pi,pij->pj", normal, jacobians[body, :3]) + np.einsum("pi,pij->pj", arm,
-                                                                                  jacobians[body, 3:]))
+        rows = -(
+            np.einsum("pi,pij->pj", normal, jacobians[body, :3]) + np.einsum("pi,pij->pj", arm, jacobians[body, 3:])
+        )
         return rows, pairs.distance[tracked]
 
     def rows(self, config: Configuration, dt: float, history: CommandHistory) -> InequalityRows | None:

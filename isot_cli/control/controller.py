@@ -2,8 +2,6 @@
 
 from __future__ import annotations
 
-import numpy as np
-
 from isot_cli.control.compiler import CompiledStack, StackSolution
 from isot_cli.control.constraints import CommandHistory
 from isot_cli.control.kinematics import Configuration, RobotKinematics

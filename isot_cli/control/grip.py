@@ -15,7 +15,8 @@ normal force meets :math:`f_d`, and opens when it exceeds it.
 from __future__ import annotations
 
 import math
-from typing import NamedTuple, Protocol, Sequence
+from collections.abc import Sequence
+from typing import NamedTuple, Protocol
 
 import numpy as np
 
@@ -41,7 +42,7 @@ class GripForceTask:
         """:math:`f_d` [N], with :math:`f_{min}` raised by ``recovery_boost`` per contact recovery so far."""
         s = self.spec
         shear = max(math.hypot(*p.tangential) for p in pads)
-        floor = s.min_force * s.recovery_boost ** recoveries
+        floor = s.min_force * s.recovery_boost**recoveries
         return min(max(floor, s.safety * shear / s.mu), s.max_force)
 
     def command(self, opening: float, pads: Sequence[PadForce], dt: float, recoveries: int = 0) -> GripCommand:

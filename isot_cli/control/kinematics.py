@@ -19,7 +19,6 @@ import placo
 
 from isot_cli import constants as C
 
-
 _NEXT, _AFTER = np.array([1, 2, 0]), np.array([2, 0, 1])
 
 
@@ -79,10 +78,14 @@ def joint_limits(path: str = str(C.PANDA_XML)) -> JointLimits:
     model = robot_mj_model(path)
     ids = [model.joint(j).id for j in C.ARM_JOINTS]
     actuators = [model.actuator(a).id for a in C.ARM_ACTUATORS]
-    return JointLimits(model.jnt_range[ids, 0].copy(), model.jnt_range[ids, 1].copy(),
-                       model.numeric(C.VELOCITY_LIMIT_NUMERIC).data.copy(),
-                       model.numeric(C.ACCELERATION_LIMIT_NUMERIC).data.copy(),
-                       model.actuator_forcerange[actuators, 1].copy(), model.numeric(C.JERK_LIMIT_NUMERIC).data.copy())
+    return JointLimits(
+        model.jnt_range[ids, 0].copy(),
+        model.jnt_range[ids, 1].copy(),
+        model.numeric(C.VELOCITY_LIMIT_NUMERIC).data.copy(),
+        model.numeric(C.ACCELERATION_LIMIT_NUMERIC).data.copy(),
+        model.actuator_forcerange[actuators, 1].copy(),
+        model.numeric(C.JERK_LIMIT_NUMERIC).data.copy(),
+    )
 
 
 _RIGID_WITH_FLANGE = {"link7", "hand", *C.FINGER_BODIES}
@@ -116,7 +119,7 @@ class Configuration:
 
     __slots__ = ("robot", "q", "_stamp", "_poses", "_jacobians", "_distances")
 
-    def __init__(self, robot: "RobotKinematics", q: np.ndarray, stamp: int):
+    def __init__(self, robot: RobotKinematics, q: np.ndarray, stamp: int):
         self.robot, self.q, self._stamp = robot, q, stamp
         self._poses: dict[str, Pose] = {}
         self._jacobians: dict[str, np.ndarray] = {}
@@ -148,7 +151,8 @@ class Configuration:
         J = self._jacobians.get(frame)
         if J is None:
             J = self._jacobians[frame] = self._current().frame_jacobian(frame, "local_world_aligned")[
-                :, self.robot.v_index]
+                :, self.robot.v_index
+            ]
         return J
 
     def point_jacobian(self, frame: str, point: np.ndarray) -> np.ndarray:
@@ -165,7 +169,7 @@ class Configuration:
 
 
 @functools.lru_cache(maxsize=1)
-def shared_robot() -> "RobotKinematics":
+def shared_robot() -> RobotKinematics:
     """The process's model of the bundled robot (loading it and pruning its collision pairs takes ~0.3 s)."""
     return RobotKinematics()
 
@@ -188,8 +192,10 @@ class RobotKinematics:
         self.v_index = np.array([self.wrapper.get_joint_v_offset(j) for j in self.joints])
         self.limits = joint_limits(self.path)
         self.frames = tuple(str(f) for f in self.wrapper.frame_names())
-        self._geometry_frames = {i: self.wrapper.model.frames[g.parentFrame].name
-                                 for i, g in enumerate(self.wrapper.collision_model.geometryObjects)}
+        self._geometry_frames = {
+            i: self.wrapper.model.frames[g.parentFrame].name
+            for i, g in enumerate(self.wrapper.collision_model.geometryObjects)
+        }
         self._stamp = 0
         self._made = 0
 

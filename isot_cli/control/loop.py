@@ -2,7 +2,7 @@
 
 from __future__ import annotations
 
-from typing import Callable
+from collections.abc import Callable
 
 import mujoco
 import numpy as np
@@ -13,7 +13,6 @@ from isot_cli.control.controller import StackController
 from isot_cli.control.kinematics import Configuration
 from isot_cli.control.monitor import LimitsMonitor
 from isot_cli.geometry import Capsules
-
 
 #: How often the human's capsules are refreshed for the minimum-distance constraint [Hz] (a perception rate; the
 #: constraint itself is evaluated every tick against the latest capsules).
@@ -37,8 +36,13 @@ class ControlLoop:
     :math:`\tau` the arm actuators' delay: a command reaches the joints :math:`\tau` late, so it aims where the
     arm will be then (without this a 1 ms latency slows the arm about threefold)."""
 
-    def __init__(self, model: mujoco.MjModel, data: mujoco.MjData, controller: StackController,
-                 obstacles: Callable[[mujoco.MjData], Capsules] | None = None):
+    def __init__(
+        self,
+        model: mujoco.MjModel,
+        data: mujoco.MjData,
+        controller: StackController,
+        obstacles: Callable[[mujoco.MjData], Capsules] | None = None,
+    ):
         self.model, self.data, self.controller = model, data, controller
         self.obstacles = obstacles
         self._obstacle_period = max(1, int(round(1.0 / (OBSTACLE_RATE * model.opt.timestep))))
@@ -69,8 +73,12 @@ class ControlLoop:
     def tick(self) -> StackSolution:
         """One control period: obstacles for the distance constraints, solve, command, step."""
         stack = self.controller.active
-        if self.obstacles is not None and stack is not None and stack.needs_obstacles and (
-                self._ticks % self._obstacle_period == 0 or stack is not self._obstacle_stack):
+        if (
+            self.obstacles is not None
+            and stack is not None
+            and stack.needs_obstacles
+            and (self._ticks % self._obstacle_period == 0 or stack is not self._obstacle_stack)
+        ):
             stack.set_obstacles(self.obstacles(self.data))
             self._obstacle_stack = stack
         self._ticks += 1

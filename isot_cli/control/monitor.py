@@ -2,11 +2,11 @@ r"""The limits monitor: every control tick's commanded and measured joint motion
 limits (the robot file's numerics), as a real Panda would check them.
 
 Per tick k (period :math:`\Delta t`) and joint j: velocity :math:`\dot q_k`, acceleration
-:math:`\ddot q_k = (\dot q_k - \dot q_{k-1})/\Delta t` and jerk :math:`\dddot q_k = (\ddot q_k - \ddot q_{k-1})/\Delta t`,
-the arm at rest before the first tick; each divided by its limit gives a ratio. *Commanded* is the velocity the
-controller sent (``ControlLoop.qdot_command``), *measured* the simulator's joint velocity after the step (contact
-impacts show there and are reported, not failures). A commanded ratio above 1 fails the trial
-(:meth:`LimitsMonitor.violation`).
+:math:`\ddot q_k = (\dot q_k - \dot q_{k-1})/\Delta t` and jerk
+:math:`\dddot q_k = (\ddot q_k - \ddot q_{k-1})/\Delta t`, the arm at rest before the first tick; each divided
+by its limit gives a ratio. *Commanded* is the velocity the controller sent (``ControlLoop.qdot_command``),
+*measured* the simulator's joint velocity after the step (contact impacts show there and are reported, not
+failures). A commanded ratio above 1 fails the trial (:meth:`LimitsMonitor.violation`).
 """
 
 from __future__ import annotations
@@ -48,7 +48,7 @@ class LimitsMonitor:
 
     def ratios(self, source: str) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
         """|velocity|, |acceleration| and |jerk| over their limits, (ticks, joints) each [-]."""
-        velocity = np.vstack([np.zeros((1, self._samples[source].shape[1])), self._samples[source][:self.ticks]])
+        velocity = np.vstack([np.zeros((1, self._samples[source].shape[1])), self._samples[source][: self.ticks]])
         acceleration = np.diff(velocity, axis=0) / self.dt
         jerk = np.diff(np.vstack([np.zeros((1, acceleration.shape[1])), acceleration]), axis=0) / self.dt
         return tuple(np.abs(value) / limit for value, limit in zip((velocity[1:], acceleration, jerk), self.limits))
@@ -78,5 +78,7 @@ class LimitsMonitor:
 
 def report_json(report: dict[str, dict[str, LimitSummary]]) -> dict:
     """The report as plain JSON: {source: {quantity: {"max_ratio", "joint", "ticks_over"}}}."""
-    return {source: {quantity: summary._asdict() for quantity, summary in quantities.items()}
-            for source, quantities in report.items()}
+    return {
+        source: {quantity: summary._asdict() for quantity, summary in quantities.items()}
+        for source, quantities in report.items()
+    }

@@ -18,7 +18,8 @@ every inequality it *is* the QP's solution, and the QP solver is not needed. Oth
 
 from __future__ import annotations
 
-from typing import NamedTuple, Sequence
+from collections.abc import Sequence
+from typing import NamedTuple
 
 import numpy as np
 import placo
@@ -26,7 +27,6 @@ from scipy.linalg import lapack
 
 from isot_cli.control.constraints import InequalityRows
 from isot_cli.errors import InfeasibleError
-
 
 #: Round-off allowed on inequalities re-expressed in a lower level's null-space coordinates [rad/s, m/s]
 #: (eiquadprog returns solutions that sit up to ~1e-9 outside active constraints).
@@ -94,10 +94,10 @@ class Workspace:
         return entry
 
 
-def _stack(workspace: Workspace, key: str, items: Sequence[Equality], weighted: bool
-           ) -> tuple[np.ndarray, np.ndarray]:
+def _stack(workspace: Workspace, key: str, items: Sequence[Equality], weighted: bool) -> tuple[np.ndarray, np.ndarray]:
     r"""Stack equality rows into one block :math:`J x = v`. With ``weighted``, task i's rows are scaled by its
-    :math:`\alpha_i`, as in the augmented Jacobian of Eq. 5: :math:`\|J x - v\|^2 = \sum_i \alpha_i^2\|J_i x - v_i\|^2`."""
+    :math:`\alpha_i`, as in the augmented Jacobian of Eq. 5:
+    :math:`\|J x - v\|^2 = \sum_i \alpha_i^2\|J_i x - v_i\|^2`."""
     if len(items) == 1 and (not weighted or items[0].weight == 1.0):
         return items[0].matrix, items[0].target
     rows = sum(len(item.target) for item in items)
@@ -106,11 +106,11 @@ def _stack(workspace: Workspace, key: str, items: Sequence[Equality], weighted: 
     for item in items:
         k = len(item.target)
         if weighted:
-            np.multiply(item.matrix, item.weight, out=J[r:r + k])
-            np.multiply(item.target, item.weight, out=v[r:r + k])
+            np.multiply(item.matrix, item.weight, out=J[r : r + k])
+            np.multiply(item.target, item.weight, out=v[r : r + k])
         else:
-            J[r:r + k] = item.matrix
-            v[r:r + k] = item.target
+            J[r : r + k] = item.matrix
+            v[r : r + k] = item.target
         r += k
     return J, v
 
@@ -120,10 +120,15 @@ def stack_blocks(first: InequalityBlock, second: InequalityBlock) -> InequalityB
     if first.soft is None and second.soft is None:
         soft = None
     else:
-        soft = np.concatenate([np.zeros(len(first.bound), bool) if first.soft is None else first.soft,
-                               np.zeros(len(second.bound), bool) if second.soft is None else second.soft])
-    return InequalityBlock(np.concatenate([first.matrix, second.matrix]),
-                           np.concatenate([first.bound, second.bound]), soft)
+        soft = np.concatenate(
+            [
+                np.zeros(len(first.bound), bool) if first.soft is None else first.soft,
+                np.zeros(len(second.bound), bool) if second.soft is None else second.soft,
+            ]
+        )
+    return InequalityBlock(
+        np.concatenate([first.matrix, second.matrix]), np.concatenate([first.bound, second.bound]), soft
+    )
 
 
 def inequality_block(inequalities: Sequence[Inequality], soft: bool = False) -> InequalityBlock | None:
@@ -152,9 +157,14 @@ def inequality_block(inequalities: Sequence[Inequality], soft: bool = False) -> 
     return InequalityBlock(matrix, bound, np.ones(len(bound), bool) if soft else None)
 
 
-def build_weighted(n: int, hard: Sequence[Equality], soft: Sequence[Equality],
-                   inequalities: Sequence[Inequality] | InequalityBlock | None, regularization: float,
-                   workspace: Workspace | None = None) -> QP:
+def build_weighted(
+    n: int,
+    hard: Sequence[Equality],
+    soft: Sequence[Equality],
+    inequalities: Sequence[Inequality] | InequalityBlock | None,
+    regularization: float,
+    workspace: Workspace | None = None,
+) -> QP:
     r"""One QP: ``hard`` as equalities with a slack (their residual weighs :data:`SLACK_WEIGHT` against the soft
     tasks: met exactly whenever the inequalities allow it, as closely as they allow otherwise), ``soft`` as
     weighted least squares, ``inequalities`` as constraints (or their :class:`InequalityBlock`)."""
@@ -166,9 +176,15 @@ def build_weighted(n: int, hard: Sequence[Equality], soft: Sequence[Equality],
     return QP(n, A, b, inequality_block(inequalities), regularization, tuple(i.name for i in inequalities))
 
 
-def build_level(base: np.ndarray, basis: np.ndarray, level: Sequence[Equality],
-                inequalities: Sequence[Inequality] | InequalityBlock | None, regularization: float,
-                workspace: Workspace | None = None, depth: int = 0) -> QP:
+def build_level(
+    base: np.ndarray,
+    basis: np.ndarray,
+    level: Sequence[Equality],
+    inequalities: Sequence[Inequality] | InequalityBlock | None,
+    regularization: float,
+    workspace: Workspace | None = None,
+    depth: int = 0,
+) -> QP:
     r"""QP of the ``depth``-th lexicographic level in the reduced variable z: :math:`\dot q = \dot q_{base} + Z z`.
     The first level (depth 0) is solved in qdot itself, with the exact bounds; below it, the inequality rows the
     levels above already decided (:math:`G Z = 0`) are dropped and the others are relaxed by ``depth`` x
@@ -201,11 +217,11 @@ def _least_squares(qp: QP) -> np.ndarray | None:
         return np.zeros(n)
     if len(b) < n:  # A^T (A A^T + rho I)^-1 b
         gram = A @ A.T
-        gram.flat[::len(b) + 1] += rho
+        gram.flat[:: len(b) + 1] += rho
         _, x, info = lapack.dposv(gram, b)
         return A.T @ x if info == 0 else None
     gram = A.T @ A
-    gram.flat[::n + 1] += rho
+    gram.flat[:: n + 1] += rho
     _, x, info = lapack.dposv(gram, A.T @ b)
     return x if info == 0 else None
 
@@ -265,8 +281,7 @@ def _placo(qp: QP, workspace: Workspace, slack: bool) -> np.ndarray:
             G[np.flatnonzero(block.soft), n + np.arange(k)] = -1.0  # G_s x - s <= h_s
             slacks = np.hstack([np.zeros((k, n)), np.eye(k)])
             problem.add_constraint(_expression(-slacks, np.zeros(k)) <= 0)  # s >= 0
-            problem.add_constraint(_expression(np.sqrt(SLACK_WEIGHT) * slacks, np.zeros(k)) == 0
-                                   ).configure("soft", 1.0)
+            problem.add_constraint(_expression(np.sqrt(SLACK_WEIGHT) * slacks, np.zeros(k)) == 0).configure("soft", 1.0)
         problem.add_constraint(_expression(G, -block.bound) <= 0)
     problem.regularization = qp.regularization
     try:
@@ -287,8 +302,9 @@ def merge_boxes(inequalities: Sequence[Inequality]) -> list[Inequality]:
     lower, upper = boxes[0].rows.lower, boxes[0].rows.upper
     for item in boxes[1:]:
         lower, upper = np.maximum(lower, item.rows.lower), np.minimum(upper, item.rows.upper)
-    merged = Inequality("+".join(b.name for b in boxes),
-                        InequalityRows(boxes[0].rows.matrix, np.minimum(lower, upper), upper, box=True))
+    merged = Inequality(
+        "+".join(b.name for b in boxes), InequalityRows(boxes[0].rows.matrix, np.minimum(lower, upper), upper, box=True)
+    )
     return [merged] + [item for item in inequalities if not item.rows.box]
 
 
@@ -305,17 +321,24 @@ def null_space(matrix: np.ndarray, tolerance: float = 1e-9) -> np.ndarray:
     return vt[rank:].T
 
 
-def solve_lexicographic(n: int, levels: Sequence[Sequence[Equality]],
-                        inequalities: Sequence[Inequality] | InequalityBlock | None, regularization: float,
-                        workspace: Workspace | None = None) -> tuple[np.ndarray, list[int]]:
+def solve_lexicographic(
+    n: int,
+    levels: Sequence[Sequence[Equality]],
+    inequalities: Sequence[Inequality] | InequalityBlock | None,
+    regularization: float,
+    workspace: Workspace | None = None,
+) -> tuple[np.ndarray, list[int]]:
     r"""Cascade of Eq. 9. Returns qdot and, per level, the number of free directions it was solved in.
 
     Below the first level the closed-form candidate :math:`\dot q_{k-1} + Z z^*` is checked against the
     inequalities in joint space (relaxed as in :func:`build_level`); only when it violates one is the level's
     reduced QP built and solved."""
     workspace = workspace or Workspace()
-    block = inequalities if isinstance(inequalities, InequalityBlock) or inequalities is None \
+    block = (
+        inequalities
+        if isinstance(inequalities, InequalityBlock) or inequalities is None
         else inequality_block(inequalities)
+    )
     qdot = np.zeros(n)
     basis = np.eye(n)
     freedom = []
@@ -345,6 +368,7 @@ def solve_lexicographic(n: int, levels: Sequence[Sequence[Equality]],
 def diagnose(n: int, inequalities: Sequence[Inequality], regularization: float) -> str | None:
     """Name the constraint whose removal makes a QP's inequalities feasible, if any one does (hard tasks have a
     slack, so only the inequalities can make a QP infeasible)."""
+
     def feasible(items) -> bool:
         try:
             solve(build_weighted(n, [], [], items, regularization))

@@ -2,7 +2,7 @@
 
 from __future__ import annotations
 
-from typing import Mapping, Sequence
+from collections.abc import Mapping, Sequence
 
 import numpy as np
 
@@ -23,8 +23,10 @@ def _error_mm(log: Log, estimate: str, truth: str) -> float | None:
 def perception_metrics(log: Log) -> dict:
     """``wrist_tracking_error_mm``: the tracked active wrist against the leader's wrist site; and
     ``object_localization_error_mm``: the published grasp point against the grasp site (while one is published)."""
-    return {"wrist_tracking_error_mm": _error_mm(log, "tracked_wrist", "leader_wrist"),
-            "object_localization_error_mm": _error_mm(log, "object_estimate", "grasp_site")}
+    return {
+        "wrist_tracking_error_mm": _error_mm(log, "tracked_wrist", "leader_wrist"),
+        "object_localization_error_mm": _error_mm(log, "object_estimate", "grasp_site"),
+    }
 
 
 def summarize_perception(trials: Sequence[dict]) -> dict:

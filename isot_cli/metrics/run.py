@@ -6,7 +6,7 @@ from __future__ import annotations
 import collections
 import json
 import re
-from typing import Mapping, Sequence
+from collections.abc import Mapping, Sequence
 
 import numpy as np
 
@@ -19,7 +19,8 @@ FRAMES = {"HRC": "Panda base (world origin)", "HHC": "human follower's left shou
 LEGACY_FRAME = "world origin (the logs have no follower_origin)"
 #: The keys of a condition and task in ``table.json``.
 TABLE_KEYS = ("trials", "failures", "approach_frame") + tuple(
-    f"{key}{suffix}" for key in VALUES for suffix in ("", "_n", "_ci95"))
+    f"{key}{suffix}" for key in VALUES for suffix in ("", "_n", "_ci95")
+)
 
 
 def run_metrics(trials: Sequence[tuple[dict, Mapping[str, np.ndarray]]], condition: str, pipeline: bool) -> dict:
@@ -28,8 +29,12 @@ def run_metrics(trials: Sequence[tuple[dict, Mapping[str, np.ndarray]]], conditi
     through the pipelines (the oracle's estimates are the truth)."""
     rows, paths, logged_origin = [], [], True
     for meta, log in sorted(trials, key=lambda trial: trial[0]["index"]):
-        row = {"index": meta["index"], "success": meta["success"], "failure": meta["failure"],
-               "failure_state": meta.get("failure_state")}
+        row = {
+            "index": meta["index"],
+            "success": meta["success"],
+            "failure": meta["failure"],
+            "failure_state": meta.get("failure_state"),
+        }
         if meta.get("limits") is not None:
             row["limits"] = meta["limits"]
         if log:
@@ -41,20 +46,28 @@ def run_metrics(trials: Sequence[tuple[dict, Mapping[str, np.ndarray]]], conditi
             logged_origin = logged_origin and "follower_origin" in log
         rows.append(row)
     frame = FRAMES[condition.upper()] if logged_origin else LEGACY_FRAME
-    return {"summary": summarize(rows, paths) | summarize_perception(rows) | {"approach_frame": frame}
-            | summarize_limits(rows) | {"failure_taxonomy": failure_taxonomy(rows)}, "trials": rows}
+    return {
+        "summary": summarize(rows, paths)
+        | summarize_perception(rows)
+        | {"approach_frame": frame}
+        | summarize_limits(rows)
+        | {"failure_taxonomy": failure_taxonomy(rows)},
+        "trials": rows,
+    }
 
 
 #: (pattern of a trial's failure, its class in the taxonomy; groups fill the class's braces).
-FAILURE_CLASSES = ((r"^timeout after [\d.]+ s in state '[^']*' \(leader: (\w+)\)", "timeout (leader: {})"),
-                   (r"^gave up: \d+ grasps", "gave up: the grasps failed"),
-                   (r"^gave up: \d+ withdrawals", "gave up: the object was not found"),
-                   (r"^infeasible QP", "infeasible QP"),
-                   (r"^simulation diverged", "simulation diverged"),
-                   (r"^limit: \S+ (\w+)", "limit: commanded {} over Franka's"),
-                   (r"^worker died", "worker died"),
-                   (r"^error: ", "isot error"),
-                   (r"^exception: (\w+)", "exception: {}"))
+FAILURE_CLASSES = (
+    (r"^timeout after [\d.]+ s in state '[^']*' \(leader: (\w+)\)", "timeout (leader: {})"),
+    (r"^gave up: \d+ grasps", "gave up: the grasps failed"),
+    (r"^gave up: \d+ withdrawals", "gave up: the object was not found"),
+    (r"^infeasible QP", "infeasible QP"),
+    (r"^simulation diverged", "simulation diverged"),
+    (r"^limit: \S+ (\w+)", "limit: commanded {} over Franka's"),
+    (r"^worker died", "worker died"),
+    (r"^error: ", "isot error"),
+    (r"^exception: (\w+)", "exception: {}"),
+)
 
 
 def failure_class(failure: str) -> str:
@@ -68,10 +81,13 @@ def failure_class(failure: str) -> str:
 
 def failure_taxonomy(rows: Sequence[dict]) -> list[dict]:
     """The failed trials counted by (state the follower was in, class of the failure), most frequent first."""
-    counts = collections.Counter((row.get("failure_state") or "-", failure_class(row["failure"]))
-                                 for row in rows if not row["success"])
-    return [{"state": state, "cause": cause, "count": count}
-            for (state, cause), count in sorted(counts.items(), key=lambda item: (-item[1], item[0]))]
+    counts = collections.Counter(
+        (row.get("failure_state") or "-", failure_class(row["failure"])) for row in rows if not row["success"]
+    )
+    return [
+        {"state": state, "cause": cause, "count": count}
+        for (state, cause), count in sorted(counts.items(), key=lambda item: (-item[1], item[0]))
+    ]
 
 
 def summarize_limits(rows: Sequence[dict]) -> dict:
@@ -85,9 +101,11 @@ def summarize_limits(rows: Sequence[dict]) -> dict:
         out[source] = {}
         for quantity in monitored[0]["limits"][source]:
             worst = max(monitored, key=lambda row: row["limits"][source][quantity]["max_ratio"])
-            out[source][quantity] = {**worst["limits"][source][quantity], "trial": worst["index"],
-                                     "ticks_over": sum(row["limits"][source][quantity]["ticks_over"]
-                                                       for row in monitored)}
+            out[source][quantity] = {
+                **worst["limits"][source][quantity],
+                "trial": worst["index"],
+                "ticks_over": sum(row["limits"][source][quantity]["ticks_over"] for row in monitored),
+            }
     return {"limits": out}
 
 

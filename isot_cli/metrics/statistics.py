@@ -8,7 +8,8 @@ from __future__ import annotations
 
 import math
 import zlib
-from typing import Callable, NamedTuple, Sequence
+from collections.abc import Callable, Sequence
+from typing import NamedTuple
 
 import numpy as np
 
@@ -40,9 +41,14 @@ def wilson_interval(successes: int, n: int, z: float = 1.96) -> Interval | None:
     return Interval(max(0.0, centre - half), min(1.0, centre + half))
 
 
-def bootstrap_interval(values: Sequence, statistic: Callable[[np.ndarray], float | None] | None = None, *,
-                       seed: int | str, resamples: int = RESAMPLES, confidence: float = CONFIDENCE
-                       ) -> Interval | None:
+def bootstrap_interval(
+    values: Sequence,
+    statistic: Callable[[np.ndarray], float | None] | None = None,
+    *,
+    seed: int | str,
+    resamples: int = RESAMPLES,
+    confidence: float = CONFIDENCE,
+) -> Interval | None:
     """Percentile bootstrap interval of ``statistic`` (default: the mean) over ``resamples`` resamples of
     ``values`` with replacement, drawn by ``numpy.random.default_rng(seed)`` (a string seed goes through
     :func:`seed_of`). For a set-level statistic pass the trial indices as ``values`` and a ``statistic`` of the

@@ -12,7 +12,8 @@ event of ``trial_KK.json`` (``left_home``, ``object_localized``, ``at_pregrasp``
 from __future__ import annotations
 
 import math
-from typing import Mapping, NamedTuple, Sequence
+from collections.abc import Mapping, Sequence
+from typing import NamedTuple
 
 import numpy as np
 
@@ -20,8 +21,13 @@ from isot_cli.metrics.statistics import bootstrap_interval, wilson_interval
 
 #: The latency windows along the trial, in order: (name, the follower's state whose wrist movement is the response;
 #: None: the response is not a movement).
-WINDOWS = (("hold_up -> reach", "pregrasp"), ("localized -> grasp", "grasp"), ("contact -> lift", "manipulate"),
-           ("open_palm -> release", None), ("leader_home -> return", "home"))
+WINDOWS = (
+    ("hold_up -> reach", "pregrasp"),
+    ("localized -> grasp", "grasp"),
+    ("contact -> lift", "manipulate"),
+    ("open_palm -> release", None),
+    ("leader_home -> return", "home"),
+)
 #: The leader's gestures, the columns of the logged ``leader_gestures``.
 GESTURES = ("holding_up", "open_palm", "at_home")
 #: Wrist speed at which a response movement has started [m/s].
@@ -35,9 +41,18 @@ REPEATABILITY_SCALE = 0.1
 #: Fewest successful trials for an interval of a set-level metric (posture deviation, C): two give one pair only.
 MIN_SET_TRIALS = 3
 #: The Table I values of a summary, each with ``<key>_n`` and ``<key>_ci95``.
-VALUES = ("success_rate", "approach_dr_mean_m", "approach_dr_std_m", "approach_dtheta_mean_rad",
-          "approach_dtheta_std_rad", "latency_s", "motion_s", "grasp_correction_mm", "posture_deviation_pct",
-          "repeatability_C")
+VALUES = (
+    "success_rate",
+    "approach_dr_mean_m",
+    "approach_dr_std_m",
+    "approach_dtheta_mean_rad",
+    "approach_dtheta_std_rad",
+    "latency_s",
+    "motion_s",
+    "grasp_correction_mm",
+    "posture_deviation_pct",
+    "repeatability_C",
+)
 
 Log = Mapping[str, np.ndarray]
 
@@ -130,8 +145,8 @@ def movement_onset(log: Log, start: float, end: float) -> float:
     """When the follower's wrist movement of [start, end] starts [s]: from the sample of peak wrist speed back
     over the samples at or above ONSET_SPEED; ``start`` when the wrist never reaches ONSET_SPEED."""
     t, i0, i1 = log["t"], sample_index(log, start), sample_index(log, end)
-    wrist = np.asarray(log["wrist"])[i0:i1 + 1]
-    speed = np.linalg.norm(np.diff(wrist, axis=0), axis=1) / np.diff(t[i0:i1 + 1])  # sample i0 + k -> i0 + k + 1
+    wrist = np.asarray(log["wrist"])[i0 : i1 + 1]
+    speed = np.linalg.norm(np.diff(wrist, axis=0), axis=1) / np.diff(t[i0 : i1 + 1])  # sample i0 + k -> i0 + k + 1
     if len(speed) == 0 or speed.max() < ONSET_SPEED:
         return start
     k = int(np.argmax(speed))
@@ -147,10 +162,13 @@ def latency(log: Log, events: Mapping[str, float], transitions: Sequence[Mapping
     are the sums."""
     palm = first_true(log, gesture(log, "open_palm"), events.get("grasp_established"))
     contact = contact_start(log, events)
-    windows = ((first_true(log, gesture(log, "holding_up")), events.get("at_pregrasp")),
-               (events.get("object_localized"), contact), (contact, events.get("lift_done")),
-               (palm, events.get("released")),
-               (first_true(log, gesture(log, "at_home"), palm), events.get("follower_home")))
+    windows = (
+        (first_true(log, gesture(log, "holding_up")), events.get("at_pregrasp")),
+        (events.get("object_localized"), contact),
+        (contact, events.get("lift_done")),
+        (palm, events.get("released")),
+        (first_true(log, gesture(log, "at_home"), palm), events.get("follower_home")),
+    )
     lags, motions = {}, {}
     cursor = -math.inf
     for (name, state), (cue, done) in zip(WINDOWS, windows):
@@ -265,10 +283,15 @@ def repeatability(paths: Sequence[np.ndarray]) -> float | None:
 def trial_metrics(log: Log, events: Mapping[str, float], transitions: Sequence[Mapping]) -> dict:
     approach = approach_adaptation(log, events)
     lat = latency(log, events, transitions)
-    return {"approach_dr_m": None if approach is None else approach.dr_m,
-            "approach_dtheta_rad": None if approach is None else approach.dtheta_rad,
-            "latency_s": lat.lag_s, "latency_cues_s": lat.lags, "motion_s": lat.motion_s,
-            "motion_cues_s": lat.motions, "grasp_correction_mm": grasp_correction(log, events)}
+    return {
+        "approach_dr_m": None if approach is None else approach.dr_m,
+        "approach_dtheta_rad": None if approach is None else approach.dtheta_rad,
+        "latency_s": lat.lag_s,
+        "latency_cues_s": lat.lags,
+        "motion_s": lat.motion_s,
+        "motion_cues_s": lat.motions,
+        "grasp_correction_mm": grasp_correction(log, events),
+    }
 
 
 def _mean(values):
@@ -286,31 +309,42 @@ def summarize(trials: Sequence[dict], paths: Sequence[np.ndarray]) -> dict:
     95 % interval (``<key>_ci95``: Wilson for the success rate, a seeded bootstrap over trials otherwise); the
     failed trials listed in ``failures``."""
     ok = [t for t in trials if t["success"]]
-    out = {"trials": len(trials), "failures": [{"index": t["index"], "failure": t["failure"]}
-                                               for t in trials if not t["success"]]}
+    out = {
+        "trials": len(trials),
+        "failures": [{"index": t["index"], "failure": t["failure"]} for t in trials if not t["success"]],
+    }
     out["success_rate"] = len(ok) / len(trials) if trials else 0.0
     out["success_rate_n"] = len(trials)
     wilson = wilson_interval(len(ok), len(trials))
     out["success_rate_ci95"] = None if wilson is None else list(wilson)
-    for key, row_key, statistic in (("approach_dr_mean_m", "approach_dr_m", None),
-                                    ("approach_dr_std_m", "approach_dr_m", np.std),
-                                    ("approach_dtheta_mean_rad", "approach_dtheta_rad", None),
-                                    ("approach_dtheta_std_rad", "approach_dtheta_rad", np.std),
-                                    ("latency_s", "latency_s", None), ("motion_s", "motion_s", None),
-                                    ("grasp_correction_mm", "grasp_correction_mm", None)):
+    for key, row_key, statistic in (
+        ("approach_dr_mean_m", "approach_dr_m", None),
+        ("approach_dr_std_m", "approach_dr_m", np.std),
+        ("approach_dtheta_mean_rad", "approach_dtheta_rad", None),
+        ("approach_dtheta_std_rad", "approach_dtheta_rad", np.std),
+        ("latency_s", "latency_s", None),
+        ("motion_s", "motion_s", None),
+        ("grasp_correction_mm", "grasp_correction_mm", None),
+    ):
         values = [t[row_key] for t in ok if t.get(row_key) is not None]
         out[key] = float((statistic or np.mean)(values)) if values else None
         out[key + "_n"] = len(values)
         out[key + "_ci95"] = _interval(values, statistic, key)
     trial_ids = list(range(len(paths)))
-    for key, matrix, statistic in (("posture_deviation_pct", deviation_matrix(paths), consecutive_mean),
-                                   ("repeatability_C", consistency_matrix(paths), pair_mean)):
+    for key, matrix, statistic in (
+        ("posture_deviation_pct", deviation_matrix(paths), consecutive_mean),
+        ("repeatability_C", consistency_matrix(paths), pair_mean),
+    ):
         out[key] = statistic(matrix, trial_ids)
         out[key + "_n"] = len(paths)
-        out[key + "_ci95"] = (_interval(trial_ids, lambda ids: statistic(matrix, list(ids)), key)
-                              if len(paths) >= MIN_SET_TRIALS else None)
-    for key, names in (("latency_cues_s", [name for name, _ in WINDOWS]),
-                       ("motion_cues_s", [name for name, state in WINDOWS if state is not None])):
-        out[key] = {name: _mean([t[key][name] for t in ok if t.get(key, {}).get(name) is not None])
-                    for name in names}
+        out[key + "_ci95"] = (
+            _interval(trial_ids, lambda ids, statistic=statistic, matrix=matrix: statistic(matrix, list(ids)), key)
+            if len(paths) >= MIN_SET_TRIALS
+            else None
+        )
+    for key, names in (
+        ("latency_cues_s", [name for name, _ in WINDOWS]),
+        ("motion_cues_s", [name for name, state in WINDOWS if state is not None]),
+    ):
+        out[key] = {name: _mean([t[key][name] for t in ok if t.get(key, {}).get(name) is not None]) for name in names}
     return out

@@ -16,8 +16,9 @@ class PressFit:
     it stays released.
     """
 
-    def __init__(self, model: mujoco.MjModel, weld: str = C.CAP_FIT_WELD,
-                 retention_numeric: str = C.CAP_RETENTION_NUMERIC):
+    def __init__(
+        self, model: mujoco.MjModel, weld: str = C.CAP_FIT_WELD, retention_numeric: str = C.CAP_RETENTION_NUMERIC
+    ):
         self.eq = model.equality(weld).id
         self.body = int(model.eq_obj1id[self.eq])
         self.retention = float(model.numeric(retention_numeric).data[0])
@@ -25,7 +26,7 @@ class PressFit:
         self.peak_force = 0.0
 
     @classmethod
-    def in_model(cls, model: mujoco.MjModel) -> "PressFit | None":
+    def in_model(cls, model: mujoco.MjModel) -> PressFit | None:
         """The press fit of a scene that has one."""
         try:
             model.equality(C.CAP_FIT_WELD)
@@ -35,8 +36,10 @@ class PressFit:
 
     def axial_force(self, data: mujoco.MjData) -> float:
         """Force along the fit axis carried by the weld [N] (0 when released)."""
-        rows = np.flatnonzero((data.efc_type[:data.nefc] == mujoco.mjtConstraint.mjCNSTR_EQUALITY)
-                              & (data.efc_id[:data.nefc] == self.eq))
+        rows = np.flatnonzero(
+            (data.efc_type[: data.nefc] == mujoco.mjtConstraint.mjCNSTR_EQUALITY)
+            & (data.efc_id[: data.nefc] == self.eq)
+        )
         if rows.size < 3:
             return 0.0
         axis = data.xmat[self.body].reshape(3, 3)[:, 2]

@@ -30,5 +30,9 @@ class HumanCapsules:
     def __call__(self, data: mujoco.MjData) -> Capsules:
         rotation = data.xmat[self._ids].reshape(-1, 3, 3)
         origin = data.xpos[self._ids]
-        return Capsules(origin + np.einsum("kij,kj->ki", rotation, self._start),
-                        origin + np.einsum("kij,kj->ki", rotation, self._end), self._radius, self.bodies)
+        return Capsules(
+            origin + np.einsum("kij,kj->ki", rotation, self._start),
+            origin + np.einsum("kij,kj->ki", rotation, self._end),
+            self._radius,
+            self.bodies,
+        )

@@ -57,8 +57,16 @@ def scene_path(scene: str | Path) -> Path:
     path = Path(scene)
     if path.suffix.lower() == ".xml" and path.is_file():
         return path
-    raise InputError([Problem(str(scene), None, "scene", f"unknown scene {str(scene)!r}: neither a bundled scene "
-                                                         f"({', '.join(C.SCENES)}) nor an MJCF file")])
+    raise InputError(
+        [
+            Problem(
+                str(scene),
+                None,
+                "scene",
+                f"unknown scene {str(scene)!r}: neither a bundled scene ({', '.join(C.SCENES)}) nor an MJCF file",
+            )
+        ]
+    )
 
 
 def _add_tactile_mesh(spec: mujoco.MjSpec) -> None:
@@ -69,17 +77,32 @@ def _add_tactile_mesh(spec: mujoco.MjSpec) -> None:
         mesh.scale = _PAD_FACE_SCALE
 
 
-def add_tactile_pads(spec: mujoco.MjSpec, bodies=C.FINGER_BODIES, surfaces=C.TACTILE_SURFACES,
-                     sensors=C.TACTILE_SENSORS) -> None:
+def add_tactile_pads(
+    spec: mujoco.MjSpec, bodies=C.FINGER_BODIES, surfaces=C.TACTILE_SURFACES, sensors=C.TACTILE_SENSORS
+) -> None:
     """Give each finger pad a 4x4 tactile sensor: 16 taxels, outputs depth [m] then two slip speeds [m/s] each.
     The pad bodies share the Panda finger's layout (pad box at (0, 0.004, 0.045), inner face towards -y)."""
     _add_tactile_mesh(spec)
     for body, surface, sensor in zip(bodies, surfaces, sensors):
-        spec.body(body).add_geom(name=surface, type=mujoco.mjtGeom.mjGEOM_MESH, meshname=C.TACTILE_MESH,
-                                 pos=_PAD_FACE_POS, quat=_PAD_FACE_QUAT, contype=0, conaffinity=0, group=4,
-                                 rgba=[0.9, 0.2, 0.2, 0.6])
-        spec.add_sensor(name=sensor, type=mujoco.mjtSensor.mjSENS_TACTILE, objtype=mujoco.mjtObj.mjOBJ_MESH,
-                        objname=C.TACTILE_MESH, reftype=mujoco.mjtObj.mjOBJ_GEOM, refname=surface)
+        spec.body(body).add_geom(
+            name=surface,
+            type=mujoco.mjtGeom.mjGEOM_MESH,
+            meshname=C.TACTILE_MESH,
+            pos=_PAD_FACE_POS,
+            quat=_PAD_FACE_QUAT,
+            contype=0,
+            conaffinity=0,
+            group=4,
+            rgba=[0.9, 0.2, 0.2, 0.6],
+        )
+        spec.add_sensor(
+            name=sensor,
+            type=mujoco.mjtSensor.mjSENS_TACTILE,
+            objtype=mujoco.mjtObj.mjOBJ_MESH,
+            objname=C.TACTILE_MESH,
+            reftype=mujoco.mjtObj.mjOBJ_GEOM,
+            refname=surface,
+        )
 
 
 #: Marker sphere radius [m] and its penetration below the marker plate at rest [m]: every marker taxel touches the
@@ -102,8 +125,24 @@ _MARKER_PAIR_GAP = 0.1
 _MARKER_PROBE_BIT = 1 << 5
 #: Mass [kg] and inertia [kg m^2] of the finger mount (the finger's own inertial stays on the finger).
 _MOUNT_MASS, _MOUNT_INERTIA = 0.001, (1e-8, 1e-8, 1e-8)
-_GEOM_ATTRIBUTES = ("type", "size", "pos", "quat", "rgba", "condim", "friction", "solref", "solimp", "priority",
-                    "group", "contype", "conaffinity", "margin", "gap", "solmix")
+_GEOM_ATTRIBUTES = (
+    "type",
+    "size",
+    "pos",
+    "quat",
+    "rgba",
+    "condim",
+    "friction",
+    "solref",
+    "solimp",
+    "priority",
+    "group",
+    "contype",
+    "conaffinity",
+    "margin",
+    "gap",
+    "solmix",
+)
 
 
 def _copy(value):
@@ -129,37 +168,74 @@ def add_compliant_skin(spec: mujoco.MjSpec, tactile_delay: float = 0.0) -> None:
     _add_tactile_mesh(spec)
     dt = spec.option.timestep
     for finger, mount_name, joints, marker, probe, plate, sensor in zip(
-            C.FINGER_BODIES, C.FINGER_MOUNTS, C.SKIN_JOINTS, C.MARKER_GEOMS, C.MARKER_PROBES, C.MARKER_PLATES,
-            C.MARKER_SENSORS):
+        C.FINGER_BODIES,
+        C.FINGER_MOUNTS,
+        C.SKIN_JOINTS,
+        C.MARKER_GEOMS,
+        C.MARKER_PROBES,
+        C.MARKER_PLATES,
+        C.MARKER_SENSORS,
+    ):
         mount = spec.body(finger)
         geoms = [dict(name=g.name, **{a: _copy(getattr(g, a)) for a in _GEOM_ATTRIBUTES}) for g in mount.geoms]
-        inertial = dict(mass=mount.mass, ipos=_copy(mount.ipos), iquat=_copy(mount.iquat),
-                        inertia=_copy(mount.inertia))
+        inertial = dict(mass=mount.mass, ipos=_copy(mount.ipos), iquat=_copy(mount.iquat), inertia=_copy(mount.inertia))
         for g in list(mount.geoms):
             spec.delete(g)
         mount.name = mount_name
         mount.mass, mount.ipos, mount.iquat, mount.inertia = _MOUNT_MASS, [0, 0, 0], [1, 0, 0, 0], _MOUNT_INERTIA
         body = mount.add_body(name=finger, gravcomp=mount.gravcomp, explicitinertial=True, **inertial)
         for axis, joint in zip(np.eye(3), joints):
-            body.add_joint(name=joint, type=mujoco.mjtJoint.mjJNT_SLIDE, axis=axis, stiffness=[C.SKIN_STIFFNESS, 0, 0],
-                           damping=C.SKIN_DAMPING, springref=0.0)
+            body.add_joint(
+                name=joint,
+                type=mujoco.mjtJoint.mjJNT_SLIDE,
+                axis=axis,
+                stiffness=[C.SKIN_STIFFNESS, 0, 0],
+                damping=C.SKIN_DAMPING,
+                springref=0.0,
+            )
         for g in geoms:
             body.add_geom(**g)
-        body.add_geom(name=marker, type=mujoco.mjtGeom.mjGEOM_SPHERE, size=[_MARKER_RADIUS, 0, 0],
-                      pos=[0, _MARKER_PLATE_Y + _MARKER_RADIUS - _MARKER_PENETRATION, _MARKER_Z],
-                      contype=0, conaffinity=0, group=5, mass=0)
-        mount.add_geom(name=probe, type=mujoco.mjtGeom.mjGEOM_BOX, size=[_MARKER_PROBE_HALF] * 3,
-                       pos=[0, _MARKER_PROBE_Y, _MARKER_Z], contype=_MARKER_PROBE_BIT, conaffinity=_MARKER_PROBE_BIT,
-                       group=5, mass=0)
+        body.add_geom(
+            name=marker,
+            type=mujoco.mjtGeom.mjGEOM_SPHERE,
+            size=[_MARKER_RADIUS, 0, 0],
+            pos=[0, _MARKER_PLATE_Y + _MARKER_RADIUS - _MARKER_PENETRATION, _MARKER_Z],
+            contype=0,
+            conaffinity=0,
+            group=5,
+            mass=0,
+        )
+        mount.add_geom(
+            name=probe,
+            type=mujoco.mjtGeom.mjGEOM_BOX,
+            size=[_MARKER_PROBE_HALF] * 3,
+            pos=[0, _MARKER_PROBE_Y, _MARKER_Z],
+            contype=_MARKER_PROBE_BIT,
+            conaffinity=_MARKER_PROBE_BIT,
+            group=5,
+            mass=0,
+        )
         # the plate vertices sit at mesh z = -scale_z, i.e. at finger y = _MARKER_PLATE_Y
-        mount.add_geom(name=plate, type=mujoco.mjtGeom.mjGEOM_MESH, meshname=C.TACTILE_MESH,
-                       pos=[0, _MARKER_PLATE_Y + _PAD_FACE_SCALE[2], _MARKER_Z], quat=_MARKER_PLATE_QUAT,
-                       contype=0, conaffinity=0, group=5)
-        spec.add_pair(geomname1=probe, geomname2=marker, margin=0.0, gap=_MARKER_PAIR_GAP,
-                      condim=1)
+        mount.add_geom(
+            name=plate,
+            type=mujoco.mjtGeom.mjGEOM_MESH,
+            meshname=C.TACTILE_MESH,
+            pos=[0, _MARKER_PLATE_Y + _PAD_FACE_SCALE[2], _MARKER_Z],
+            quat=_MARKER_PLATE_QUAT,
+            contype=0,
+            conaffinity=0,
+            group=5,
+        )
+        spec.add_pair(geomname1=probe, geomname2=marker, margin=0.0, gap=_MARKER_PAIR_GAP, condim=1)
         spec.add_exclude(bodyname1=C.HAND_BODY, bodyname2=finger)
-        s = spec.add_sensor(name=sensor, type=mujoco.mjtSensor.mjSENS_TACTILE, objtype=mujoco.mjtObj.mjOBJ_MESH,
-                            objname=C.TACTILE_MESH, reftype=mujoco.mjtObj.mjOBJ_GEOM, refname=plate)
+        s = spec.add_sensor(
+            name=sensor,
+            type=mujoco.mjtSensor.mjSENS_TACTILE,
+            objtype=mujoco.mjtObj.mjOBJ_MESH,
+            objname=C.TACTILE_MESH,
+            reftype=mujoco.mjtObj.mjOBJ_GEOM,
+            refname=plate,
+        )
         if tactile_delay > 0:
             s.delay = tactile_delay
             s.nsample = _history(tactile_delay, dt)
@@ -170,9 +246,13 @@ def strip_pinch(spec: mujoco.MjSpec, sides: tuple[str, ...] = ("r", "l")) -> Non
     coupling and actuator cost constraint rows at every step."""
     for side in sides:
         # the tendon, coupling and actuator first: they refer to the pads' joints
-        for element in (spec.actuator(f"{side}_pinch"), spec.tendon(f"{side}_pinch"),
-                        spec.equality(f"{side}_pinch_coupling"), spec.body(f"{side}_thumb"),
-                        spec.body(f"{side}_index")):
+        for element in (
+            spec.actuator(f"{side}_pinch"),
+            spec.tendon(f"{side}_pinch"),
+            spec.equality(f"{side}_pinch_coupling"),
+            spec.body(f"{side}_thumb"),
+            spec.body(f"{side}_index"),
+        ):
             if element is not None:
                 spec.delete(element)
 
@@ -227,9 +307,14 @@ def add_timing(spec: mujoco.MjSpec, timing: SensorTiming, prefix: str = C.LEADER
     the tactile sensors' delay and the actuators' delay."""
     dt = spec.option.timestep
     for keypoint in C.COCO18_KEYPOINTS:
-        sensor = spec.add_sensor(name=keypoint_sensor(prefix, keypoint), type=mujoco.mjtSensor.mjSENS_CAMPROJECTION,
-                                 objtype=mujoco.mjtObj.mjOBJ_SITE, objname=prefix + keypoint,
-                                 reftype=mujoco.mjtObj.mjOBJ_CAMERA, refname=C.TRACKING_CAMERA)
+        sensor = spec.add_sensor(
+            name=keypoint_sensor(prefix, keypoint),
+            type=mujoco.mjtSensor.mjSENS_CAMPROJECTION,
+            objtype=mujoco.mjtObj.mjOBJ_SITE,
+            objname=prefix + keypoint,
+            reftype=mujoco.mjtObj.mjOBJ_CAMERA,
+            refname=C.TRACKING_CAMERA,
+        )
         sensor.interval = [timing.tracking_period, 0.0]
         sensor.delay = timing.tracking_delay
         sensor.nsample = _history(timing.tracking_delay, dt, timing.tracking_period)
@@ -243,8 +328,12 @@ def add_timing(spec: mujoco.MjSpec, timing: SensorTiming, prefix: str = C.LEADER
             spec.actuator(name).nsample = _history(timing.actuator_delay, dt)
 
 
-def build_spec(name: str | Path, humans: tuple[HumanPlacement, ...] = LEADER_ONLY, human_follower: bool = False,
-               timing: SensorTiming | None = None) -> mujoco.MjSpec:
+def build_spec(
+    name: str | Path,
+    humans: tuple[HumanPlacement, ...] = LEADER_ONLY,
+    human_follower: bool = False,
+    timing: SensorTiming | None = None,
+) -> mujoco.MjSpec:
     """The uncompiled spec of scene ``name`` (a bundled scene's name or an MJCF file, :func:`scene_path`) with its
     humans and tactile pads; with ``human_follower`` the robot
     is replaced by a second person (the human-human condition); with ``timing`` the robot's perception sensors
@@ -264,8 +353,12 @@ def build_spec(name: str | Path, humans: tuple[HumanPlacement, ...] = LEADER_ONL
 
 
 @functools.lru_cache(maxsize=8)
-def load_scene(name: str | Path, humans: tuple[HumanPlacement, ...] = LEADER_ONLY, human_follower: bool = False,
-               timing: SensorTiming | None = None) -> SceneModel:
+def load_scene(
+    name: str | Path,
+    humans: tuple[HumanPlacement, ...] = LEADER_ONLY,
+    human_follower: bool = False,
+    timing: SensorTiming | None = None,
+) -> SceneModel:
     """Compile scene ``name`` (a bundled scene's name or an MJCF file; cached: the model is shared, create one
     ``MjData`` per simulation)."""
     return SceneModel(str(name), build_spec(name, humans, human_follower, timing).compile())

@@ -113,8 +113,20 @@ class DepthCamera:
         k, pose = self.intrinsics, self.pose(data)
         rays = np.column_stack([(u + 0.5 - k.cx) / k.fx, (v + 0.5 - k.cy) / k.fy, np.ones(len(u))]) @ pose.rotation.T
         depth = np.empty(len(u))
-        mujoco.mj_multiRay(self.model, data, pose.translation, rays.ravel(), self.geomgroup, True, -1,
-                           np.empty(len(u), np.int32), depth, None, len(u), np.inf)
+        mujoco.mj_multiRay(
+            self.model,
+            data,
+            pose.translation,
+            rays.ravel(),
+            self.geomgroup,
+            True,
+            -1,
+            np.empty(len(u), np.int32),
+            depth,
+            None,
+            len(u),
+            np.inf,
+        )
         depth[depth < 0] = np.inf
         return depth
 

@@ -32,8 +32,11 @@ class GraspContacts:
         if data.ncon:
             geom = data.contact.geom
             pad1, pad2 = self._pad_of[geom[:, 0]], self._pad_of[geom[:, 1]]
-            pad = np.where((pad1 >= 0) & self._on_body[geom[:, 1]], pad1,
-                           np.where((pad2 >= 0) & self._on_body[geom[:, 0]], pad2, -1))
+            pad = np.where(
+                (pad1 >= 0) & self._on_body[geom[:, 1]],
+                pad1,
+                np.where((pad2 >= 0) & self._on_body[geom[:, 0]], pad2, -1),
+            )
             selected = np.flatnonzero(pad >= 0)
         else:
             selected = ()
@@ -49,8 +52,11 @@ class GraspContacts:
         for k in range(pads):
             mine = pad[selected] == k
             normal = float(forces[mine, 0].sum())
-            out.append(PadContact(normal, tangential[mine].sum(axis=0),
-                                  weighted[mine].sum(axis=0) / normal if normal > 1e-9 else None))
+            out.append(
+                PadContact(
+                    normal, tangential[mine].sum(axis=0), weighted[mine].sum(axis=0) / normal if normal > 1e-9 else None
+                )
+            )
         return out
 
 

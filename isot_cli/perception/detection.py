@@ -97,8 +97,15 @@ DetectionParams = DetectorSettings
 
 
 #: Fields that change the features: the runtime values must equal those the dataset was built with.
-FEATURE_FIELDS = ("voxel_size", "outlier_neighbors", "outlier_std_ratio", "cluster_eps", "cluster_min_points",
-                  "normal_radius", "fpfh_radius")
+FEATURE_FIELDS = (
+    "voxel_size",
+    "outlier_neighbors",
+    "outlier_std_ratio",
+    "cluster_eps",
+    "cluster_min_points",
+    "normal_radius",
+    "fpfh_radius",
+)
 
 
 class Shape(NamedTuple):
@@ -148,8 +155,8 @@ class SVMProbabilities:
         weights = np.zeros((len(pairs), len(self.support)))
         first, second = np.zeros((len(pairs), n)), np.zeros((len(pairs), n))
         for p, (i, j) in enumerate(pairs):  # libsvm's layout of the dual coefficients
-            weights[p, starts[i]:starts[i + 1]] = svm.dual_coef_[j - 1, starts[i]:starts[i + 1]]
-            weights[p, starts[j]:starts[j + 1]] = svm.dual_coef_[i, starts[j]:starts[j + 1]]
+            weights[p, starts[i] : starts[i + 1]] = svm.dual_coef_[j - 1, starts[i] : starts[i + 1]]
+            weights[p, starts[j] : starts[j + 1]] = svm.dual_coef_[i, starts[j] : starts[j + 1]]
             first[p, i] = second[p, j] = 1.0
         self.weights, self.intercept = weights.T.copy(), svm.intercept_
         self.first, self.second, self.signed = first, second, first - second
@@ -162,12 +169,12 @@ class SVMProbabilities:
         squared = np.einsum("ij,ij->i", x, x)[:, None] + self.support_norms[None] - 2.0 * x @ self.support.T
         decision = np.exp(-self.gamma * np.maximum(squared, 0.0)) @ self.weights + self.intercept  # one-vs-one
         confidence = decision @ self.signed
-        ovr = (decision >= 0) @ self.first + (decision < 0) @ self.second + confidence / (3 * (np.abs(confidence)
-                                                                                             + 1))
+        ovr = (decision >= 0) @ self.first + (decision < 0) @ self.second + confidence / (3 * (np.abs(confidence) + 1))
         probability = 1.0 / (1.0 + np.exp(self.a * ovr + self.b))
         total = probability.sum(axis=1, keepdims=True)
-        probability = np.divide(probability, total, out=np.full_like(probability, 1.0 / len(self.classes)),
-                                where=total != 0)
+        probability = np.divide(
+            probability, total, out=np.full_like(probability, 1.0 / len(self.classes)), where=total != 0
+        )
         probability[(probability > 1.0) & (probability <= 1.0 + 1e-5)] = 1.0
         return probability
 
@@ -211,8 +218,10 @@ def load_classifier(path: Path | None = None) -> DetectorModel:
         raise DetectorError(f"no detector dataset at {path}: run `isot train detector`")
     with np.load(path, allow_pickle=False) as data:
         if data["features"].shape[1] != N_FEATURES:
-            raise DetectorError(f"the detector dataset at {path} has {data['features'].shape[1]} features, this "
-                                f"version computes {N_FEATURES}: run `isot train detector`")
+            raise DetectorError(
+                f"the detector dataset at {path} has {data['features'].shape[1]} features, this "
+                f"version computes {N_FEATURES}: run `isot train detector`"
+            )
         train = data["train_mask"]
         pipeline = fit_classifier(data["features"][train], data["labels"][train], int(data["seed"]))
         names = tuple(str(n) for n in data["class_names"])
@@ -229,7 +238,7 @@ def principal_axes(points: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarr
 
 def surface_normals(points: np.ndarray, camera: np.ndarray, params: DetectionParams) -> o3d.geometry.PointCloud:
     """At most about :data:`FPFH_POINTS` of ``points`` (evenly strided) with normals oriented to the camera."""
-    cloud = o3d.geometry.PointCloud(o3d.utility.Vector3dVector(points[::-(-len(points) // FPFH_POINTS)]))
+    cloud = o3d.geometry.PointCloud(o3d.utility.Vector3dVector(points[:: -(-len(points) // FPFH_POINTS)]))
     cloud.estimate_normals(o3d.geometry.KDTreeSearchParamHybrid(radius=params.normal_radius, max_nn=30))
     cloud.orient_normals_towards_camera_location(camera)
     return cloud
@@ -262,30 +271,50 @@ def cluster_features(points: np.ndarray, k: Intrinsics, pose: CameraPose, params
     d2 = np.histogram(np.minimum(pairs, D2_EDGES[-1] - 1e-9), D2_EDGES)[0] / max(len(pairs), 1)
     cloud = surface_normals(points, camera, params)
     fpfh = o3d.pipelines.registration.compute_fpfh_feature(
-        cloud, o3d.geometry.KDTreeSearchParamHybrid(radius=params.fpfh_radius, max_nn=60))
+        cloud, o3d.geometry.KDTreeSearchParamHybrid(radius=params.fpfh_radius, max_nn=60)
+    )
     fpfh = np.asarray(fpfh.data).mean(axis=1) / 100.0
     alignment = np.abs(np.asarray(cloud.normals) @ vectors)  # |cos| of the normals with the PCA axes
     normals = np.concatenate([np.histogram(alignment[:, i], NORMAL_EDGES)[0] for i in range(3)]) / len(alignment)
     along = (points - centroid) @ vectors[:, 0]
     radial = np.linalg.norm((points - centroid) @ vectors[:, 1:], axis=1)
-    bins = np.minimum(((along - along.min()) / max(np.ptp(along), 1e-9) * PROFILE_BINS).astype(int),
-                      PROFILE_BINS - 1)
+    bins = np.minimum(((along - along.min()) / max(np.ptp(along), 1e-9) * PROFILE_BINS).astype(int), PROFILE_BINS - 1)
     profile = np.array([radial[bins == b].max(initial=0.0) for b in range(PROFILE_BINS)])
-    if profile[: PROFILE_BINS // 2].sum() < profile[PROFILE_BINS // 2:].sum():
+    if profile[: PROFILE_BINS // 2].sum() < profile[PROFILE_BINS // 2 :].sum():
         profile = profile[::-1]  # the wider end first: independent of the axis' sign
     pixels = project(k, to_camera(pose, points))
-    border = np.mean((pixels[:, 0] < BORDER) | (pixels[:, 0] > k.width - BORDER) | (pixels[:, 1] < BORDER)
-                     | (pixels[:, 1] > k.height - BORDER))
+    border = np.mean(
+        (pixels[:, 0] < BORDER)
+        | (pixels[:, 0] > k.width - BORDER)
+        | (pixels[:, 1] < BORDER)
+        | (pixels[:, 1] > k.height - BORDER)
+    )
     section = (points - centroid) @ vectors[:, 1:]  # Kasa circle fit across the principal axis
-    solution = np.linalg.lstsq(np.column_stack([2 * section, np.ones(len(section))]), (section ** 2).sum(axis=1),
-                               rcond=None)[0]
+    solution = np.linalg.lstsq(
+        np.column_stack([2 * section, np.ones(len(section))]), (section**2).sum(axis=1), rcond=None
+    )[0]
     radius = np.sqrt(max(solution[2] + solution[:2] @ solution[:2], 0.0))
     residual = np.sqrt(np.mean((np.linalg.norm(section - solution[:2], axis=1) - radius) ** 2))
-    return np.concatenate([extent, np.sqrt(values), [extent[1] / max(extent[0], 1e-9),
-                           extent[2] / max(extent[0], 1e-9), (values[0] - values[1]) / l1,
-                           (values[1] - values[2]) / l1, values[2] / l1, np.sqrt(len(points)) * spacing,
-                           depth_span], d2, fpfh, normals, profile,
-                           [min(radius, MAX_RADIUS), min(residual, MAX_RADIUS), border]])
+    return np.concatenate(
+        [
+            extent,
+            np.sqrt(values),
+            [
+                extent[1] / max(extent[0], 1e-9),
+                extent[2] / max(extent[0], 1e-9),
+                (values[0] - values[1]) / l1,
+                (values[1] - values[2]) / l1,
+                values[2] / l1,
+                np.sqrt(len(points)) * spacing,
+                depth_span,
+            ],
+            d2,
+            fpfh,
+            normals,
+            profile,
+            [min(radius, MAX_RADIUS), min(residual, MAX_RADIUS), border],
+        ]
+    )
 
 
 def grasp_point(label: str, shape: Shape, camera: np.ndarray) -> np.ndarray:
@@ -340,11 +369,17 @@ class ObjectDetector:
     def __init__(self, params: DetectionParams, classifier: DetectorModel | None):
         if classifier is not None:
             ours = params.model_dump()
-            mismatch = [f"{k}={ours[k]} (dataset: {classifier.feature_params[k]})" for k in FEATURE_FIELDS
-                        if k in classifier.feature_params and not np.isclose(ours[k], classifier.feature_params[k])]
+            mismatch = [
+                f"{k}={ours[k]} (dataset: {classifier.feature_params[k]})"
+                for k in FEATURE_FIELDS
+                if k in classifier.feature_params and not np.isclose(ours[k], classifier.feature_params[k])
+            ]
             if mismatch:
-                raise DetectorError("detection parameters differ from the detector dataset's: "
-                                    + ", ".join(mismatch) + "; retrain with `isot train detector`")
+                raise DetectorError(
+                    "detection parameters differ from the detector dataset's: "
+                    + ", ".join(mismatch)
+                    + "; retrain with `isot train detector`"
+                )
         self.params = params
         self.classifier = classifier
         self.stage_seconds = dict.fromkeys(self.STAGES, 0.0)  #: accumulated wall time per stage [s]
@@ -364,7 +399,7 @@ class ObjectDetector:
         points = to_base(pose, depth_image_points(k, depth, p.max_depth))
         inside = np.all((points >= p.crop_min) & (points <= p.crop_max), axis=1)
         if focus is not None:
-            inside &= ((points - focus) ** 2).sum(axis=1) <= p.focus_radius ** 2
+            inside &= ((points - focus) ** 2).sum(axis=1) <= p.focus_radius**2
         cloud = o3d.geometry.PointCloud(o3d.utility.Vector3dVector(points[inside]))
         start = self._lap("cloud", start)
         cloud = cloud.voxel_down_sample(p.voxel_size)
@@ -374,13 +409,18 @@ class ObjectDetector:
         points = np.asarray(cloud.points)
         if len(points) >= max(p.ransac_n, 10):
             inliers = ransac_plane(points, p.plane_distance, p.ransac_n, p.ransac_iterations, p.seed)
-            if (inliers.sum() >= p.plane_min_share * len(points)
-                    and np.linalg.norm(np.ptp(points[inliers], axis=0)) >= p.plane_min_size):
+            if (
+                inliers.sum() >= p.plane_min_share * len(points)
+                and np.linalg.norm(np.ptp(points[inliers], axis=0)) >= p.plane_min_size
+            ):
                 cloud = cloud.select_by_index(np.flatnonzero(inliers).tolist(), invert=True)
                 points = np.asarray(cloud.points)
         start = self._lap("ransac", start)
-        labels = (np.asarray(cloud.cluster_dbscan(p.cluster_eps, p.cluster_min_points)) if len(points)
-                  else np.zeros(0, dtype=int))
+        labels = (
+            np.asarray(cloud.cluster_dbscan(p.cluster_eps, p.cluster_min_points))
+            if len(points)
+            else np.zeros(0, dtype=int)
+        )
         self._lap("cluster", start)
         return Cloud(points, labels)
 
@@ -392,8 +432,9 @@ class ObjectDetector:
         clusters = [cloud.points[cloud.labels == i] for _, i in sorted(keep, key=lambda t: (-t[0], t[1]))]
         return [c for c in clusters if np.linalg.norm(np.ptp(c, axis=0)) <= p.max_cluster_size]
 
-    def detect(self, depth: np.ndarray, k: Intrinsics, pose: CameraPose, focus: np.ndarray | None = None
-               ) -> list[Detection]:
+    def detect(
+        self, depth: np.ndarray, k: Intrinsics, pose: CameraPose, focus: np.ndarray | None = None
+    ) -> list[Detection]:
         """Every candidate object of a depth image (H, W) [m], classified, with its pose in the base frame; most
         probable first. ``focus`` (3,) [m], e.g. the tracked hand of the partner, restricts the search to a ball
         of ``focus_radius`` around it (fewer clusters: faster, fewer false candidates)."""
@@ -409,15 +450,27 @@ class ObjectDetector:
             for points, index, score in zip(clusters, labels, scores):
                 label = self.classifier.class_names[int(index)]
                 shape = cluster_shape(points)
-                detections.append(Detection(label, float(score), shape.centroid, shape.axis, shape.extent,
-                                            shape.top, len(points), grasp_point(label, shape, camera), points))
+                detections.append(
+                    Detection(
+                        label,
+                        float(score),
+                        shape.centroid,
+                        shape.axis,
+                        shape.extent,
+                        shape.top,
+                        len(points),
+                        grasp_point(label, shape, camera),
+                        points,
+                    )
+                )
             detections.sort(key=lambda d: -d.score)
         self._lap("classify", start)
         return detections
 
 
-def locate(detections: list[Detection], label: str, min_score: float = 0.0, part_radius: float = PART_RADIUS
-           ) -> Detection | None:
+def locate(
+    detections: list[Detection], label: str, min_score: float = 0.0, part_radius: float = PART_RADIUS
+) -> Detection | None:
     """The detection of class ``label`` to grasp, or None: the most probable one with at least ``min_score``, or,
     when the object fell apart into several clusters of that class (a hand or the nut's rim hides a band of it),
     the part with the highest top among those whose centroids lie within ``part_radius`` [m] of the most probable:
@@ -430,9 +483,15 @@ def locate(detections: list[Detection], label: str, min_score: float = 0.0, part
     return max(parts, key=lambda d: d.top[2])
 
 
-def object_axis(detections: list[Detection], chosen: Detection, prior: np.ndarray, face_angle: float = 20.0,
-                part_radius: float = PART_RADIUS, normal_radius: float = 0.008, iterations: int = 5
-                ) -> np.ndarray | None:
+def object_axis(
+    detections: list[Detection],
+    chosen: Detection,
+    prior: np.ndarray,
+    face_angle: float = 20.0,
+    part_radius: float = PART_RADIUS,
+    normal_radius: float = 0.008,
+    iterations: int = 5,
+) -> np.ndarray | None:
     r"""The axis (unit, z >= 0) of an axisymmetric object from the surface normals of the union of the parts of
     ``chosen``'s class within ``part_radius`` [m] of it (the cap and the barrel of a marker; the nut, the bolt's
     shank and its end): the normals of its end faces are parallel to the axis, those of its sides orthogonal, so
@@ -444,8 +503,13 @@ def object_axis(detections: list[Detection], chosen: Detection, prior: np.ndarra
     orthogonal; the iteration starts at ``prior`` (the object held up: near vertical) and re-sorts the normals at
     each step. Unlike the principal axis of the points, which leans towards a short cylinder's visible end face,
     this uses every visible surface. None with fewer than 10 usable normals."""
-    points = np.concatenate([d.points for d in detections
-                             if d.label == chosen.label and np.linalg.norm(d.centroid - chosen.centroid) <= part_radius])
+    points = np.concatenate(
+        [
+            d.points
+            for d in detections
+            if d.label == chosen.label and np.linalg.norm(d.centroid - chosen.centroid) <= part_radius
+        ]
+    )
     cloud = o3d.geometry.PointCloud(o3d.utility.Vector3dVector(points))
     cloud.estimate_normals(o3d.geometry.KDTreeSearchParamHybrid(radius=normal_radius, max_nn=20))
     normals = np.asarray(cloud.normals)

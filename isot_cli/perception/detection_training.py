@@ -30,8 +30,7 @@ import numpy as np
 
 from isot_cli.perception import models
 from isot_cli.perception.camera import camera_pose, deproject, intrinsics, to_base
-from isot_cli.perception.detection import (DetectionParams, ObjectDetector, classify, cluster_features,
-                                           fit_classifier)
+from isot_cli.perception.detection import DetectionParams, ObjectDetector, classify, cluster_features, fit_classifier
 from isot_cli.perception.object_library import BOX, CAPSULE, CLASSES, CYLINDER, SPHERE, ObjectClass, add_object
 
 DISTANCE = (0.18, 0.6)  #: camera distance to the object's centre [m]
@@ -49,8 +48,21 @@ OBJECT_RADIUS = 0.2  #: clusters whose centroid lies this close to the object's 
 FAR = np.array([10.0, 10.0, -10.0])  #: parking place of the unused objects and the table [m]
 CAMERA_NAME = "camera"
 #: The constants above that shape the dataset (recorded in it, :func:`provenance`).
-PROTOCOL = ("DISTANCE", "ELEVATION", "CENTRE_MARGIN", "UPRIGHT_SHARE", "UPRIGHT_TILT", "TABLE_SHARE", "HELD_SHARE",
-            "HELD_CUT", "VIEWS_PER_ORIENTATION", "MAX_ATTEMPTS", "PART_SHARE", "OBJECT_RADIUS", "FAR")
+PROTOCOL = (
+    "DISTANCE",
+    "ELEVATION",
+    "CENTRE_MARGIN",
+    "UPRIGHT_SHARE",
+    "UPRIGHT_TILT",
+    "TABLE_SHARE",
+    "HELD_SHARE",
+    "HELD_CUT",
+    "VIEWS_PER_ORIENTATION",
+    "MAX_ATTEMPTS",
+    "PART_SHARE",
+    "OBJECT_RADIUS",
+    "FAR",
+)
 
 
 def build_spec() -> mujoco.MjSpec:
@@ -73,16 +85,21 @@ def build_model() -> mujoco.MjModel:
     return build_spec().compile()
 
 
-def provenance(seed: int = 0, orientations: int = 60, test_fraction: float = 0.25,
-               params: DetectionParams | None = None) -> dict:
+def provenance(
+    seed: int = 0, orientations: int = 60, test_fraction: float = 0.25, params: DetectionParams | None = None
+) -> dict:
     """What the dataset is made from (:func:`~isot_cli.perception.models.provenance`): no MJCF file (the model is
     built in Python), the MJCF of :func:`build_spec` (the 24 objects of the object library, the table, the camera),
     the rendering protocol and the detection parameters."""
     protocol = {name: globals()[name] for name in PROTOCOL}
     protocol["DetectionParams"] = (params or DetectionParams()).model_dump()
-    return models.provenance(models.DATASETS[models.DETECTOR_DATASET], {},
-                             {"detection_training.build_spec()": models.mjcf_sha256(build_spec())}, protocol,
-                             {"seed": seed, "orientations": orientations, "test_fraction": test_fraction})
+    return models.provenance(
+        models.DATASETS[models.DETECTOR_DATASET],
+        {},
+        {"detection_training.build_spec()": models.mjcf_sha256(build_spec())},
+        protocol,
+        {"seed": seed, "orientations": orientations, "test_fraction": test_fraction},
+    )
 
 
 def support_points(cls: ObjectClass, n: int = 24) -> np.ndarray:
@@ -90,9 +107,13 @@ def support_points(cls: ObjectClass, n: int = 24) -> np.ndarray:
     angles = np.linspace(0, 2 * np.pi, n, endpoint=False)
     ring = np.column_stack([np.cos(angles), np.sin(angles), np.zeros(n)])
     golden = np.arange(n * 4) + 0.5
-    sphere = np.column_stack([np.cos(np.pi * golden * (1 + 5 ** 0.5)) * np.sqrt(1 - (1 - 2 * golden / (4 * n)) ** 2),
-                              np.sin(np.pi * golden * (1 + 5 ** 0.5)) * np.sqrt(1 - (1 - 2 * golden / (4 * n)) ** 2),
-                              1 - 2 * golden / (4 * n)])
+    sphere = np.column_stack(
+        [
+            np.cos(np.pi * golden * (1 + 5**0.5)) * np.sqrt(1 - (1 - 2 * golden / (4 * n)) ** 2),
+            np.sin(np.pi * golden * (1 + 5**0.5)) * np.sqrt(1 - (1 - 2 * golden / (4 * n)) ** 2),
+            1 - 2 * golden / (4 * n),
+        ]
+    )
     out = []
     for part in cls.parts:
         a, b, c = part.size
@@ -153,8 +174,10 @@ class DatasetRenderer:
         inf = (np.inf, np.inf, np.inf)
         self.params = params.model_copy(update={"crop_min": tuple(-np.array(inf)), "crop_max": inf})
         self.detector = ObjectDetector(self.params, None)
-        self.mocap = {name: self.model.body_mocapid[self.model.body(name).id]
-                      for name in ["camera_body", "table"] + [f"obj_{c.name}" for c in CLASSES]}
+        self.mocap = {
+            name: self.model.body_mocapid[self.model.body(name).id]
+            for name in ["camera_body", "table"] + [f"obj_{c.name}" for c in CLASSES]
+        }
         self.support = {c.name: support_points(c) for c in CLASSES}
         self.centre = {c.name: 0.5 * (self.support[c.name].min(0) + self.support[c.name].max(0)) for c in CLASSES}
 
@@ -172,8 +195,9 @@ class DatasetRenderer:
         d.mocap_pos[obj] = -rot @ self.centre[cls.name]  # the object's box centre at the origin
         distance = rng.uniform(*DISTANCE)
         elevation, azimuth, roll = rng.uniform(*ELEVATION), rng.uniform(0, 2 * np.pi), rng.uniform(0, 2 * np.pi)
-        direction = np.array([np.cos(elevation) * np.cos(azimuth), np.cos(elevation) * np.sin(azimuth),
-                              np.sin(elevation)])
+        direction = np.array(
+            [np.cos(elevation) * np.cos(azimuth), np.cos(elevation) * np.sin(azimuth), np.sin(elevation)]
+        )
         cam = self.mocap["camera_body"]
         d.mocap_quat[cam] = _look_at(-direction, roll)
         pixel = rng.uniform(CENTRE_MARGIN, 1 - CENTRE_MARGIN, size=2) * [self.k.width, self.k.height]
@@ -196,18 +220,19 @@ class DatasetRenderer:
             hidden = height < low + rng.uniform(*HELD_CUT) * (high - low)
             depth = depth.copy()
             depth[v[hidden], u[hidden]] = 0.0
-        clusters = [c for c in self.detector.clusters(self.detector.segment(depth, self.k, pose))
-                    if np.linalg.norm(c.mean(axis=0)) <= OBJECT_RADIUS]
+        clusters = [
+            c
+            for c in self.detector.clusters(self.detector.segment(depth, self.k, pose))
+            if np.linalg.norm(c.mean(axis=0)) <= OBJECT_RADIUS
+        ]
         total = sum(len(c) for c in clusters)
-        return [cluster_features(c, self.k, pose, self.params) for c in clusters
-                if len(c) >= PART_SHARE * total]
+        return [cluster_features(c, self.k, pose, self.params) for c in clusters if len(c) >= PART_SHARE * total]
 
     def close(self) -> None:
         self.renderer.close()
 
 
-def build_dataset(orientations: int, seed: int, params: DetectionParams
-                  ) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+def build_dataset(orientations: int, seed: int, params: DetectionParams) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
     """Features (N, F), labels (N,) and orientation index (N,) of the clusters of ``orientations`` orientations
     per class, VIEWS_PER_ORIENTATION views each (a view that finds no cluster is redrawn, MAX_ATTEMPTS times)."""
     rng = np.random.default_rng(seed)
@@ -249,8 +274,9 @@ def confusion_figure(matrix: np.ndarray, names: tuple[str, ...], accuracy: float
     plt.close(fig)
 
 
-def train_detector(out: Path, seed: int = 0, orientations: int = 60, test_fraction: float = 0.25,
-                   params: DetectionParams | None = None) -> models.TrainingResult:
+def train_detector(
+    out: Path, seed: int = 0, orientations: int = 60, test_fraction: float = 0.25, params: DetectionParams | None = None
+) -> models.TrainingResult:
     """Build the dataset, fit the SVM on the training split, evaluate on the held-out split; write
     ``detector_dataset.npz`` and ``detector_confusion.png`` into ``out``."""
     from sklearn.metrics import confusion_matrix
@@ -259,8 +285,9 @@ def train_detector(out: Path, seed: int = 0, orientations: int = 60, test_fracti
     from isot_cli.errors import InputError, Problem
 
     if orientations < 50:
-        raise InputError([Problem("<train>", None, "orientations",
-                                  f"{orientations} orientations per class; the paper uses over 50")])
+        raise InputError(
+            [Problem("<train>", None, "orientations", f"{orientations} orientations per class; the paper uses over 50")]
+        )
     params = params or DetectionParams()
     record = provenance(seed, orientations, test_fraction, params)
     start = time.perf_counter()
@@ -278,18 +305,36 @@ def train_detector(out: Path, seed: int = 0, orientations: int = 60, test_fracti
     out.mkdir(parents=True, exist_ok=True)
     dataset = out / models.DETECTOR_DATASET
     scalars = {name: value for name, value in params.model_dump().items() if isinstance(value, (int, float))}
-    np.savez_compressed(dataset, features=features, labels=labels, class_names=np.array(names),
-                        views=views, train_mask=train_mask, seed=seed, orientations=orientations,
-                        test_fraction=test_fraction,
-                        param_names=np.array(list(scalars)), param_values=np.array(list(scalars.values()), float),
-                        **{models.PROVENANCE: models.provenance_entry(record)})
+    np.savez_compressed(
+        dataset,
+        features=features,
+        labels=labels,
+        class_names=np.array(names),
+        views=views,
+        train_mask=train_mask,
+        seed=seed,
+        orientations=orientations,
+        test_fraction=test_fraction,
+        param_names=np.array(list(scalars)),
+        param_values=np.array(list(scalars.values()), float),
+        **{models.PROVENANCE: models.provenance_entry(record)},
+    )
     figure = out / models.DETECTOR_CONFUSION
     confusion_figure(matrix, names, accuracy, figure)
     recall = {n: round(float(matrix[i, i]), 3) for i, n in enumerate(names) if n in ("nut_bolt", "marker_cap")}
-    summary = {"model": "detector", "accuracy": round(accuracy, 4), "classes": len(names), "train": int(len(train)),
-               "test": int(len(test)), "seed": seed, "orientations": orientations,
-               "views_per_orientation": VIEWS_PER_ORIENTATION,
-               "held_out_orientations": int(len(view_ids) - len(train_views)),
-               "features": int(features.shape[1]), "task_recall": recall,
-               "seconds": round(time.perf_counter() - start, 1), models.PROVENANCE: record}
+    summary = {
+        "model": "detector",
+        "accuracy": round(accuracy, 4),
+        "classes": len(names),
+        "train": int(len(train)),
+        "test": int(len(test)),
+        "seed": seed,
+        "orientations": orientations,
+        "views_per_orientation": VIEWS_PER_ORIENTATION,
+        "held_out_orientations": int(len(view_ids) - len(train_views)),
+        "features": int(features.shape[1]),
+        "task_recall": recall,
+        "seconds": round(time.perf_counter() - start, 1),
+        models.PROVENANCE: record,
+    }
     return models.TrainingResult(summary, [dataset, figure])

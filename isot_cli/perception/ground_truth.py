@@ -23,8 +23,17 @@ class GroundTruthPerception:
     (its pose and the detection camera's view frustum) and the grasp (contact forces between the follower's pads
     and the object). It is its own ``truth``; it has no pipeline stages (``seconds`` empty, no tracked wrist)."""
 
-    def __init__(self, model: mujoco.MjModel, data: mujoco.MjData, leader, grasp_body: str, grasp_site: str,
-                 pad_bodies=C.FINGER_BODIES, camera: str | None = C.DETECTION_CAMERA, eye_site: str | None = None):
+    def __init__(
+        self,
+        model: mujoco.MjModel,
+        data: mujoco.MjData,
+        leader,
+        grasp_body: str,
+        grasp_site: str,
+        pad_bodies=C.FINGER_BODIES,
+        camera: str | None = C.DETECTION_CAMERA,
+        eye_site: str | None = None,
+    ):
         self.model, self.leader = model, leader
         self.grasp_site = model.site(grasp_site).id
         self.grasp_body = model.body(grasp_body).id
@@ -59,8 +68,9 @@ class GroundTruthPerception:
         within HUMAN_SIGHT of their eyes."""
         if self.camera is None:
             return float(np.linalg.norm(data.site_xpos[self.grasp_site] - data.site_xpos[self.eye])) < HUMAN_SIGHT
-        local = data.cam_xmat[self.camera].reshape(3, 3).T @ (data.site_xpos[self.grasp_site]
-                                                                - data.cam_xpos[self.camera])
+        local = data.cam_xmat[self.camera].reshape(3, 3).T @ (
+            data.site_xpos[self.grasp_site] - data.cam_xpos[self.camera]
+        )
         depth = -local[2]
         if not DEPTH_RANGE[0] < depth < DEPTH_RANGE[1]:
             return False
@@ -81,14 +91,19 @@ class GroundTruthPerception:
             "leader_holding_up": float(held and data.xpos[leader.body][2] > self.object_rest_z + HOLD_LIFT),
             "leader_open_palm": float(not held and wrist[2] > shoulder[2] + PALM_ABOVE_SHOULDER),
             "leader_at_home": float(not held and np.linalg.norm(wrist - leader.wrist_home) < HOME_RADIUS),
-            "leader_wrist_x": float(wrist[0]), "leader_wrist_y": float(wrist[1]), "leader_wrist_z": float(wrist[2]),
+            "leader_wrist_x": float(wrist[0]),
+            "leader_wrist_y": float(wrist[1]),
+            "leader_wrist_z": float(wrist[2]),
             "object_visible": float(visible),
             "object_x": float(grasp_point[0]) if visible else np.nan,
             "object_y": float(grasp_point[1]) if visible else np.nan,
             "object_z": float(grasp_point[2]) if visible else np.nan,
-            **{f"object_axis_{c}": float(a) if visible else np.nan
-               for c, a in zip("xyz", data.xmat[self.grasp_body].reshape(3, 3)[:, 2])},
-            "contact_left": float(touching[0]), "contact_right": float(touching[1]),
+            **{
+                f"object_axis_{c}": float(a) if visible else np.nan
+                for c, a in zip("xyz", data.xmat[self.grasp_body].reshape(3, 3)[:, 2])
+            },
+            "contact_left": float(touching[0]),
+            "contact_right": float(touching[1]),
             "grasp_established": float(all(touching)),
             "slip_ratio": slip_ratio(contacts) if all(touching) else np.nan,
             "grip_force": float(sum(c.normal for c in contacts)),

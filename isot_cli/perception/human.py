@@ -15,11 +15,23 @@ from isot_cli.perception.contacts import PadContact
 from isot_cli.perception.ground_truth import GroundTruthPerception
 
 #: Signals the person sees (the state ``visual_delay`` ago); the others it feels (``tactile_delay`` ago).
-SEEN = ("leader_holding_up", "leader_open_palm", "leader_at_home", "leader_wrist_x", "leader_wrist_y",
-        "leader_wrist_z", "object_visible", "object_x", "object_y", "object_z", "object_axis_x", "object_axis_y",
-        "object_axis_z", "task_progress")
-FELT = ("contact_left", "contact_right", "grasp_established", "slip_ratio", "grip_force", "load_force",
-        "grip_margin")
+SEEN = (
+    "leader_holding_up",
+    "leader_open_palm",
+    "leader_at_home",
+    "leader_wrist_x",
+    "leader_wrist_y",
+    "leader_wrist_z",
+    "object_visible",
+    "object_x",
+    "object_y",
+    "object_z",
+    "object_axis_x",
+    "object_axis_y",
+    "object_axis_z",
+    "task_progress",
+)
+FELT = ("contact_left", "contact_right", "grasp_established", "slip_ratio", "grip_force", "load_force", "grip_margin")
 #: A digit touches above this normal force [N] (as the ground-truth instrument).
 TOUCH = 0.05
 

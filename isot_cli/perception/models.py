@@ -88,11 +88,18 @@ def jsonable(value: Any) -> Any:
     return value
 
 
-def provenance(generator: str, model_files: dict[str, str], generated_mjcf: dict[str, str], protocol: dict,
-               options: dict) -> dict:
+def provenance(
+    generator: str, model_files: dict[str, str], generated_mjcf: dict[str, str], protocol: dict, options: dict
+) -> dict:
     """The record of what a dataset is made from (see the module docstring)."""
-    return {"generator": generator, "model_files": model_files, "generated_mjcf": generated_mjcf,
-            "protocol": jsonable(protocol), "options": jsonable(options), "mujoco": mujoco.__version__}
+    return {
+        "generator": generator,
+        "model_files": model_files,
+        "generated_mjcf": generated_mjcf,
+        "protocol": jsonable(protocol),
+        "options": jsonable(options),
+        "mujoco": mujoco.__version__,
+    }
 
 
 def provenance_entry(record: dict) -> np.ndarray:

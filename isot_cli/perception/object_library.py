@@ -18,9 +18,13 @@ from typing import NamedTuple
 import mujoco
 import numpy as np
 
-CYLINDER, BOX, SPHERE, CAPSULE, ELLIPSOID = (mujoco.mjtGeom.mjGEOM_CYLINDER, mujoco.mjtGeom.mjGEOM_BOX,
-                                             mujoco.mjtGeom.mjGEOM_SPHERE, mujoco.mjtGeom.mjGEOM_CAPSULE,
-                                             mujoco.mjtGeom.mjGEOM_ELLIPSOID)
+CYLINDER, BOX, SPHERE, CAPSULE, ELLIPSOID = (
+    mujoco.mjtGeom.mjGEOM_CYLINDER,
+    mujoco.mjtGeom.mjGEOM_BOX,
+    mujoco.mjtGeom.mjGEOM_SPHERE,
+    mujoco.mjtGeom.mjGEOM_CAPSULE,
+    mujoco.mjtGeom.mjGEOM_ELLIPSOID,
+)
 
 
 class Part(NamedTuple):
@@ -64,19 +68,25 @@ def _banana() -> tuple[Part, ...]:
     """Four capsules on an arc of radius 0.12 m: about 0.19 m long, 34 mm thick."""
     parts = []
     for angle in np.linspace(-0.6, 0.6, 4):
-        parts.append(_cap(0.017, 0.022, x=0.12 * np.sin(angle), z=0.12 * (1 - np.cos(angle)),
-                          euler=(0.0, np.pi / 2 + angle, 0.0)))
+        parts.append(
+            _cap(
+                0.017, 0.022, x=0.12 * np.sin(angle), z=0.12 * (1 - np.cos(angle)), euler=(0.0, np.pi / 2 + angle, 0.0)
+            )
+        )
     return tuple(parts)
 
 
 #: The 24 classes; their order is the label order of the dataset.
 CLASSES: tuple[ObjectClass, ...] = (
     # scenes/bolt_nut.xml: M16 x 80 hex bolt, nut at 77.5 mm (13 mm high)
-    ObjectClass("nut_bolt", (_cyl(0.0132, 0.005, 0.005), _cyl(0.008, 0.04, 0.05), _cyl(0.0132, 0.0065, 0.0775)),
-                radius=0.0132, grasp_depth=0.0065),
+    ObjectClass(
+        "nut_bolt",
+        (_cyl(0.0132, 0.005, 0.005), _cyl(0.008, 0.04, 0.05), _cyl(0.0132, 0.0065, 0.0775)),
+        radius=0.0132,
+        grasp_depth=0.0065,
+    ),
     # scenes/marker_cap.xml: barrel 19 mm x 120 mm, cap 21 mm x 50 mm on top
-    ObjectClass("marker_cap", (_cyl(0.0095, 0.06, 0.06), _cyl(0.0105, 0.025, 0.145)),
-                radius=0.0105, grasp_depth=0.025),
+    ObjectClass("marker_cap", (_cyl(0.0095, 0.06, 0.06), _cyl(0.0105, 0.025, 0.145)), radius=0.0105, grasp_depth=0.025),
     ObjectClass("mug", (_cyl(0.041, 0.048), _box(0.006, 0.012, 0.035, x=0.05))),
     ObjectClass("bottle", (_cyl(0.035, 0.085), _cyl(0.014, 0.03, 0.11), _cyl(0.016, 0.008, 0.145))),
     ObjectClass("can", (_cyl(0.033, 0.061),)),
@@ -89,14 +99,20 @@ CLASSES: tuple[ObjectClass, ...] = (
     ObjectClass("banana", _banana()),
     ObjectClass("screwdriver", (_cyl(0.015, 0.05, 0.05), _cyl(0.0035, 0.05, 0.15))),
     ObjectClass("hammer", (_cyl(0.014, 0.15, 0.15), _box(0.06, 0.016, 0.016, z=0.31))),
-    ObjectClass("wrench", (_box(0.008, 0.004, 0.08), _cyl(0.018, 0.004, 0.09, euler=_Y),
-                           _cyl(0.016, 0.004, -0.09, euler=_Y))),
+    ObjectClass(
+        "wrench", (_box(0.008, 0.004, 0.08), _cyl(0.018, 0.004, 0.09, euler=_Y), _cyl(0.016, 0.004, -0.09, euler=_Y))
+    ),
     ObjectClass("spoon", (_box(0.007, 0.002, 0.065), _ell(0.018, 0.006, 0.026, z=0.09))),
     ObjectClass("toothbrush", (_box(0.007, 0.008, 0.08), _box(0.006, 0.012, 0.013, y=0.008, z=0.07))),
-    ObjectClass("scissors", (_box(0.006, 0.003, 0.07, euler=(0.0, 0.25, 0.0)),
-                             _box(0.006, 0.003, 0.07, y=0.005, euler=(0.0, -0.25, 0.0)),
-                             _cyl(0.02, 0.004, -0.08, x=-0.022, euler=_Y),
-                             _cyl(0.02, 0.004, -0.08, x=0.022, euler=_Y))),
+    ObjectClass(
+        "scissors",
+        (
+            _box(0.006, 0.003, 0.07, euler=(0.0, 0.25, 0.0)),
+            _box(0.006, 0.003, 0.07, y=0.005, euler=(0.0, -0.25, 0.0)),
+            _cyl(0.02, 0.004, -0.08, x=-0.022, euler=_Y),
+            _cyl(0.02, 0.004, -0.08, x=0.022, euler=_Y),
+        ),
+    ),
     ObjectClass("tape_roll", (_cyl(0.05, 0.024),)),
     ObjectClass("sponge", (_box(0.055, 0.035, 0.02),)),
     ObjectClass("remote", (_box(0.022, 0.012, 0.09),)),
@@ -118,5 +134,13 @@ def add_object(body: mujoco.MjsBody, cls: ObjectClass, rgba=(0.7, 0.7, 0.7, 1.0)
     for i, part in enumerate(cls.parts):
         quat = np.zeros(4)
         mujoco.mju_euler2Quat(quat, np.asarray(part.euler, dtype=float), "xyz")
-        body.add_geom(name=f"{cls.name}_{i}", type=part.type, size=list(part.size), pos=list(part.pos),
-                      quat=list(quat), contype=0, conaffinity=0, rgba=list(rgba))
+        body.add_geom(
+            name=f"{cls.name}_{i}",
+            type=part.type,
+            size=list(part.size),
+            pos=list(part.pos),
+            quat=list(quat),
+            contype=0,
+            conaffinity=0,
+            rgba=list(rgba),
+        )

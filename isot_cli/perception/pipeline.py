@@ -24,8 +24,16 @@ from isot_cli import constants as C
 from isot_cli.config.experiment import DetectionSpec, DetectorSettings, PerceptionSpec
 from isot_cli.errors import InputError, Problem
 from isot_cli.perception.camera import DepthCamera
-from isot_cli.perception.detection import (Detection, ObjectDetector, Shape, axis_top, grasp_point, load_classifier,
-                                           locate, object_axis)
+from isot_cli.perception.detection import (
+    Detection,
+    ObjectDetector,
+    Shape,
+    axis_top,
+    grasp_point,
+    load_classifier,
+    locate,
+    object_axis,
+)
 from isot_cli.perception.ground_truth import GroundTruthPerception
 from isot_cli.perception.tactile import TactilePerception, load_tactile_model, slip_ratio
 from isot_cli.perception.tracking import SkeletonTracker, gestures
@@ -70,9 +78,16 @@ class DetectionStage:
         self.spec, self.rng = spec, rng
         classifier = load_classifier()
         if spec.object_class not in classifier.class_names:
-            raise InputError([Problem("<task>", None, "perception.detection.object_class",
-                                      f"{spec.object_class!r} is not a detector class (valid: "
-                                      f"{', '.join(classifier.class_names)})")])
+            raise InputError(
+                [
+                    Problem(
+                        "<task>",
+                        None,
+                        "perception.detection.object_class",
+                        f"{spec.object_class!r} is not a detector class (valid: {', '.join(classifier.class_names)})",
+                    )
+                ]
+            )
         self.camera = DepthCamera(model, C.DETECTION_CAMERA)
         self.detector = ObjectDetector(detector_settings(spec), classifier)
         self.period = 1.0 / spec.rate
@@ -105,8 +120,9 @@ class DetectionStage:
             self.seconds["detection_render"] += middle - start
             self.seconds["detection"] += time.perf_counter() - middle
             camera = self.camera.pose(data).translation
-            self.queue.append((t + self.spec.delay,
-                               None if found is None else self._sighting(found, detections, camera)))
+            self.queue.append(
+                (t + self.spec.delay, None if found is None else self._sighting(found, detections, camera))
+            )
         while self.queue and self.queue[0][0] <= t + 0.5 * self.timestep:
             _, sighting = self.queue.popleft()
             if sighting is not None:
@@ -130,8 +146,14 @@ class PipelinePerception:
     """The :class:`~isot_cli.perception.base.Perception` of ``perception.mode: pipeline``: every guard signal from
     the three pipelines (see the module docstring), the oracle alongside as ``truth``."""
 
-    def __init__(self, model: mujoco.MjModel, spec: PerceptionSpec, side: str, truth: GroundTruthPerception,
-                 rng: np.random.Generator):
+    def __init__(
+        self,
+        model: mujoco.MjModel,
+        spec: PerceptionSpec,
+        side: str,
+        truth: GroundTruthPerception,
+        rng: np.random.Generator,
+    ):
         """``spec``: the task's ``perception``; ``side``: the leader's active arm (``r`` or ``l``), the one
         tracked; ``rng``: the stream of every pipeline's noise."""
         self.spec, self.truth, self.side = spec, truth, side
@@ -182,10 +204,14 @@ class PipelinePerception:
         shoulder = self.tracker.keypoint(f"{self.side}_shoulder")
         home = self.wrist_home if self.wrist_home is not None else np.full(3, np.nan)
         g = gestures(spec.tracking, wrist, shoulder, home)
-        out |= {"leader_holding_up": float(g.holding_up), "leader_open_palm": float(g.open_palm),
-                "leader_at_home": float(g.at_home),
-                "leader_wrist_x": float(wrist[0]), "leader_wrist_y": float(wrist[1]),
-                "leader_wrist_z": float(wrist[2])}
+        out |= {
+            "leader_holding_up": float(g.holding_up),
+            "leader_open_palm": float(g.open_palm),
+            "leader_at_home": float(g.at_home),
+            "leader_wrist_x": float(wrist[0]),
+            "leader_wrist_y": float(wrist[1]),
+            "leader_wrist_z": float(wrist[2]),
+        }
         if active_in(spec.detection.active, state):
             self.detection.step(data, focus=wrist)
         else:
@@ -198,13 +224,21 @@ class PipelinePerception:
         if active_in(spec.tactile.active, state):
             pads = self.pad_forces(data)
             touching = [p.normal > spec.tactile.contact_force for p in pads]
-            out |= {"contact_left": float(touching[0]), "contact_right": float(touching[1]),
-                    "grasp_established": float(all(touching)),
-                    "slip_ratio": slip_ratio(pads, spec.tactile.cone) if all(touching) else np.nan,
-                    "grip_force": float(sum(p.normal for p in pads))}
+            out |= {
+                "contact_left": float(touching[0]),
+                "contact_right": float(touching[1]),
+                "grasp_established": float(all(touching)),
+                "slip_ratio": slip_ratio(pads, spec.tactile.cone) if all(touching) else np.nan,
+                "grip_force": float(sum(p.normal for p in pads)),
+            }
         else:
-            out |= {"contact_left": 0.0, "contact_right": 0.0, "grasp_established": 0.0, "slip_ratio": np.nan,
-                    "grip_force": 0.0}
+            out |= {
+                "contact_left": 0.0,
+                "contact_right": 0.0,
+                "grasp_established": 0.0,
+                "slip_ratio": np.nan,
+                "grip_force": 0.0,
+            }
         return out
 
     def close(self) -> None:

@@ -95,8 +95,15 @@ def fit_force_map(deformation: np.ndarray, force: np.ndarray, seed: int = 0) -> 
     y_mean, y_scale = force.mean(axis=0), force.std(axis=0)
     x_scale = np.where(x_scale > 0, x_scale, 1.0)
     y_scale = np.where(y_scale > 0, y_scale, 1.0)
-    mlp = MLPRegressor(hidden_layer_sizes=(5,), activation="tanh", solver="lbfgs", alpha=1e-4, max_iter=5000,
-                       tol=1e-7, random_state=seed)
+    mlp = MLPRegressor(
+        hidden_layer_sizes=(5,),
+        activation="tanh",
+        solver="lbfgs",
+        alpha=1e-4,
+        max_iter=5000,
+        tol=1e-7,
+        random_state=seed,
+    )
     with warnings.catch_warnings():
         warnings.simplefilter("ignore", ConvergenceWarning)
         mlp.fit((deformation - x_mean) / x_scale, (force - y_mean) / y_scale)
@@ -135,11 +142,18 @@ class SkinDeflection:
     the force the pad exerts on the object, so ``M = -R_s^T R_plate`` (both in the finger frame) gives ``D`` in the
     pad's sensor frame with ``D = f^s / k`` at rest."""
 
-    def __init__(self, model: mujoco.MjModel, sensors=C.MARKER_SENSORS, markers=C.MARKER_GEOMS,
-                 plates=C.MARKER_PLATES, surfaces=C.TACTILE_SURFACES, mesh: str = C.TACTILE_MESH):
+    def __init__(
+        self,
+        model: mujoco.MjModel,
+        sensors=C.MARKER_SENSORS,
+        markers=C.MARKER_GEOMS,
+        plates=C.MARKER_PLATES,
+        surfaces=C.TACTILE_SURFACES,
+        mesh: str = C.TACTILE_MESH,
+    ):
         mid = model.mesh(mesh).id
         adr, n = model.mesh_vertadr[mid], model.mesh_vertnum[mid]
-        vert = np.asarray(model.mesh_vert[adr:adr + n], dtype=float)
+        vert = np.asarray(model.mesh_vert[adr : adr + n], dtype=float)
         if np.ptp(vert[:, 0]) > 1e-9:
             raise IsotError(f"tactile mesh {mesh!r} is not planar in its compiled frame")
         self.v0 = float(vert[0, 0])
@@ -147,7 +161,7 @@ class SkinDeflection:
         a = np.column_stack([-2.0 * self.taxels, np.ones(n)])
         self.pinv = np.linalg.pinv(a)  # (3, n)
         self._pinv_t = self.pinv.T.copy()
-        self.q = (self.taxels ** 2).sum(axis=1)  # (n,)
+        self.q = (self.taxels**2).sum(axis=1)  # (n,)
         self.radius = np.array([float(model.geom_size[model.geom(g).id, 0]) for g in markers])[:, None]  # (pads, 1)
         idx, rest, side, transform = [], [], [], []
         for sensor, marker, plate, surface in zip(sensors, markers, plates, surfaces):
@@ -217,17 +231,24 @@ class TactilePerception:
     """Both pads' estimates from the tactile sensors only (the marker sensors' sensordata and the pad surface geoms'
     poses)."""
 
-    def __init__(self, model: mujoco.MjModel, sensor_names=C.TACTILE_SENSORS, surface_geoms=C.TACTILE_SURFACES,
-                 force_map: TactileForceMap | None = None, mesh: str = C.TACTILE_MESH,
-                 marker_sensors=C.MARKER_SENSORS):
+    def __init__(
+        self,
+        model: mujoco.MjModel,
+        sensor_names=C.TACTILE_SENSORS,
+        surface_geoms=C.TACTILE_SURFACES,
+        force_map: TactileForceMap | None = None,
+        mesh: str = C.TACTILE_MESH,
+        marker_sensors=C.MARKER_SENSORS,
+    ):
         self.model = model
         self.force_map = load_tactile_model() if force_map is None else force_map
         self.tare = self.force_map(np.zeros((1, 3)))[0]  #: the map's output for an undeformed skin, subtracted [N]
         for name in sensor_names:
             n = 3 * int(np.prod(C.TACTILE_GRID))
             if int(model.sensor_dim[model.sensor(name).id]) != n:
-                raise IsotError(f"tactile sensor {name!r} has {model.sensor_dim[model.sensor(name).id]} values, "
-                                f"expected {n}")
+                raise IsotError(
+                    f"tactile sensor {name!r} has {model.sensor_dim[model.sensor(name).id]} values, expected {n}"
+                )
         self.skin = SkinDeflection(model, marker_sensors, surfaces=surface_geoms, mesh=mesh)
         self._geoms = np.array([model.geom(g).id for g in surface_geoms])
 
@@ -247,9 +268,14 @@ class TactilePerception:
         # f^b = R_s^b f^s = R_geom^b (SENSOR_IN_GEOM f^s); its normal part is f_z times geom x
         fb = (rot @ (fs @ SENSOR_IN_GEOM.T)[:, :, None])[:, :, 0]
         tang = fb - rot[:, :, 0] * fs[:, 2:3]
-        return [TactileEstimate(deformation[0], fs[0], fb[0], float(fs[0, 2]), tang[0]),
-                TactileEstimate(deformation[1], fs[1], fb[1], float(fs[1, 2]), tang[1])] if len(fs) == 2 else \
-            [TactileEstimate(deformation[i], fs[i], fb[i], float(fs[i, 2]), tang[i]) for i in range(len(fs))]
+        return (
+            [
+                TactileEstimate(deformation[0], fs[0], fb[0], float(fs[0, 2]), tang[0]),
+                TactileEstimate(deformation[1], fs[1], fb[1], float(fs[1, 2]), tang[1]),
+            ]
+            if len(fs) == 2
+            else [TactileEstimate(deformation[i], fs[i], fb[i], float(fs[i, 2]), tang[i]) for i in range(len(fs))]
+        )
 
 
 def friction_cone_ratio(estimate: TactileEstimate, form: str = "coulomb") -> float:
@@ -262,8 +288,11 @@ def friction_cone_ratio(estimate: TactileEstimate, form: str = "coulomb") -> flo
     Infinite when the pad is not in contact."""
     if form == "coulomb":
         fn = estimate.normal
-        return float(np.hypot(estimate.force_sensor[0], estimate.force_sensor[1]) / fn) if fn > MIN_NORMAL \
+        return (
+            float(np.hypot(estimate.force_sensor[0], estimate.force_sensor[1]) / fn)
+            if fn > MIN_NORMAL
             else float("inf")
+        )
     if form == "paper":
         dx, dy, dz = estimate.deformation
         return float(np.hypot(dx, dy) / dz) if dz > MIN_DEPTH else float("inf")

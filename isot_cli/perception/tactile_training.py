@@ -94,8 +94,16 @@ def rig_model(obj: GraspObject) -> mujoco.MjModel:
     spec = rig_spec()
     body = spec.worldbody.add_body(name=OBJECT_BODY, pos=pos, quat=quat)
     body.add_freejoint()
-    body.add_geom(name=OBJECT_BODY, type=obj.type, size=list(obj.size) + [0.0] * (3 - len(obj.size)), mass=obj.mass,
-                  quat=obj.quat, condim=4, friction=list(OBJECT_FRICTION), rgba=[0.8, 0.6, 0.2, 1])
+    body.add_geom(
+        name=OBJECT_BODY,
+        type=obj.type,
+        size=list(obj.size) + [0.0] * (3 - len(obj.size)),
+        mass=obj.mass,
+        quat=obj.quat,
+        condim=4,
+        friction=list(OBJECT_FRICTION),
+        rgba=[0.8, 0.6, 0.2, 1],
+    )
     return spec.compile()
 
 
@@ -113,16 +121,17 @@ class Grasp:
         mujoco.mju_quat2Mat(rot, quat)
         self.tcp_rot = rot.reshape(3, 3)
         adr = m.jnt_qposadr[m.joint(m.body(OBJECT_BODY).jntadr[0]).id]
-        d.qpos[adr:adr + 3] = pos + self.tcp_rot @ np.array([offset[0], 0.0, offset[1]])
-        d.qpos[adr + 3:adr + 7] = quat
+        d.qpos[adr : adr + 3] = pos + self.tcp_rot @ np.array([offset[0], 0.0, offset[1]])
+        d.qpos[adr + 3 : adr + 7] = quat
         for joint in C.FINGER_JOINTS:
             d.qpos[m.jnt_qposadr[m.joint(joint).id]] = min(obj.half_width + 0.0015, C.GRIPPER_OPEN)
         d.ctrl[m.actuator(C.GRIPPER_ACTUATOR).id] = max(obj.half_width - squeeze, 0.0)
         mujoco.mj_forward(m, d)
         self.body = m.body(OBJECT_BODY).id
         self.contacts = GraspContacts(m, C.FINGER_BODIES, OBJECT_BODY)
-        self.sensors = np.stack([np.arange(m.sensor_adr[m.sensor(s).id], m.sensor_adr[m.sensor(s).id] + 48)
-                                 for s in C.TACTILE_SENSORS])
+        self.sensors = np.stack(
+            [np.arange(m.sensor_adr[m.sensor(s).id], m.sensor_adr[m.sensor(s).id] + 48) for s in C.TACTILE_SENSORS]
+        )
         self.surfaces = [m.geom(g).id for g in C.TACTILE_SURFACES]
         self.skin = SkinDeflection(m)
         self.pad_geoms = [set(np.flatnonzero(m.geom_bodyid == m.body(b).id)) for b in C.FINGER_BODIES]
@@ -191,19 +200,30 @@ def _sample(rng: np.random.Generator) -> tuple[np.ndarray, np.ndarray, dict] | N
     grasp.step(HOLD_STEPS)
     if grasp.normal_forces().min() < 0.5:
         return None
-    return (grasp.readings(), grasp.marker_depths()), grasp.labels(), {"object": obj.name, "squeeze": squeeze,
-                                                                         "share": share}
+    return (
+        (grasp.readings(), grasp.marker_depths()),
+        grasp.labels(),
+        {"object": obj.name, "squeeze": squeeze, "share": share},
+    )
 
 
 def provenance(seed: int = 0, train_samples: int = 100, test_samples: int = 20) -> dict:
     """What the dataset is made from (:func:`~isot_cli.perception.models.provenance`): ``panda.xml`` (and what it
     includes), the rig's MJCF (:func:`rig_spec`: the skins, the pads, the solver options), the grasp protocol."""
     return trained.provenance(
-        trained.DATASETS[trained.TACTILE_DATASET], trained.model_files(C.PANDA_XML),
+        trained.DATASETS[trained.TACTILE_DATASET],
+        trained.model_files(C.PANDA_XML),
         {"tactile_training.rig_spec()": trained.mjcf_sha256(rig_spec())},
-        {"OBJECTS": OBJECTS, "OBJECT_FRICTION": OBJECT_FRICTION, "PAD_FRICTION": PAD_FRICTION,
-         "SETTLE_STEPS": SETTLE_STEPS, "RAMP_STEPS": RAMP_STEPS, "HOLD_STEPS": HOLD_STEPS},
-        {"seed": seed, "train_samples": train_samples, "test_samples": test_samples})
+        {
+            "OBJECTS": OBJECTS,
+            "OBJECT_FRICTION": OBJECT_FRICTION,
+            "PAD_FRICTION": PAD_FRICTION,
+            "SETTLE_STEPS": SETTLE_STEPS,
+            "RAMP_STEPS": RAMP_STEPS,
+            "HOLD_STEPS": HOLD_STEPS,
+        },
+        {"seed": seed, "train_samples": train_samples, "test_samples": test_samples},
+    )
 
 
 def collect(grasps: int, seed: int = 0) -> dict:
@@ -225,9 +245,15 @@ def collect(grasps: int, seed: int = 0) -> dict:
         objects.append(info["object"])
         shares.append(info["share"])
         squeezes.append(info["squeeze"])
-    return {"readings": np.array(readings), "markers": np.array(markers), "labels": np.array(labels),
-            "objects": np.array(objects), "share": np.array(shares), "squeeze": np.array(squeezes),
-            "attempts": attempts}
+    return {
+        "readings": np.array(readings),
+        "markers": np.array(markers),
+        "labels": np.array(labels),
+        "objects": np.array(objects),
+        "share": np.array(shares),
+        "squeeze": np.array(squeezes),
+        "attempts": attempts,
+    }
 
 
 def _parity_plot(path: Path, truth: np.ndarray, pred: np.ndarray) -> None:
@@ -248,8 +274,9 @@ def _parity_plot(path: Path, truth: np.ndarray, pred: np.ndarray) -> None:
     plt.close(fig)
 
 
-def train_tactile(out: Path = trained.DEFAULT_DIR, seed: int = 0, train_samples: int = 100,
-                  test_samples: int = 20) -> trained.TrainingResult:
+def train_tactile(
+    out: Path = trained.DEFAULT_DIR, seed: int = 0, train_samples: int = 100, test_samples: int = 20
+) -> trained.TrainingResult:
     """Collect ``train_samples + test_samples`` grasps, fit on the first, evaluate on the held-out ones."""
     from sklearn.metrics import mean_squared_error, r2_score
 
@@ -270,18 +297,37 @@ def train_tactile(out: Path = trained.DEFAULT_DIR, seed: int = 0, train_samples:
     truth = force[n:]
     per = r2_score(truth, pred, multioutput="raw_values")
     rmse = np.sqrt(mean_squared_error(truth, pred, multioutput="raw_values"))
-    summary = {"model": "tactile", "r2": round(float(per.mean()), 4),
-               "rmse_n": round(float(np.sqrt(np.mean((truth - pred) ** 2))), 4),
-               "r2_fx": round(float(per[0]), 4), "r2_fy": round(float(per[1]), 4), "r2_fz": round(float(per[2]), 4),
-               "rmse_fx": round(float(rmse[0]), 4), "rmse_fy": round(float(rmse[1]), 4),
-               "rmse_fz": round(float(rmse[2]), 4),
-               "train": train_samples, "test": test_samples, "pad_rows": int(len(force)), "seed": seed,
-               "attempts": int(raw["attempts"]), trained.PROVENANCE: record}
+    summary = {
+        "model": "tactile",
+        "r2": round(float(per.mean()), 4),
+        "rmse_n": round(float(np.sqrt(np.mean((truth - pred) ** 2))), 4),
+        "r2_fx": round(float(per[0]), 4),
+        "r2_fy": round(float(per[1]), 4),
+        "r2_fz": round(float(per[2]), 4),
+        "rmse_fx": round(float(rmse[0]), 4),
+        "rmse_fy": round(float(rmse[1]), 4),
+        "rmse_fz": round(float(rmse[2]), 4),
+        "train": train_samples,
+        "test": test_samples,
+        "pad_rows": int(len(force)),
+        "seed": seed,
+        "attempts": int(raw["attempts"]),
+        trained.PROVENANCE: record,
+    }
     dataset = out / trained.TACTILE_DATASET
-    np.savez_compressed(dataset, reading=reading, marker=marker, deformation=deformation, force=force,
-                        objects=np.repeat(raw["objects"], 2), share=np.repeat(raw["share"], 2),
-                        squeeze=np.repeat(raw["squeeze"], 2), train=n, seed=seed,
-                        **{trained.PROVENANCE: trained.provenance_entry(record)})
+    np.savez_compressed(
+        dataset,
+        reading=reading,
+        marker=marker,
+        deformation=deformation,
+        force=force,
+        objects=np.repeat(raw["objects"], 2),
+        share=np.repeat(raw["share"], 2),
+        squeeze=np.repeat(raw["squeeze"], 2),
+        train=n,
+        seed=seed,
+        **{trained.PROVENANCE: trained.provenance_entry(record)},
+    )
     files = [dataset]
     try:
         _parity_plot(out / "tactile_parity.png", truth, pred)

@@ -34,10 +34,25 @@ from isot_cli.models.scene import keypoint_sensor
 from isot_cli.perception.camera import DepthCamera, deproject, project, to_base, to_camera
 
 #: Parent of each keypoint in the COCO-18 skeleton (the neck is the root).
-PARENT = {"nose": "neck", "r_shoulder": "neck", "r_elbow": "r_shoulder", "r_wrist": "r_elbow",
-          "l_shoulder": "neck", "l_elbow": "l_shoulder", "l_wrist": "l_elbow", "r_hip": "neck", "r_knee": "r_hip",
-          "r_ankle": "r_knee", "l_hip": "neck", "l_knee": "l_hip", "l_ankle": "l_knee", "r_eye": "nose",
-          "l_eye": "nose", "r_ear": "r_eye", "l_ear": "l_eye"}
+PARENT = {
+    "nose": "neck",
+    "r_shoulder": "neck",
+    "r_elbow": "r_shoulder",
+    "r_wrist": "r_elbow",
+    "l_shoulder": "neck",
+    "l_elbow": "l_shoulder",
+    "l_wrist": "l_elbow",
+    "r_hip": "neck",
+    "r_knee": "r_hip",
+    "r_ankle": "r_knee",
+    "l_hip": "neck",
+    "l_knee": "l_hip",
+    "l_ankle": "l_knee",
+    "r_eye": "nose",
+    "l_eye": "nose",
+    "r_ear": "r_eye",
+    "l_ear": "l_eye",
+}
 _INDEX = {name: i for i, name in enumerate(C.COCO18_KEYPOINTS)}
 
 
@@ -61,12 +76,12 @@ class Capture(NamedTuple):
 class SkeletonTracker:
     """Tracks the leader's keypoints; ``keypoints`` holds the filtered estimates (base frame [m])."""
 
-    def __init__(self, model: mujoco.MjModel, spec: TrackingSpec, rng: np.random.Generator,
-                 prefix: str = C.LEADER):
+    def __init__(self, model: mujoco.MjModel, spec: TrackingSpec, rng: np.random.Generator, prefix: str = C.LEADER):
         self.model, self.spec, self.rng = model, spec, rng
         self.camera = DepthCamera(model, C.TRACKING_CAMERA)
-        self.sensor_adr = np.array([model.sensor_adr[model.sensor(keypoint_sensor(prefix, k)).id]
-                                    for k in C.COCO18_KEYPOINTS])
+        self.sensor_adr = np.array(
+            [model.sensor_adr[model.sensor(keypoint_sensor(prefix, k)).id] for k in C.COCO18_KEYPOINTS]
+        )
         self.sites = np.array([model.site(prefix + k).id for k in C.COCO18_KEYPOINTS])
         w = spec.depth_window
         du, dv = np.meshgrid(np.arange(-w, w + 1), np.arange(-w, w + 1))
@@ -94,12 +109,15 @@ class SkeletonTracker:
         noise = self.rng.normal(0.0, self.spec.pixel_noise, (len(self.sites), 2))
         corner = np.floor(project(intr, to_camera(pose, data.site_xpos[self.sites])) + noise).astype(int)
         pixels = corner[:, None, :] + self._window[None]  # (18, 25, 2)
-        inside = ((pixels[..., 0] >= 0) & (pixels[..., 0] < intr.width) & (pixels[..., 1] >= 0)
-                  & (pixels[..., 1] < intr.height))
+        inside = (
+            (pixels[..., 0] >= 0)
+            & (pixels[..., 0] < intr.width)
+            & (pixels[..., 1] >= 0)
+            & (pixels[..., 1] < intr.height)
+        )
         window = np.full(inside.shape, np.nan)
         window[inside] = self.camera.depth_at(data, pixels[inside][:, 0], pixels[inside][:, 1])
-        centre = ((corner[:, 0] >= 0) & (corner[:, 0] < intr.width) & (corner[:, 1] >= 0)
-                  & (corner[:, 1] < intr.height))
+        centre = (corner[:, 0] >= 0) & (corner[:, 0] < intr.width) & (corner[:, 1] >= 0) & (corner[:, 1] < intr.height)
         depth = np.full(len(corner), np.nan)
         depth[centre] = np.nanmedian(window[centre], axis=1)
         self.captures[k] = Capture(pose, noise, depth)
@@ -137,8 +155,11 @@ class SkeletonTracker:
                 i, j = _INDEX[name], _INDEX[parent]
                 reference = measured[j] if in_band[j] and not occluded[j] else self.keypoints[j]
                 length = float(np.linalg.norm(measured[i] - reference))
-                if in_band[i] and np.isfinite(self.bones[i]) and not (
-                        abs(length - self.bones[i]) <= spec.bone_tolerance * self.bones[i]):
+                if (
+                    in_band[i]
+                    and np.isfinite(self.bones[i])
+                    and not (abs(length - self.bones[i]) <= spec.bone_tolerance * self.bones[i])
+                ):
                     occluded[i] = True
         return SkeletonFrame(capture_time, measured, in_band & ~occluded, occluded)
 

@@ -166,15 +166,26 @@ def snapshots(directory: Path, key: tuple[str, str], replay: Replay, colours: di
     path = _save(fig, directory / f"snapshots_{_name(key)}.png")
     condition, task = key
     meta = replay.trial
-    counterpart = (f"the paper's {PAPER_TASK_FIGURE[task]} (a)-(g) (\"Task {1 if task == 'bolt_nut' else 2}: "
-                   "Human-robot collaborating on ...\")" if task in PAPER_TASK_FIGURE else "the paper's Figs. 9-10")
-    human = (" Under HHC the follower is the simulated second person (the paper's counterpart is its human-human "
-             "posture figure, \"Postures of human-human partners ...\")." if condition == "HHC" else "")
-    return Figure(f"{condition} {task}, trial {meta['index']} ({'success' if meta['success'] else 'failed'}): the "
-                  "scene from the overview camera at the start, at the end of each state visit (just before each "
-                  "transition; the panel names the state left) and at the end. Counterpart of "
-                  f"{counterpart}; the paper shows photographs of the lab, these are renders of the simulated "
-                  f"scene from the trial's replay log.{human}", path)
+    counterpart = (
+        f"the paper's {PAPER_TASK_FIGURE[task]} (a)-(g) (\"Task {1 if task == 'bolt_nut' else 2}: "
+        'Human-robot collaborating on ...")'
+        if task in PAPER_TASK_FIGURE
+        else "the paper's Figs. 9-10"
+    )
+    human = (
+        " Under HHC the follower is the simulated second person (the paper's counterpart is its human-human "
+        'posture figure, "Postures of human-human partners ...").'
+        if condition == "HHC"
+        else ""
+    )
+    return Figure(
+        f"{condition} {task}, trial {meta['index']} ({'success' if meta['success'] else 'failed'}): the "
+        "scene from the overview camera at the start, at the end of each state visit (just before each "
+        "transition; the panel names the state left) and at the end. Counterpart of "
+        f"{counterpart}; the paper shows photographs of the lab, these are renders of the simulated "
+        f"scene from the trial's replay log.{human}",
+        path,
+    )
 
 
 def _pregrasp_instants(replay: Replay) -> list[float]:
@@ -182,8 +193,11 @@ def _pregrasp_instants(replay: Replay) -> list[float]:
     transition) back to its start every :data:`DETECTION_SCAN` s [s]; empty without one."""
     transitions = replay.trial["transitions"]
     starts = [0.0] + [tr["time"] for tr in transitions]
-    found = [(start, end["time"]) for start, end in zip(starts, transitions)
-             if end["from"] == "pregrasp" and end["to"] == "grasp"]
+    found = [
+        (start, end["time"])
+        for start, end in zip(starts, transitions)
+        if end["from"] == "pregrasp" and end["to"] == "grasp"
+    ]
     if not found:
         return []
     start, end = found[0]
@@ -196,11 +210,14 @@ def _log_at(log: dict, key: str, t: float) -> np.ndarray:
 
 def _cloud_panel(fig, position, title: str, points: np.ndarray, colour, view, bounds=None):
     ax = fig.add_subplot(1, 5, position, projection="3d")
-    shown = points[::max(1, len(points) // PLOT_POINTS)]
+    shown = points[:: max(1, len(points) // PLOT_POINTS)]
     if len(shown):
         ax.scatter(*shown.T, s=0.6, c=colour if not callable(colour) else colour(shown), depthshade=False)
-    lo, hi = bounds if bounds is not None else ((points.min(axis=0), points.max(axis=0)) if len(points)
-                                                else (np.zeros(3), np.ones(3)))
+    lo, hi = (
+        bounds
+        if bounds is not None
+        else ((points.min(axis=0), points.max(axis=0)) if len(points) else (np.zeros(3), np.ones(3)))
+    )
     centre, half = 0.5 * (lo + hi), max(0.5 * float(np.max(hi - lo)), 0.02)
     ax.set_xlim(centre[0] - half, centre[0] + half)
     ax.set_ylim(centre[1] - half, centre[1] + half)
@@ -221,15 +238,25 @@ def detection_figure(directory: Path, key: tuple[str, str], replay: Replay) -> F
     import open3d as o3d
 
     from isot_cli.perception.camera import DepthCamera, depth_image_points, to_base
-    from isot_cli.perception.detection import (ObjectDetector, Shape, axis_top, grasp_point, load_classifier,
-                                               locate, object_axis)
+    from isot_cli.perception.detection import (
+        ObjectDetector,
+        Shape,
+        axis_top,
+        grasp_point,
+        load_classifier,
+        locate,
+        object_axis,
+    )
     from isot_cli.perception.pipeline import detector_settings
 
     task = TaskFile.model_validate(replay.manifest["config"])
     spec = task.perception.detection
     instants = _pregrasp_instants(replay)
-    if not instants or spec.object_class is None or C.DETECTION_CAMERA not in [replay.model.cam(i).name for i in
-                                                                               range(replay.model.ncam)]:
+    if (
+        not instants
+        or spec.object_class is None
+        or C.DETECTION_CAMERA not in [replay.model.cam(i).name for i in range(replay.model.ncam)]
+    ):
         return None
     settings = detector_settings(spec)
     detector = ObjectDetector(settings, load_classifier())
@@ -245,8 +272,7 @@ def detection_figure(directory: Path, key: tuple[str, str], replay: Replay) -> F
             k, view = camera.intrinsics, camera.pose(data)
             tracked = _log_at(log, "tracked_wrist", t)
             focus = tracked if np.all(np.isfinite(tracked)) else _log_at(log, "leader_wrist", t)
-            focus_kind = ("the tracked wrist" if np.all(np.isfinite(tracked))
-                          else "the leader's true wrist (oracle run)")
+            focus_kind = "the tracked wrist" if np.all(np.isfinite(tracked)) else "the leader's true wrist (oracle run)"
             if not spec.focus_on_wrist:
                 focus, focus_kind = None, "none"
             detections = detector.detect(depth, k, view, focus)
@@ -259,7 +285,7 @@ def detection_figure(directory: Path, key: tuple[str, str], replay: Replay) -> F
     kept = to_base(view, depth_image_points(k, depth, settings.max_depth))  # stages cloud and filter, as segment()
     box = np.all((kept >= settings.crop_min) & (kept <= settings.crop_max), axis=1)
     if focus is not None:
-        box &= ((kept - focus) ** 2).sum(axis=1) <= settings.focus_radius ** 2
+        box &= ((kept - focus) ** 2).sum(axis=1) <= settings.focus_radius**2
     cloud = o3d.geometry.PointCloud(o3d.utility.Vector3dVector(kept[box])).voxel_down_sample(settings.voxel_size)
     if len(cloud.points) > settings.outlier_neighbors:
         cloud, _ = cloud.remove_statistical_outlier(settings.outlier_neighbors, settings.outlier_std_ratio)
@@ -267,24 +293,46 @@ def detection_figure(directory: Path, key: tuple[str, str], replay: Replay) -> F
     segmented = detector.segment(depth, k, view, focus)
     clusters = detector.clusters(segmented)
     azim = math.degrees(math.atan2(-focus[1], -focus[0])) if focus is not None else -60.0
-    bounds = ((filtered.min(axis=0), filtered.max(axis=0)) if len(filtered) else None)
+    bounds = (filtered.min(axis=0), filtered.max(axis=0)) if len(filtered) else None
     fig = plt.figure(figsize=(16, 3.8))
     height = plt.get_cmap("viridis")
     by_height = lambda p: height((p[:, 2] - p[:, 2].min()) / max(np.ptp(p[:, 2]), 1e-9))  # noqa: E731
     _cloud_panel(fig, 1, f"(a) raw cloud (depth < {RAW_MAX_DEPTH:g} m)", raw, by_height, azim)
-    _cloud_panel(fig, 2, f"(b) cropped, voxel {settings.voxel_size * 1e3:g} mm,\noutliers removed", filtered,
-                 by_height, azim, bounds)
-    _cloud_panel(fig, 3, "(c) after the RANSAC plane\n(removed only when it is the table)", segmented.points,
-                 "0.4", azim, bounds)
+    _cloud_panel(
+        fig,
+        2,
+        f"(b) cropped, voxel {settings.voxel_size * 1e3:g} mm,\noutliers removed",
+        filtered,
+        by_height,
+        azim,
+        bounds,
+    )
+    _cloud_panel(
+        fig, 3, "(c) after the RANSAC plane\n(removed only when it is the table)", segmented.points, "0.4", azim, bounds
+    )
     grouped = np.concatenate(clusters) if clusters else np.zeros((0, 3))
     zoom = (grouped.min(axis=0), grouped.max(axis=0)) if len(grouped) else bounds
-    ax = _cloud_panel(fig, 4, f"(d) {len(clusters)} clusters (Eq. 10, ξ = {settings.cluster_eps * 1e3:g} mm)",
-                      grouped, "0.8", azim, zoom)
+    ax = _cloud_panel(
+        fig,
+        4,
+        f"(d) {len(clusters)} clusters (Eq. 10, ξ = {settings.cluster_eps * 1e3:g} mm)",
+        grouped,
+        "0.8",
+        azim,
+        zoom,
+    )
     palette = plt.get_cmap("tab10").colors
     for i, points in enumerate(clusters):
-        ax.scatter(*points[::max(1, len(points) // PLOT_POINTS)].T, s=0.8, color=palette[i % 10], depthshade=False)
-    ax = _cloud_panel(fig, 5, "(e) classified", np.concatenate([d.points for d in detections]) if detections
-                      else np.zeros((0, 3)), "0.75", azim, zoom)
+        ax.scatter(*points[:: max(1, len(points) // PLOT_POINTS)].T, s=0.8, color=palette[i % 10], depthshade=False)
+    ax = _cloud_panel(
+        fig,
+        5,
+        "(e) classified",
+        np.concatenate([d.points for d in detections]) if detections else np.zeros((0, 3)),
+        "0.75",
+        azim,
+        zoom,
+    )
     truth = _log_at(log, "grasp_site", t)
     ax.scatter(*truth, marker="x", s=40, color="k", label="true grasp site", depthshade=False)
     summary = "no detection of the task's class"
@@ -293,10 +341,12 @@ def detection_figure(directory: Path, key: tuple[str, str], replay: Replay) -> F
         if axis is None:
             axis, grasp = found.axis, np.asarray(found.grasp, dtype=float)
         else:
-            grasp = grasp_point(found.label, Shape(found.centroid, axis, found.extent, axis_top(found.points, axis)),
-                                view.translation)
-        ax.scatter(*found.points[::max(1, len(found.points) // PLOT_POINTS)].T, s=0.8, color="tab:blue",
-                   depthshade=False)
+            grasp = grasp_point(
+                found.label, Shape(found.centroid, axis, found.extent, axis_top(found.points, axis)), view.translation
+            )
+        ax.scatter(
+            *found.points[:: max(1, len(found.points) // PLOT_POINTS)].T, s=0.8, color="tab:blue", depthshade=False
+        )
         ax.scatter(*grasp, marker="*", s=80, color="tab:red", label="grasp point", depthshade=False)
         ends = np.array([grasp - AXIS_HALF * axis, grasp + AXIS_HALF * axis])
         ax.plot(*ends.T, color="tab:red", linewidth=1.5, label="axis")
@@ -306,19 +356,25 @@ def detection_figure(directory: Path, key: tuple[str, str], replay: Replay) -> F
     ax.legend(fontsize=6, loc="upper left")
     fig.tight_layout()
     path = _save(fig, directory / f"detection_{_name(key)}.png")
-    when = ("the latest frame of the pregrasp visit that found the object in which the detector finds it"
-            if found is not None else f"the pregrasp visit that found the object: no detection of its class in "
-                                      f"the last {len(instants)} frames tried, {DETECTION_SCAN:g} s apart")
-    return Figure(f"The detection pipeline on one frame of {key[0]} {key[1]}, trial {replay.trial['index']}: the "
-                  f"eye-in-hand camera re-rendered from the replay log at t = {t:.2f} s ({when}), "
-                  f"{spec.depth_noise * 1e3:g} mm depth noise, focus on {focus_kind}: "
-                  "(a) raw cloud in the base frame, (b) workspace crop, focus ball, voxel grid and outlier removal, "
-                  "(c) after the RANSAC plane (removed only when it is the table; the crop's lower z already drops "
-                  "the bench top), (d) DBSCAN clusters within the size bounds, (e) the classified "
-                  f"candidates and the task object ({summary}) with its grasp point (star), axis (line) and the "
-                  "true grasp site (cross). Counterpart of the paper's Fig. 5 (\"Object segmentation, recognition "
-                  "and pose estimation\"); the paper shows the cloud of its lab scene, this one comes "
-                  "from a rendered depth image of the simulated scene.", path)
+    when = (
+        "the latest frame of the pregrasp visit that found the object in which the detector finds it"
+        if found is not None
+        else f"the pregrasp visit that found the object: no detection of its class in "
+        f"the last {len(instants)} frames tried, {DETECTION_SCAN:g} s apart"
+    )
+    return Figure(
+        f"The detection pipeline on one frame of {key[0]} {key[1]}, trial {replay.trial['index']}: the "
+        f"eye-in-hand camera re-rendered from the replay log at t = {t:.2f} s ({when}), "
+        f"{spec.depth_noise * 1e3:g} mm depth noise, focus on {focus_kind}: "
+        "(a) raw cloud in the base frame, (b) workspace crop, focus ball, voxel grid and outlier removal, "
+        "(c) after the RANSAC plane (removed only when it is the table; the crop's lower z already drops "
+        "the bench top), (d) DBSCAN clusters within the size bounds, (e) the classified "
+        f"candidates and the task object ({summary}) with its grasp point (star), axis (line) and the "
+        "true grasp site (cross). Counterpart of the paper's Fig. 5 (\"Object segmentation, recognition "
+        'and pose estimation"); the paper shows the cloud of its lab scene, this one comes '
+        "from a rendered depth image of the simulated scene.",
+        path,
+    )
 
 
 def tracking_figure(directory: Path, key: tuple[str, str], replay: Replay) -> Figure | None:
@@ -353,8 +409,10 @@ def tracking_figure(directory: Path, key: tuple[str, str], replay: Replay) -> Fi
     try:
         first = measure(0.0)[0]  # calibration: the tracker's first frame
         tracker.keypoints = first.measured.copy()
-        frame, pixels, view = max((measure(t) for t in snapshot_instants(replay)[1:]),
-                                  key=lambda m: (int(m[0].occluded.sum()), -m[0].capture_time))
+        frame, pixels, view = max(
+            (measure(t) for t in snapshot_instants(replay)[1:]),
+            key=lambda m: (int(m[0].occluded.sum()), -m[0].capture_time),
+        )
         data.qpos[:] = qpos_at(replay, frame.capture_time)
         mujoco.mj_forward(model, data)
         depth = tracker.camera.render(data)
@@ -368,8 +426,10 @@ def tracking_figure(directory: Path, key: tuple[str, str], replay: Replay) -> Fi
     state = situation_at(replay, frame.capture_time).state
     accepted, occluded = frame.accepted, frame.occluded
     out_of_band = ~accepted & ~occluded
-    for ax, title, chosen in ((axes[0], "(a) complete: the 18 COCO keypoints", range(len(names))),
-                              (axes[1], f"(b) filtered: the active ({task.leader.arm}) arm", arm)):
+    for ax, title, chosen in (
+        (axes[0], "(a) complete: the 18 COCO keypoints", range(len(names))),
+        (axes[1], f"(b) filtered: the active ({task.leader.arm}) arm", arm),
+    ):
         ax.imshow(np.where(band, np.nan, 1.0), cmap="gray", vmin=0, vmax=2)
         shown = ax.imshow(image, cmap="viridis", vmin=spec.depth_band[0], vmax=min(spec.depth_band[1], 2.5))
         chosen = list(chosen)
@@ -379,10 +439,15 @@ def tracking_figure(directory: Path, key: tuple[str, str], replay: Replay) -> Fi
                 ax.plot(*pixels[[i, j]].T, color="w", linewidth=1)
         sel = np.array([i in chosen for i in range(len(names))])
         ax.scatter(*pixels[sel & accepted].T, s=22, color="tab:orange", edgecolors="w", label="accepted", zorder=3)
-        ax.scatter(*pixels[sel & out_of_band].T, s=22, facecolors="none", edgecolors="tab:red",
-                   label="outside the depth band", zorder=3)
-        ax.scatter(*pixels[sel & occluded].T, s=30, marker="x", color="0.6", label="occluded (bone check)",
-                   zorder=3)
+        ax.scatter(
+            *pixels[sel & out_of_band].T,
+            s=22,
+            facecolors="none",
+            edgecolors="tab:red",
+            label="outside the depth band",
+            zorder=3,
+        )
+        ax.scatter(*pixels[sel & occluded].T, s=30, marker="x", color="0.6", label="occluded (bone check)", zorder=3)
         ax.set_xlim(0, intr.width)
         ax.set_ylim(intr.height, 0)
         ax.set_xlabel("u [px]")
@@ -395,21 +460,25 @@ def tracking_figure(directory: Path, key: tuple[str, str], replay: Replay) -> Fi
         axes[1].scatter(*uv, marker="*", s=90, color="tab:pink", label="filtered wrist (trial log)", zorder=4)
     axes[0].legend(fontsize=7, loc="upper left")
     axes[1].legend(fontsize=7, loc="upper left")
-    fig.suptitle(f"{key[0]} {key[1]}, trial {replay.trial['index']}, t = {frame.capture_time:.2f} s, "
-                 f"state {state}", fontsize=9)
+    fig.suptitle(
+        f"{key[0]} {key[1]}, trial {replay.trial['index']}, t = {frame.capture_time:.2f} s, state {state}", fontsize=9
+    )
     fig.tight_layout()
     path = _save(fig, directory / f"tracking_{_name(key)}.png")
-    return Figure(f"The tracking camera's depth image of {key[0]} {key[1]}, trial {replay.trial['index']}, at "
-                  f"t = {frame.capture_time:.2f} s ({state}; the snapshot instant with the most occluded "
-                  f"keypoints), with the leader's keypoints as the tracker measures them ({intr.width} x "
-                  f"{intr.height} px): grey where the depth is outside the band [{spec.depth_band[0]:g}, "
-                  f"{spec.depth_band[1]:g}] m; dots accepted, red circles outside the depth band, grey crosses "
-                  f"occluded (their depth is the occluder's, rejected by the bone check): {int(occluded.sum())} "
-                  f"of 18. (a) complete, (b) filtered: the active arm's joints only. Counterpart of the paper's "
-                  "Fig. 8 (\"Estimating human-arm postures using the skeleton tracking algorithm\"); there the "
-                  "keypoints come from a learned detector on a camera image, here from the simulated human's "
-                  "keypoint sites (MuJoCo camprojection) and a rendered depth image, which draws geom groups 0-2 "
-                  "as the tracker does (the Panda's geoms, group 3, are not in it).", path)
+    return Figure(
+        f"The tracking camera's depth image of {key[0]} {key[1]}, trial {replay.trial['index']}, at "
+        f"t = {frame.capture_time:.2f} s ({state}; the snapshot instant with the most occluded "
+        f"keypoints), with the leader's keypoints as the tracker measures them ({intr.width} x "
+        f"{intr.height} px): grey where the depth is outside the band [{spec.depth_band[0]:g}, "
+        f"{spec.depth_band[1]:g}] m; dots accepted, red circles outside the depth band, grey crosses "
+        f"occluded (their depth is the occluder's, rejected by the bone check): {int(occluded.sum())} "
+        f"of 18. (a) complete, (b) filtered: the active arm's joints only. Counterpart of the paper's "
+        'Fig. 8 ("Estimating human-arm postures using the skeleton tracking algorithm"); there the '
+        "keypoints come from a learned detector on a camera image, here from the simulated human's "
+        "keypoint sites (MuJoCo camprojection) and a rendered depth image, which draws geom groups 0-2 "
+        "as the tracker does (the Panda's geoms, group 3, are not in it).",
+        path,
+    )
 
 
 def trajectories(directory: Path, runs: dict, colours: dict) -> Figure:
@@ -430,26 +499,32 @@ def trajectories(directory: Path, runs: dict, colours: dict) -> Figure:
         ax.set_zlabel("z [m]")
         ax.legend(fontsize=6, markerscale=4)
     fig.tight_layout()
-    return Figure("The follower's tool point (the Panda's TCP; under HHC the human follower's pinch point) in the "
-                  "robot base frame, coloured by the switching state, one trial per run. Counterpart of the paper's "
-                  "Fig. 11 (\"End-effector trajectories of the robot arm at different levels of the iSoT\"), which "
-                  "shows the robot in both tasks; here also the HHC follower.",
-                  _save(fig, directory / "ee_trajectories.png"))
+    return Figure(
+        "The follower's tool point (the Panda's TCP; under HHC the human follower's pinch point) in the "
+        "robot base frame, coloured by the switching state, one trial per run. Counterpart of the paper's "
+        'Fig. 11 ("End-effector trajectories of the robot arm at different levels of the iSoT"), which '
+        "shows the robot in both tasks; here also the HHC follower.",
+        _save(fig, directory / "ee_trajectories.png"),
+    )
 
 
 def manipulability(directory: Path, runs: dict, colours: dict) -> Figure | None:
     """Eq. 7 manipulability and the joint deviation from mid-range over time, per robot run, with the states shaded
     (the counterpart of the paper's Fig. 12)."""
-    robot = {k: r for k, r in runs.items() if (log := shown_trial(r.trials)[1]) is not None
-             and np.isfinite(log["manipulability"]).any()}
+    robot = {
+        k: r
+        for k, r in runs.items()
+        if (log := shown_trial(r.trials)[1]) is not None and np.isfinite(log["manipulability"]).any()
+    }
     if not robot:
         return None
     fig, axes = plt.subplots(2, len(robot), figsize=(5.5 * len(robot), 5.4), sharex="col", squeeze=False)
     shown: set[str] = set()
     for column, (key, run) in enumerate(robot.items()):
         meta, log = shown_trial(run.trials)
-        for row, (series, label) in enumerate((("manipulability", "Eq. 7 manipulability [-]"),
-                                               ("joint_deviation", "‖(q − q_mid) / range‖ [-]"))):
+        for row, (series, label) in enumerate(
+            (("manipulability", "Eq. 7 manipulability [-]"), ("joint_deviation", "‖(q − q_mid) / range‖ [-]"))
+        ):
             ax = axes[row, column]
             shown |= _state_spans(ax, log, _states(run), colours)
             ax.plot(log["t"], log[series], color="k", linewidth=1)
@@ -458,11 +533,13 @@ def manipulability(directory: Path, runs: dict, colours: dict) -> Figure | None:
                 ax.set_title(f"{key[0]} {key[1]}, trial {meta['index']}", fontsize=9)
         axes[1, column].set_xlabel("t [s]")
     _legend_below(fig, _state_handles(shown, colours))
-    return Figure("The Panda's Eq. 7 manipulability index and its joint deviation from mid-range ‖(q − q_mid) / "
-                  "range‖ over time, the switching states shaded, one trial per robot run. Counterpart of the "
-                  "paper's Fig. 12 (\"Quantitative evaluation of secondary (performance) tasks\"), which plots "
-                  "both tasks on one axis; HHC has no robot and no such index.",
-                  _save(fig, directory / "manipulability_joint_deviation.png"))
+    return Figure(
+        "The Panda's Eq. 7 manipulability index and its joint deviation from mid-range ‖(q − q_mid) / "
+        "range‖ over time, the switching states shaded, one trial per robot run. Counterpart of the "
+        'paper\'s Fig. 12 ("Quantitative evaluation of secondary (performance) tasks"), which plots '
+        "both tasks on one axis; HHC has no robot and no such index.",
+        _save(fig, directory / "manipulability_joint_deviation.png"),
+    )
 
 
 def grasp_force(directory: Path, runs: dict, colours: dict) -> Figure:
@@ -477,17 +554,25 @@ def grasp_force(directory: Path, runs: dict, colours: dict) -> Figure:
             continue
         shown |= _state_spans(ax, log, _states(run), colours)
         lines = ax.plot(log["t"], log["pad_normal"].sum(axis=1), color="k", linewidth=1, label="normal (both pads)")
-        lines += ax.plot(log["t"], np.linalg.norm(log["pad_tangential"], axis=2).max(axis=1), "--",
-                              color="0.4", linewidth=1, label="tangential (worst pad)")
+        lines += ax.plot(
+            log["t"],
+            np.linalg.norm(log["pad_tangential"], axis=2).max(axis=1),
+            "--",
+            color="0.4",
+            linewidth=1,
+            label="tangential (worst pad)",
+        )
         ax.set_title(f"{key[0]} {key[1]}, trial {meta['index']}", fontsize=9)
         ax.set_xlabel("t [s]")
         ax.set_ylabel("contact force [N]")
     _legend_below(fig, lines + _state_handles(shown, colours))
-    return Figure("The follower's contact forces on the grasped part (simulator truth: the sum of the pads' normal "
-                  "forces and the larger pad's tangential force) over time, the switching states shaded, one "
-                  "trial per run. Counterpart of the paper's Fig. 7(c) (\"mapped force profile of the gripper "
-                  "during grasping and manipulation\"), which shows the tactile estimate of one grasp.",
-                  _save(fig, directory / "grasp_force.png"))
+    return Figure(
+        "The follower's contact forces on the grasped part (simulator truth: the sum of the pads' normal "
+        "forces and the larger pad's tangential force) over time, the switching states shaded, one "
+        "trial per run. Counterpart of the paper's Fig. 7(c) (\"mapped force profile of the gripper "
+        'during grasping and manipulation"), which shows the tactile estimate of one grasp.',
+        _save(fig, directory / "grasp_force.png"),
+    )
 
 
 def write_figures(directory: Path, runs: dict[tuple[str, str], RunData]) -> list[Figure]:
@@ -505,6 +590,9 @@ def write_figures(directory: Path, runs: dict[tuple[str, str], RunData]) -> list
         out.append(snapshots(directory, key, replay, colours))
         if key[0] == "HRC":
             out += [detection_figure(directory, key, replay), tracking_figure(directory, key, replay)]
-    out += [trajectories(directory, runs, colours), manipulability(directory, runs, colours),
-            grasp_force(directory, runs, colours)]
+    out += [
+        trajectories(directory, runs, colours),
+        manipulability(directory, runs, colours),
+        grasp_force(directory, runs, colours),
+    ]
     return [figure for figure in out if figure is not None]

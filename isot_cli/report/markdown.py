@@ -15,23 +15,41 @@ from isot_cli.trial.runner import load_run, load_timing
 
 #: Table I of the paper: (condition, task) -> values.
 PAPER = {
-    ("HHC", "bolt_nut"): dict(dr=(0.5961, 0.0052), dtheta=(0.1414, 0.0025), latency=3.8, correction=18.9048,
-                              deviation=5.0929, C=0.6102),
-    ("HHC", "marker_cap"): dict(dr=(0.6388, 0.0034), dtheta=(0.1992, 0.0036), latency=2.7, correction=16.1376,
-                                deviation=3.8655, C=0.6612),
-    ("HRC", "bolt_nut"): dict(dr=(0.6112, 0.0021), dtheta=(0.1396, 0.0014), latency=27.8, correction=1.955,
-                              deviation=0.1169, C=0.9142),
-    ("HRC", "marker_cap"): dict(dr=(0.6525, 0.0071), dtheta=(0.1921, 0.0033), latency=23.0, correction=1.181,
-                                deviation=0.0993, C=0.9607),
+    ("HHC", "bolt_nut"): dict(
+        dr=(0.5961, 0.0052), dtheta=(0.1414, 0.0025), latency=3.8, correction=18.9048, deviation=5.0929, C=0.6102
+    ),
+    ("HHC", "marker_cap"): dict(
+        dr=(0.6388, 0.0034), dtheta=(0.1992, 0.0036), latency=2.7, correction=16.1376, deviation=3.8655, C=0.6612
+    ),
+    ("HRC", "bolt_nut"): dict(
+        dr=(0.6112, 0.0021), dtheta=(0.1396, 0.0014), latency=27.8, correction=1.955, deviation=0.1169, C=0.9142
+    ),
+    ("HRC", "marker_cap"): dict(
+        dr=(0.6525, 0.0071), dtheta=(0.1921, 0.0033), latency=23.0, correction=1.181, deviation=0.0993, C=0.9607
+    ),
 }
 COLUMNS = (("HHC", "bolt_nut"), ("HHC", "marker_cap"), ("HRC", "bolt_nut"), ("HRC", "marker_cap"))
 TASK_LABELS = {"bolt_nut": "Task 1", "marker_cap": "Task 2"}
 #: Summary key -> PAPER key (the mean for the approach).
-PAPER_KEYS = {"approach_dr_mean_m": "dr", "approach_dtheta_mean_rad": "dtheta", "latency_s": "latency",
-              "grasp_correction_mm": "correction", "posture_deviation_pct": "deviation", "repeatability_C": "C"}
+PAPER_KEYS = {
+    "approach_dr_mean_m": "dr",
+    "approach_dtheta_mean_rad": "dtheta",
+    "latency_s": "latency",
+    "grasp_correction_mm": "correction",
+    "posture_deviation_pct": "deviation",
+    "repeatability_C": "C",
+}
 #: Digits of each summary value in the report.
-DIGITS = {"approach_dr_mean_m": 4, "approach_dtheta_mean_rad": 4, "latency_s": 2, "motion_s": 2,
-          "grasp_correction_mm": 3, "posture_deviation_pct": 4, "repeatability_C": 4, "success_rate": 2}
+DIGITS = {
+    "approach_dr_mean_m": 4,
+    "approach_dtheta_mean_rad": 4,
+    "latency_s": 2,
+    "motion_s": 2,
+    "grasp_correction_mm": 3,
+    "posture_deviation_pct": 4,
+    "repeatability_C": 4,
+    "success_rate": 2,
+}
 
 
 def find_runs(directory: Path) -> list[Path]:
@@ -53,15 +71,24 @@ def _ci(summary: dict, key: str, digits: int) -> str:
 
 def _cell(summary: dict | None, paper: dict, row: str) -> str:
     if row == "approach":
-        ours = "not run" if summary is None else (
-            f"Δr: μ={_ci(summary, 'approach_dr_mean_m', 4)}, σ={_f(summary['approach_dr_std_m'])}<br>"
-            f"Δθ: μ={_ci(summary, 'approach_dtheta_mean_rad', 4)}, σ={_f(summary['approach_dtheta_std_rad'])}"
-            f"<br>(n={summary['approach_dr_mean_m_n']})")
-        theirs = (f"Δr: μ={paper['dr'][0]}, σ={paper['dr'][1]}<br>Δθ: μ={paper['dtheta'][0]}, "
-                  f"σ={paper['dtheta'][1]}")
+        ours = (
+            "not run"
+            if summary is None
+            else (
+                f"Δr: μ={_ci(summary, 'approach_dr_mean_m', 4)}, σ={_f(summary['approach_dr_std_m'])}<br>"
+                f"Δθ: μ={_ci(summary, 'approach_dtheta_mean_rad', 4)}, σ={_f(summary['approach_dtheta_std_rad'])}"
+                f"<br>(n={summary['approach_dr_mean_m_n']})"
+            )
+        )
+        theirs = f"Δr: μ={paper['dr'][0]}, σ={paper['dr'][1]}<br>Δθ: μ={paper['dtheta'][0]}, σ={paper['dtheta'][1]}"
         return f"{ours}<br>*paper: {theirs}*"
-    key = {"latency": "latency_s", "motion": "motion_s", "correction": "grasp_correction_mm",
-           "deviation": "posture_deviation_pct", "C": "repeatability_C"}[row]
+    key = {
+        "latency": "latency_s",
+        "motion": "motion_s",
+        "correction": "grasp_correction_mm",
+        "deviation": "posture_deviation_pct",
+        "C": "repeatability_C",
+    }[row]
     ours = "not run" if summary is None else f"{_ci(summary, key, DIGITS[key])} (n={summary[key + '_n']})"
     return f"{ours} *(paper: {paper[PAPER_KEYS[key]] if key in PAPER_KEYS else '—'})*"
 
@@ -76,20 +103,26 @@ def _findings(runs: dict) -> list[str]:
     intervals), reproduced; nothing without such a pair."""
     if not any(("HRC", task) in runs and ("HHC", task) in runs for task in TASK_LABELS):
         return []
-    lines = ["## Findings", "",
-             "Each claim of the paper's Section V, per task, from the 95 % intervals (rules in docs/metrics.md): "
-             "*yes* when the HRC and HHC intervals are disjoint in the claimed direction, *no* when disjoint the "
-             "other way, *inconclusive* when they overlap; \"similar\" is *yes* when the intervals overlap and "
-             f"their union lies within ±{SIMILAR_MARGIN:.0%} of its midpoint, *no* when they are disjoint.", "",
-             "| claim | task | paper (HRC vs HHC) | ours (HRC vs HHC, 95 % interval) | reproduced |",
-             "|---|---|---|---|---|"]
+    lines = [
+        "## Findings",
+        "",
+        "Each claim of the paper's Section V, per task, from the 95 % intervals (rules in docs/metrics.md): "
+        "*yes* when the HRC and HHC intervals are disjoint in the claimed direction, *no* when disjoint the "
+        'other way, *inconclusive* when they overlap; "similar" is *yes* when the intervals overlap and '
+        f"their union lies within ±{SIMILAR_MARGIN:.0%} of its midpoint, *no* when they are disjoint.",
+        "",
+        "| claim | task | paper (HRC vs HHC) | ours (HRC vs HHC, 95 % interval) | reproduced |",
+        "|---|---|---|---|---|",
+    ]
     for claim in CLAIMS:
         for task in TASK_LABELS:
             if ("HRC", task) not in runs or ("HHC", task) not in runs:
                 continue
             hrc, hhc = runs[("HRC", task)][2]["summary"], runs[("HHC", task)][2]["summary"]
-            paper = "; ".join(f"{_paper_value(PAPER[('HRC', task)], k)} vs {_paper_value(PAPER[('HHC', task)], k)}"
-                              for k in claim.keys)
+            paper = "; ".join(
+                f"{_paper_value(PAPER[('HRC', task)], k)} vs {_paper_value(PAPER[('HHC', task)], k)}"
+                for k in claim.keys
+            )
             ours = "; ".join(f"{_ci(hrc, k, DIGITS[k])} vs {_ci(hhc, k, DIGITS[k])}" for k in claim.keys)
             lines.append(f"| {claim.text} | {TASK_LABELS[task]} | {paper} | {ours} | {verdict(claim, hrc, hhc)} |")
     return lines + [""]
@@ -105,8 +138,10 @@ def _perception_section(directory: Path, runs: dict, oracle: dict) -> list[str]:
     detector, tactile = (trained.DEFAULT_DIR / trained.DETECTOR_SUMMARY, trained.DEFAULT_DIR / trained.TACTILE_SUMMARY)
     if detector.exists():
         d = json.loads(detector.read_text())
-        lines.append(f"- Object detector (SVM, {d.get('classes')} classes, {d.get('test')} held-out views): "
-                     f"accuracy **{_f(d.get('accuracy'), 3)}** (paper: 0.843).")
+        lines.append(
+            f"- Object detector (SVM, {d.get('classes')} classes, {d.get('test')} held-out views): "
+            f"accuracy **{_f(d.get('accuracy'), 3)}** (paper: 0.843)."
+        )
         confusion = trained.DEFAULT_DIR / trained.DETECTOR_CONFUSION
         if confusion.exists():
             (directory / "figures").mkdir(parents=True, exist_ok=True)
@@ -114,31 +149,46 @@ def _perception_section(directory: Path, runs: dict, oracle: dict) -> list[str]:
             lines += ["", f"![normalized confusion matrix](figures/{confusion.name})", ""]
     if tactile.exists():
         t = json.loads(tactile.read_text())
-        lines.append(f"- Tactile force map (MLP, 5 hidden neurons, {t.get('train')} training / {t.get('test')} "
-                     f"held-out grasps): R² **{_f(t.get('r2'), 3)}**, RMSE **{_f(t.get('rmse_n'), 2)} N** "
-                     f"(per component R²: {_f(t.get('r2_fx'), 2)}, {_f(t.get('r2_fy'), 2)}, "
-                     f"{_f(t.get('r2_fz'), 2)}; see docs/tactile.md).")
-    lines += ["", "| run | wrist tracking error (mm, median) | object localization error (mm, median) | "
-              "pipelines active in |", "|---|---|---|---|"]
+        lines.append(
+            f"- Tactile force map (MLP, 5 hidden neurons, {t.get('train')} training / {t.get('test')} "
+            f"held-out grasps): R² **{_f(t.get('r2'), 3)}**, RMSE **{_f(t.get('rmse_n'), 2)} N** "
+            f"(per component R²: {_f(t.get('r2_fx'), 2)}, {_f(t.get('r2_fy'), 2)}, "
+            f"{_f(t.get('r2_fz'), 2)}; see docs/tactile.md)."
+        )
+    lines += [
+        "",
+        "| run | wrist tracking error (mm, median) | object localization error (mm, median) | pipelines active in |",
+        "|---|---|---|---|",
+    ]
     for (condition, task), (_, manifest, metrics, _) in pipeline.items():
-        active = "; ".join(f"{name}: {', '.join(states)}" for name, states in manifest.get("perception_active",
-                                                                                          {}).items())
+        active = "; ".join(
+            f"{name}: {', '.join(states)}" for name, states in manifest.get("perception_active", {}).items()
+        )
         summary = metrics["summary"]
-        lines.append(f"| {condition} {task} | {_f(summary.get('wrist_tracking_error_mm'), 1)} | "
-                     f"{_f(summary.get('object_localization_error_mm'), 1)} | {active} |")
+        lines.append(
+            f"| {condition} {task} | {_f(summary.get('wrist_tracking_error_mm'), 1)} | "
+            f"{_f(summary.get('object_localization_error_mm'), 1)} | {active} |"
+        )
     if oracle:
-        lines += ["", "### Ablation: HRC with the pipelines vs. the ground-truth oracle", "",
-                  "| task | perception | success rate | Δr (m) | latency (s) | grasp correction (mm) | "
-                  "posture deviation (%) | C |", "|---|---|---|---|---|---|---|---|"]
-        for (condition, task), (_, _, metrics, _) in pipeline.items():
+        lines += [
+            "",
+            "### Ablation: HRC with the pipelines vs. the ground-truth oracle",
+            "",
+            "| task | perception | success rate | Δr (m) | latency (s) | grasp correction (mm) | "
+            "posture deviation (%) | C |",
+            "|---|---|---|---|---|---|---|---|",
+        ]
+        for (_, task), (_, _, metrics, _) in pipeline.items():
             for mode, m in (("pipeline", metrics), ("ground_truth", oracle.get(task, (None, None, None))[2])):
                 if m is None:
                     continue
                 s = m["summary"]
-                lines.append(f"| {TASK_LABELS.get(task, task)} | {mode} | {s['success_rate']:.2f} | "
-                             f"{_f(s['approach_dr_mean_m'])} | {_f(s['latency_s'], 2)} | "
-                             f"{_f(s['grasp_correction_mm'], 3)} | {_f(s['posture_deviation_pct'], 4)} | "
-                             f"{_f(s['repeatability_C'], 4)} |")
+                lines.append(
+                    f"| {TASK_LABELS.get(task, task)} | {mode} | {s['success_rate']:.2f} | "
+                    f"{_f(s['approach_dr_mean_m'])} | {_f(s['latency_s'], 2)} | "
+                    f"{_f(s['grasp_correction_mm'], 3)} | {_f(s['posture_deviation_pct'], 4)} | "
+                    f"{_f(s['repeatability_C'], 4)} |"
+                )
     return lines + [""]
 
 
@@ -152,13 +202,23 @@ def _videos(directory: Path, runs: dict) -> list[str]:
             continue
         gif = report_gif(run, meta["index"], directory / "videos" / f"{condition}_{task}.gif")
         if gif is not None:
-            lines += [f"- {condition} {TASK_LABELS.get(task, task)}, trial {meta['index']}: "
-                      f"[videos/{gif.name}](videos/{gif.name})", "", f"  ![{condition} {task}](videos/{gif.name})", ""]
+            lines += [
+                f"- {condition} {TASK_LABELS.get(task, task)}, trial {meta['index']}: "
+                f"[videos/{gif.name}](videos/{gif.name})",
+                "",
+                f"  ![{condition} {task}](videos/{gif.name})",
+                "",
+            ]
     if not lines:
         return []
-    return ["## Videos", "", "Each run's shown trial from the overview camera, sped up, with the time, the switching "
-            f"state and the last transition's cause (GIF, at most {REPORT_GIF_BYTES / 1e6:g} MB; `isot render` "
-            "writes any trial from any camera).", ""] + lines
+    return [
+        "## Videos",
+        "",
+        "Each run's shown trial from the overview camera, sped up, with the time, the switching "
+        f"state and the last transition's cause (GIF, at most {REPORT_GIF_BYTES / 1e6:g} MB; `isot render` "
+        "writes any trial from any camera).",
+        "",
+    ] + lines
 
 
 def _limits_section(runs: dict) -> list[str]:
@@ -170,15 +230,26 @@ def _limits_section(runs: dict) -> list[str]:
         if not limits:
             continue
         for source in ("commanded", "measured"):
-            cells = [f"{limits[source][q]['max_ratio']:.3f} ({limits[source][q]['joint']}, "
-                     f"{limits[source][q]['ticks_over']} ticks over)" for q in ("velocity", "acceleration", "jerk")]
+            cells = [
+                f"{limits[source][q]['max_ratio']:.3f} ({limits[source][q]['joint']}, "
+                f"{limits[source][q]['ticks_over']} ticks over)"
+                for q in ("velocity", "acceleration", "jerk")
+            ]
             rows.append(f"| {condition} {task} | {source} | " + " | ".join(cells) + " |")
     if not rows:
         return []
-    return ["## Franka's limits", "", "Largest |value| / limit over the run's trials at 1 kHz (the joint; the ticks "
-            "over the limit summed over the trials). A commanded ratio over 1 fails its trial; measured ratios over 1 "
-            "come from contacts and the servo's response.", "",
-            "| run | motion | velocity | acceleration | jerk |", "|---|---|---|---|---|", *rows, ""]
+    return [
+        "## Franka's limits",
+        "",
+        "Largest |value| / limit over the run's trials at 1 kHz (the joint; the ticks "
+        "over the limit summed over the trials). A commanded ratio over 1 fails its trial; measured ratios over 1 "
+        "come from contacts and the servo's response.",
+        "",
+        "| run | motion | velocity | acceleration | jerk |",
+        "|---|---|---|---|---|",
+        *rows,
+        "",
+    ]
 
 
 def render(directory: Path) -> str:
@@ -191,66 +262,112 @@ def render(directory: Path) -> str:
         else:
             runs[(manifest["condition"], manifest["task"])] = entry
     figures = write_figures(directory / "figures", {k: RunData(v[0], v[1], v[3]) for k, v in runs.items()})
-    lines = ["# isot report", "",
-             f"Runs: {', '.join(f'{c} {t} ({len(v[3])} trials)' for (c, t), v in runs.items())}. "
-             "Perception: " + ", ".join(sorted({v[1]['perception'] for v in runs.values()})) +
-             " (ground_truth is the declared oracle mode). Paper values (Table I of Katyara et al.) in italics.", ""]
+    lines = [
+        "# isot report",
+        "",
+        f"Runs: {', '.join(f'{c} {t} ({len(v[3])} trials)' for (c, t), v in runs.items())}. "
+        "Perception: "
+        + ", ".join(sorted({v[1]["perception"] for v in runs.values()}))
+        + " (ground_truth is the declared oracle mode). Paper values (Table I of Katyara et al.) in italics.",
+        "",
+    ]
     if any(c == "HHC" for c, _ in runs):
-        lines += ["**The HHC follower is a model**, not a person: a second simulated human whose left arm follows "
-                  "the paper's Section V instructions with a visual reaction time, Fitts'-law reach durations, "
-                  "signal-dependent endpoint noise, pinch placement noise and a load-coupled grip force; its "
-                  "parameters are literature values (see the task files), none fitted to the paper's Table I.", ""]
+        lines += [
+            "**The HHC follower is a model**, not a person: a second simulated human whose left arm follows "
+            "the paper's Section V instructions with a visual reaction time, Fitts'-law reach durations, "
+            "signal-dependent endpoint noise, pinch placement noise and a load-coupled grip force; its "
+            "parameters are literature values (see the task files), none fitted to the paper's Table I.",
+            "",
+        ]
     header = "| Evaluation metric | " + " | ".join(f"{c} {TASK_LABELS.get(t, t)}" for c, t in COLUMNS) + " |"
     lines += ["## Table I", "", header, "|" + "---|" * (len(COLUMNS) + 1)]
-    for row, label in (("approach", "Approach adaptation (m & rad)"),
-                       ("latency", "Task coordination latency: response lag (s)"),
-                       ("motion", "Motion durations beside the latency (s, not in the paper)"),
-                       ("correction", "Grasp correction (mm)"), ("deviation", "Cumulative posture deviation (%)"),
-                       ("C", "Task repeatability (C)")):
+    for row, label in (
+        ("approach", "Approach adaptation (m & rad)"),
+        ("latency", "Task coordination latency: response lag (s)"),
+        ("motion", "Motion durations beside the latency (s, not in the paper)"),
+        ("correction", "Grasp correction (mm)"),
+        ("deviation", "Cumulative posture deviation (%)"),
+        ("C", "Task repeatability (C)"),
+    ):
         cells = [_cell(runs[c][2]["summary"] if c in runs else None, PAPER[c], row) for c in COLUMNS]
         lines.append(f"| {label} | " + " | ".join(cells) + " |")
     frames: dict[str, dict] = {}
     for (condition, _), (_, _, metrics, _) in runs.items():
         frames.setdefault(condition, {})[metrics["summary"].get("approach_frame", "—")] = None
-    lines += ["", "Values: mean [95 % interval] (n: the successful trials a value rests on; failed trials are listed "
-              "below and left out of the means). Approach adaptation in each follower's own base frame: " +
-              "; ".join(f"{c}: {', '.join(f)}" for c, f in frames.items()) + ".", ""]
+    lines += [
+        "",
+        "Values: mean [95 % interval] (n: the successful trials a value rests on; failed trials are listed "
+        "below and left out of the means). Approach adaptation in each follower's own base frame: "
+        + "; ".join(f"{c}: {', '.join(f)}" for c, f in frames.items())
+        + ".",
+        "",
+    ]
     lines += _findings(runs)
-    lines += ["## Success and failures", "", "| run | success rate [95 % Wilson interval] (n) | failures |",
-              "|---|---|---|"]
+    lines += [
+        "## Success and failures",
+        "",
+        "| run | success rate [95 % Wilson interval] (n) | failures |",
+        "|---|---|---|",
+    ]
     for (condition, task), (_, _, metrics, _) in runs.items():
         failures = [f"trial {t['index']}: {t['failure']}" for t in metrics["trials"] if not t["success"]]
         summary = metrics["summary"]
-        lines.append(f"| {condition} {task} | {_ci(summary, 'success_rate', 2)} ({summary['trials']}) | "
-                     f"{'; '.join(failures) or '—'} |")
+        lines.append(
+            f"| {condition} {task} | {_ci(summary, 'success_rate', 2)} ({summary['trials']}) | "
+            f"{'; '.join(failures) or '—'} |"
+        )
     lines += ["", "### Failures by state and cause", "", "| run | state | cause | trials |", "|---|---|---|---|"]
-    taxonomy = [(c, t, f) for (c, t), (_, _, metrics, _) in runs.items()
-                for f in metrics["summary"].get("failure_taxonomy", [])]
+    taxonomy = [
+        (c, t, f) for (c, t), (_, _, metrics, _) in runs.items() for f in metrics["summary"].get("failure_taxonomy", [])
+    ]
     lines += [f"| {c} {t} | {f['state']} | {f['cause']} | {f['count']} |" for c, t, f in taxonomy] or [
-        "| all | — | no failures | 0 |"]
+        "| all | — | no failures | 0 |"
+    ]
     lines += [""] + _limits_section(runs)
-    lines += ["", "## Task coordination latency per cue (s, mean over successful trials)", "",
-              "Response lag (cue -> onset of the follower's response) / motion duration (onset -> completion); "
-              "the windows are consecutive and disjoint (docs/metrics.md).", "",
-              "| run | " + " | ".join(name for name, _ in WINDOWS) + " |", "|---|" + "---|" * len(WINDOWS)]
+    lines += [
+        "",
+        "## Task coordination latency per cue (s, mean over successful trials)",
+        "",
+        "Response lag (cue -> onset of the follower's response) / motion duration (onset -> completion); "
+        "the windows are consecutive and disjoint (docs/metrics.md).",
+        "",
+        "| run | " + " | ".join(name for name, _ in WINDOWS) + " |",
+        "|---|" + "---|" * len(WINDOWS),
+    ]
     for (condition, task), (_, _, metrics, _) in runs.items():
         lags, motions = metrics["summary"]["latency_cues_s"], metrics["summary"]["motion_cues_s"]
-        lines.append(f"| {condition} {task} | " + " | ".join(
-            _f(lags[name], 2) + (f" / {_f(motions[name], 2)}" if name in motions else "") for name, _ in WINDOWS)
-            + " |")
+        lines.append(
+            f"| {condition} {task} | "
+            + " | ".join(
+                _f(lags[name], 2) + (f" / {_f(motions[name], 2)}" if name in motions else "") for name, _ in WINDOWS
+            )
+            + " |"
+        )
     lines += [""] + _perception_section(directory, runs, oracle)
-    lines += ["## Figures", "", "Each caption names the paper's figure it corresponds to and what differs "
-              "(docs/report.md); one colour per switching state throughout.", ""]
+    lines += [
+        "## Figures",
+        "",
+        "Each caption names the paper's figure it corresponds to and what differs "
+        "(docs/report.md); one colour per switching state throughout.",
+        "",
+    ]
     for caption, path in figures:
         lines += [f"![{caption}](figures/{path.name})", "", f"*{caption}*", ""]
     lines += _videos(directory, runs)
-    lines += ["## Timing", "", "From each run's timing.json (machine-dependent; the runs of a comparison share "
-              "one pool of workers, so their wall times overlap).", "",
-              "| run | wall time (s) | workers | real-time factor per trial |", "|---|---|---|---|"]
+    lines += [
+        "## Timing",
+        "",
+        "From each run's timing.json (machine-dependent; the runs of a comparison share "
+        "one pool of workers, so their wall times overlap).",
+        "",
+        "| run | wall time (s) | workers | real-time factor per trial |",
+        "|---|---|---|---|",
+    ]
     for (condition, task), (run, _, _, _) in runs.items():
         timing = load_timing(run)
         factors = ", ".join(_f(x, 2) for x in timing.get("real_time_factor", []))
-        lines.append(f"| {condition} {task} | {_f(timing.get('wall_time_s'), 1)} | {timing.get('jobs', '—')} "
-                     f"| {factors} |")
+        lines.append(
+            f"| {condition} {task} | {_f(timing.get('wall_time_s'), 1)} | {timing.get('jobs', '—')} | {factors} |"
+        )
     lines.append("")
     return "\n".join(lines)

@@ -25,20 +25,35 @@ from isot_cli.metrics.statistics import bootstrap_interval, wilson_interval  # n
 from isot_cli.trial.sweep import MANIFEST, SUMMARY, TRIALS, read_records  # noqa: E402
 
 #: Metric key -> axis label (unit in brackets).
-LABELS = {"success_rate": "success rate [-]", "latency_s": "latency [s]", "motion_s": "motion duration [s]",
-          "grasp_correction_mm": "grasp correction [mm]", "approach_dr_m": "approach Δr [m]",
-          "approach_dtheta_rad": "approach Δθ [rad]", "wrist_tracking_error_mm": "wrist tracking error [mm]",
-          "object_localization_error_mm": "object localization error [mm]"}
+LABELS = {
+    "success_rate": "success rate [-]",
+    "latency_s": "latency [s]",
+    "motion_s": "motion duration [s]",
+    "grasp_correction_mm": "grasp correction [mm]",
+    "approach_dr_m": "approach Δr [m]",
+    "approach_dtheta_rad": "approach Δθ [rad]",
+    "wrist_tracking_error_mm": "wrist tracking error [mm]",
+    "object_localization_error_mm": "object localization error [mm]",
+}
 #: Digits of each value in the report's table.
-DIGITS = {"latency_s": 2, "motion_s": 2, "grasp_correction_mm": 2, "approach_dr_m": 4, "approach_dtheta_rad": 4,
-          "wrist_tracking_error_mm": 1, "object_localization_error_mm": 1}
+DIGITS = {
+    "latency_s": 2,
+    "motion_s": 2,
+    "grasp_correction_mm": 2,
+    "approach_dr_m": 4,
+    "approach_dtheta_rad": 4,
+    "wrist_tracking_error_mm": 1,
+    "object_localization_error_mm": 1,
+}
 #: Most lines in one plot (one per combination of the other grid keys); more are pooled.
 MAX_LINES = 6
 #: Bins of a random key's draws (and of the object offsets).
 BINS = 6
 #: The object offsets' derived variables: name -> (label, value of [dx, dy, dyaw]).
-OFFSETS = {"object offset distance": ("object start offset |(dx, dy)| [m]", lambda o: math.hypot(o[0], o[1])),
-           "object offset yaw": ("object start yaw offset |dyaw| [rad]", lambda o: abs(o[2]))}
+OFFSETS = {
+    "object offset distance": ("object start offset |(dx, dy)| [m]", lambda o: math.hypot(o[0], o[1])),
+    "object offset yaw": ("object start yaw offset |dyaw| [rad]", lambda o: abs(o[2])),
+}
 
 
 class Series(NamedTuple):
@@ -83,8 +98,9 @@ def _plot(path: Path, xlabel: str, ticks: list[str] | None, series: list[Series]
             mean = np.array([m for m, _ in stats if m is not None])
             bounds = np.array([b if b is not None else [m, m] for m, b in stats if m is not None])
             below, above = np.maximum(mean - bounds[:, 0], 0.0), np.maximum(bounds[:, 1] - mean, 0.0)
-            panel.errorbar(np.array(x) + offset, mean, yerr=[below, above], marker="o", capsize=3,
-                           label=line.label or None)
+            panel.errorbar(
+                np.array(x) + offset, mean, yerr=[below, above], marker="o", capsize=3, label=line.label or None
+            )
         panel.set_xlabel(xlabel)
         panel.set_ylabel(LABELS.get(key, key))
         if key == "success_rate":
@@ -92,7 +108,7 @@ def _plot(path: Path, xlabel: str, ticks: list[str] | None, series: list[Series]
         if ticks is not None:
             panel.set_xticks(range(len(ticks)), ticks, rotation=20)
         panel.grid(alpha=0.3)
-    for panel in list(axes.flat)[len(keys):]:
+    for panel in list(axes.flat)[len(keys) :]:
         panel.set_visible(False)
     if any(line.label for line in series):
         axes.flat[0].legend(fontsize=7)
@@ -111,8 +127,9 @@ def _grid_series(records: list[dict], grid: dict, key: str) -> tuple[list[float]
     split = 1 < len(combinations) <= MAX_LINES
     series = []
     for combination in combinations if split else [None]:
-        chosen = [r for r in records if combination is None or json.dumps([r["params"][k] for k in others])
-                  == combination]
+        chosen = [
+            r for r in records if combination is None or json.dumps([r["params"][k] for k in others]) == combination
+        ]
         groups = [[r for r in chosen if json.dumps(r["params"][key]) == json.dumps(v)] for v in values]
         label = ", ".join(f"{k}={v}" for k, v in zip(others, json.loads(combination))) if split else ""
         series.append(Series(label, x, groups))
@@ -126,8 +143,11 @@ def _binned(records: list[dict], value) -> Series | None:
         return None
     edges = np.linspace(values.min(), values.max(), BINS + 1)
     which = np.clip(np.searchsorted(edges, values, side="right") - 1, 0, BINS - 1)
-    return Series("", [float(c) for c in 0.5 * (edges[:-1] + edges[1:])],
-                  [[r for r, w in zip(records, which) if w == b] for b in range(BINS)])
+    return Series(
+        "",
+        [float(c) for c in 0.5 * (edges[:-1] + edges[1:])],
+        [[r for r, w in zip(records, which) if w == b] for b in range(BINS)],
+    )
 
 
 def _cell(point: dict, key: str) -> str:
@@ -144,8 +164,10 @@ def write_report(directory: Path) -> Path:
     directory = Path(directory)
     manifest = json.loads((directory / MANIFEST).read_text())
     summary = json.loads((directory / SUMMARY).read_text())
-    records = sorted((r for r in read_records(directory / TRIALS) if r["index"] < summary["trials"]),
-                     key=lambda r: (r["point"], r["index"]))
+    records = sorted(
+        (r for r in read_records(directory / TRIALS) if r["index"] < summary["trials"]),
+        key=lambda r: (r["point"], r["index"]),
+    )
     plots = directory / "plots"
     plots.mkdir(exist_ok=True)
     keys = ["success_rate", *summary["metrics"]]
@@ -159,13 +181,13 @@ def write_report(directory: Path) -> Path:
         _plot(plots / name, key, ticks, series, keys)
         figures.append((f"against `{key}`", name))
     for key in summary["random"]:
-        series = _binned(records, lambda r: r["draws"][key])
+        series = _binned(records, lambda r, key=key: r["draws"][key])
         if series is not None:
             name = f"random_{_slug(key)}.png"
             _plot(plots / name, f"{key} (drawn per trial; bins pooled over the points)", None, [series], keys)
             figures.append((f"against the draws of `{key}`", name))
     for variable, (label, value) in OFFSETS.items():
-        series = _binned(records, lambda r: value(r["object_offset"]))
+        series = _binned(records, lambda r, value=value: value(r["object_offset"]))
         if series is not None:
             name = f"{_slug(variable)}.png"
             _plot(plots / name, f"{label} (bins pooled over the points)", None, [series], keys)
@@ -183,32 +205,59 @@ def _markdown(manifest: dict, summary: dict, records: list[dict], figures: list[
     lines = [f"# Sweep `{summary['sweep']}`", ""]
     if manifest.get("description"):
         lines += [manifest["description"].strip(), ""]
-    lines += [f"Task `{summary['task']}` under {summary['condition']} (perception: {manifest['perception']}); "
-              f"{len(points)} grid point{'s' * (len(points) != 1)} x {summary['trials']} trials = {total} trials, "
-              f"seed {summary['seed']}; {total - failed} succeeded, {failed} failed.", ""]
+    lines += [
+        f"Task `{summary['task']}` under {summary['condition']} (perception: {manifest['perception']}); "
+        f"{len(points)} grid point{'s' * (len(points) != 1)} x {summary['trials']} trials = {total} trials, "
+        f"seed {summary['seed']}; {total - failed} succeeded, {failed} failed.",
+        "",
+    ]
     if grid:
-        lines.append("Grid (the Cartesian product): " + "; ".join(f"`{k}` in {json.dumps(manifest['grid'][k])}"
-                                                                    for k in grid) + ".")
+        lines.append(
+            "Grid (the Cartesian product): "
+            + "; ".join(f"`{k}` in {json.dumps(manifest['grid'][k])}" for k in grid)
+            + "."
+        )
     if manifest["random"]:
-        lines.append("Drawn per trial: " + "; ".join(f"`{k}` ~ {next(iter(d))} {json.dumps(next(iter(d.values())))}"
-                                                     for k, d in manifest["random"].items()) + ".")
+        lines.append(
+            "Drawn per trial: "
+            + "; ".join(
+                f"`{k}` ~ {next(iter(d))} {json.dumps(next(iter(d.values())))}" for k, d in manifest["random"].items()
+            )
+            + "."
+        )
     overrides = [*manifest["config"].get("set", []), *manifest.get("overrides", [])]
     if overrides:
         lines.append("Task overrides: " + ", ".join(f"`{o}`" for o in overrides) + ".")
-    lines += ["", f"Trial k of point p has the seed `SeedSequence([{summary['seed']}, p, k])`; `summary.json` is "
-                  f"computed from `trials.jsonl` sorted by (point, trial). Config hash "
-                  f"`{manifest['config_hash'][:16]}`; {len(manifest['invocations'])} invocation(s) ran {ran} trials "
-                  f"in {wall:.0f} s of wall time ({ran / wall if wall else 0:.2f} trials/s).", "",
-              "## Per grid point", "",
-              "Success rate with its Wilson 95 % interval; each metric is the mean over the successful trials with "
-              "a bootstrap 95 % interval and its n.", ""]
+    lines += [
+        "",
+        f"Trial k of point p has the seed `SeedSequence([{summary['seed']}, p, k])`; `summary.json` is "
+        f"computed from `trials.jsonl` sorted by (point, trial). Config hash "
+        f"`{manifest['config_hash'][:16]}`; {len(manifest['invocations'])} invocation(s) ran {ran} trials "
+        f"in {wall:.0f} s of wall time ({ran / wall if wall else 0:.2f} trials/s).",
+        "",
+        "## Per grid point",
+        "",
+        "Success rate with its Wilson 95 % interval; each metric is the mean over the successful trials with "
+        "a bootstrap 95 % interval and its n.",
+        "",
+    ]
     metrics = summary["metrics"]
     header = ["point", *[f"`{k}`" for k in grid], "trials", "success rate", *[LABELS.get(m, m) for m in metrics]]
     lines += ["| " + " | ".join(header) + " |", "|" + "---|" * len(header)]
     for p in points:
-        lines.append("| " + " | ".join([str(p["point"]), *[json.dumps(p["params"][k]) for k in grid],
-                                        str(p["trials"]), _cell(p, "success_rate"),
-                                        *[_cell(p, m) for m in metrics]]) + " |")
+        lines.append(
+            "| "
+            + " | ".join(
+                [
+                    str(p["point"]),
+                    *[json.dumps(p["params"][k]) for k in grid],
+                    str(p["trials"]),
+                    _cell(p, "success_rate"),
+                    *[_cell(p, m) for m in metrics],
+                ]
+            )
+            + " |"
+        )
     causes: dict[str, int] = {}
     for p in points:
         for cause, count in p["failures"].items():

@@ -6,8 +6,9 @@ from __future__ import annotations
 
 import re
 import time
+from collections.abc import Callable, Iterator
 from pathlib import Path
-from typing import Callable, Iterator, NamedTuple
+from typing import NamedTuple
 
 import mujoco
 import numpy as np
@@ -51,8 +52,9 @@ def parse_size(text: str) -> tuple[int, int]:
     """``WxH`` -> (width, height) [px]."""
     match = re.fullmatch(r"(\d+)[xX](\d+)", text.strip())
     if match is None or not all(16 <= int(v) <= MAX_SIDE for v in match.groups()):
-        raise InputError([Problem("--size", None, "size", f"{text!r} is not WxH with 16 <= W, H <= {MAX_SIDE} "
-                                                          "(e.g. 640x480)")])
+        raise InputError(
+            [Problem("--size", None, "size", f"{text!r} is not WxH with 16 <= W, H <= {MAX_SIDE} (e.g. 640x480)")]
+        )
     return int(match[1]), int(match[2])
 
 
@@ -66,20 +68,44 @@ def check_clip(replay: Replay, clip: Clip, path: Path) -> None:
     names = cameras(replay.model)
     problems = []
     if clip.camera not in names:
-        problems.append(Problem("--camera", None, "camera", f"unknown camera {clip.camera!r} in this run's scene"
-                                f"{did_you_mean(clip.camera, names)} (valid: {', '.join(names)})"))
+        problems.append(
+            Problem(
+                "--camera",
+                None,
+                "camera",
+                f"unknown camera {clip.camera!r} in this run's scene"
+                f"{did_you_mean(clip.camera, names)} (valid: {', '.join(names)})",
+            )
+        )
     if path.suffix.lower() not in FORMATS:
-        problems.append(Problem("-o", None, "output", f"unknown video format {path.suffix or path.name!r} "
-                                                      f"(valid: {', '.join(FORMATS)})"))
+        problems.append(
+            Problem(
+                "-o", None, "output", f"unknown video format {path.suffix or path.name!r} (valid: {', '.join(FORMATS)})"
+            )
+        )
     elif path.suffix.lower() == ".mp4" and (clip.width % 2 or clip.height % 2):
-        problems.append(Problem("--size", None, "size", f"{clip.width}x{clip.height}: MP4 (H.264, yuv420p) needs "
-                                                        "an even width and height"))
+        problems.append(
+            Problem(
+                "--size",
+                None,
+                "size",
+                f"{clip.width}x{clip.height}: MP4 (H.264, yuv420p) needs an even width and height",
+            )
+        )
     if not 0 <= clip.start < replay.end:
-        problems.append(Problem("--start", None, "start", f"{clip.start:g} s is outside the trial (0 to "
-                                                          f"{replay.end:.2f} s)"))
+        problems.append(
+            Problem("--start", None, "start", f"{clip.start:g} s is outside the trial (0 to {replay.end:.2f} s)")
+        )
     elif clip.start + clip.duration > replay.end + 1e-9:
-        problems.append(Problem("--duration", None, "duration", f"{clip.duration:g} s from {clip.start:g} s ends "
-                                f"after the trial ({replay.end:.2f} s): at most {replay.end - clip.start:.2f} s"))
+        problems.append(
+            Problem(
+                "--duration",
+                None,
+                "duration",
+                f"{clip.duration:g} s from {clip.start:g} s ends "
+                f"after the trial ({replay.end:.2f} s): at most {replay.end - clip.start:.2f} s",
+            )
+        )
     if problems:
         raise InputError(problems)
 
@@ -92,8 +118,13 @@ def overlay_lines(replay: Replay, t: float) -> tuple[str, str]:
     """The time and state, and the last transition with its cause, at ``t`` [s]."""
     now = situation_at(replay, t)
     last = now.transition
-    cause = "start" if last is None else (f"{last['time']:.2f} s: {last['from']} -> {last['to']}"
-                                          + (f" ({last['cause']})" if last["cause"] else ""))
+    cause = (
+        "start"
+        if last is None
+        else (
+            f"{last['time']:.2f} s: {last['from']} -> {last['to']}" + (f" ({last['cause']})" if last["cause"] else "")
+        )
+    )
     return f"t = {t:6.2f} s   state: {now.state}", f"last transition: {cause}"
 
 
@@ -153,8 +184,9 @@ def frames(replay: Replay, clip: Clip) -> Iterator[np.ndarray]:
         renderer.close()
 
 
-def write_video(path: Path, images: Iterator[np.ndarray], fps: float, progress: Callable[[int], None] | None = None
-                ) -> int:
+def write_video(
+    path: Path, images: Iterator[np.ndarray], fps: float, progress: Callable[[int], None] | None = None
+) -> int:
     """Write RGB frames to ``path`` (MP4: H.264 through imageio-ffmpeg; GIF: Pillow, an adaptive 128-colour
     palette per frame, looping); returns the frame count. Pillow merges identical consecutive GIF frames: the
     overlay's clock makes every frame differ."""
@@ -162,8 +194,16 @@ def write_video(path: Path, images: Iterator[np.ndarray], fps: float, progress: 
     if path.suffix.lower() == ".mp4":
         import imageio.v2 as imageio
 
-        with imageio.get_writer(path, format="FFMPEG", fps=fps, codec="libx264", pixelformat="yuv420p", quality=7,
-                                macro_block_size=2, ffmpeg_log_level="error") as writer:
+        with imageio.get_writer(
+            path,
+            format="FFMPEG",
+            fps=fps,
+            codec="libx264",
+            pixelformat="yuv420p",
+            quality=7,
+            macro_block_size=2,
+            ffmpeg_log_level="error",
+        ) as writer:
             for image in images:
                 writer.append_data(image)
                 count += 1
@@ -175,8 +215,9 @@ def write_video(path: Path, images: Iterator[np.ndarray], fps: float, progress: 
         palette.append(Image.fromarray(image).quantize(128, method=Image.Quantize.MEDIANCUT, dither=Image.Dither.NONE))
         if progress is not None:
             progress(1)
-    palette[0].save(path, save_all=True, append_images=palette[1:], duration=max(20, round(1000 / fps)), loop=0,
-                    optimize=True)
+    palette[0].save(
+        path, save_all=True, append_images=palette[1:], duration=max(20, round(1000 / fps)), loop=0, optimize=True
+    )
     return len(palette)
 
 
@@ -219,8 +260,13 @@ class Playback:
             self.paused = not self.paused
         elif keycode in (self.RIGHT, self.LEFT):
             self.paused = True
-            i = int(np.searchsorted(self.times, self.t + 1e-9 if keycode == self.RIGHT else self.t - 1e-9,
-                                    side="right" if keycode == self.RIGHT else "left"))
+            i = int(
+                np.searchsorted(
+                    self.times,
+                    self.t + 1e-9 if keycode == self.RIGHT else self.t - 1e-9,
+                    side="right" if keycode == self.RIGHT else "left",
+                )
+            )
             self.t = float(self.times[int(np.clip(i if keycode == self.RIGHT else i - 1, 0, len(self.times) - 1))])
 
     def advance(self, seconds: float) -> None:
@@ -246,8 +292,9 @@ def watch(replay: Replay) -> None:
             last = now
             with viewer.lock():
                 pose(replay, data, playback.t)
-            lines = overlay_lines(replay, playback.t) + (("paused; " if playback.paused else "")
-                                                         + "space: pause, right / left arrow: one sample",)
+            lines = overlay_lines(replay, playback.t) + (
+                ("paused; " if playback.paused else "") + "space: pause, right / left arrow: one sample",
+            )
             viewer.set_texts((None, mujoco.mjtGridPos.mjGRID_TOPLEFT, "\n".join(lines), None))
             viewer.sync()
             time.sleep(1 / 60)

@@ -34,10 +34,21 @@ LEADER_STREAM, FOLLOWER_STREAM, PERCEPTION_STREAM, HUMAN_PERCEPTION_STREAM = 1, 
 #: Perception, state machine and log rate [Hz]; control and physics run at 1 kHz.
 SIGNAL_RATE = 100
 #: Signals kept in the trial log.
-LOGGED_SIGNALS = ("leader_holding_up", "leader_open_palm", "leader_at_home", "object_visible", "at_target",
-                  "grasp_established", "slip_ratio", "grip_force", "task_progress")
+LOGGED_SIGNALS = (
+    "leader_holding_up",
+    "leader_open_palm",
+    "leader_at_home",
+    "object_visible",
+    "at_target",
+    "grasp_established",
+    "slip_ratio",
+    "grip_force",
+    "task_progress",
+)
 #: The leader's gestures as the ground-truth instrument sees them, logged as ``leader_gestures`` (latency cues).
 LEADER_GESTURES = ("holding_up", "open_palm", "at_home")
+
+
 class TrialSetup(NamedTuple):
     """What trial k shares across conditions (paired design): the object's start pose and the leader's draw."""
 
@@ -76,11 +87,11 @@ def place_objects(model: mujoco.MjModel, data: mujoco.MjData, obj: ObjectSpec, o
         if model.jnt_type[joint] != mujoco.mjtJoint.mjJNT_FREE:
             continue
         adr = model.jnt_qposadr[joint]
-        p = data.qpos[adr:adr + 3] - centre
-        data.qpos[adr:adr + 3] = centre + [c * p[0] - s * p[1] + offset[0], s * p[0] + c * p[1] + offset[1], p[2]]
+        p = data.qpos[adr : adr + 3] - centre
+        data.qpos[adr : adr + 3] = centre + [c * p[0] - s * p[1] + offset[0], s * p[0] + c * p[1] + offset[1], p[2]]
         quat = np.empty(4)
-        mujoco.mju_mulQuat(quat, yaw, data.qpos[adr + 3:adr + 7])
-        data.qpos[adr + 3:adr + 7] = quat
+        mujoco.mju_mulQuat(quat, yaw, data.qpos[adr + 3 : adr + 7])
+        data.qpos[adr + 3 : adr + 7] = quat
     mujoco.mj_forward(model, data)
 
 
@@ -103,8 +114,15 @@ def run_trial(plan: TrialPlan, setup: TrialSetup) -> TrialResult:
 
     leader = Leader(model, data, task.leader, task.object, draw_leader(task.leader, stream(LEADER_STREAM)))
     view = dict(camera=None, eye_site=C.HUMAN_FOLLOWER + "r_eye") if human else dict(camera=C.DETECTION_CAMERA)
-    truth = GroundTruthPerception(model, data, leader, task.object.grasp_body, task.object.grasp_site,
-                                  pad_bodies=C.FOLLOWER_PAD_BODIES if human else C.FINGER_BODIES, **view)
+    truth = GroundTruthPerception(
+        model,
+        data,
+        leader,
+        task.object.grasp_body,
+        task.object.grasp_site,
+        pad_bodies=C.FOLLOWER_PAD_BODIES if human else C.FINGER_BODIES,
+        **view,
+    )
     perception: Perception
     pad_forces = truth.contacts.measure  # what the robot's grip-force task reads
     if pipeline:
@@ -120,9 +138,18 @@ def run_trial(plan: TrialPlan, setup: TrialSetup) -> TrialResult:
     if human:
         follower = HumanFollower(model, data, task.human_follower, task.states, task.object, stream(FOLLOWER_STREAM))
     else:
-        follower = RobotFollower(model, data, task.states, task.object, plan.stacks, plan.robot,
-                                 horizon=task.timeout, contact_force=task.perception.tactile.contact_force,
-                                 mu=friction_threshold(task), pad_forces=pad_forces)
+        follower = RobotFollower(
+            model,
+            data,
+            task.states,
+            task.object,
+            plan.stacks,
+            plan.robot,
+            horizon=task.timeout,
+            contact_force=task.perception.tactile.contact_force,
+            mu=friction_threshold(task),
+            pad_forces=pad_forces,
+        )
     machine = StateMachine(plan.transitions, task.initial, data.time)
     press_fit = PressFit.in_model(model)
     recorder = Recorder(model, list(task.states), task.object, leader, follower, perception)
@@ -153,8 +180,7 @@ def run_trial(plan: TrialPlan, setup: TrialSetup) -> TrialResult:
                 break
             event = machine.update(data.time, signals)
             if event is not None:
-                transitions.append({"time": event.time, "from": event.source, "to": event.target,
-                                    "cause": event.cause})
+                transitions.append({"time": event.time, "from": event.source, "to": event.target, "cause": event.cause})
                 _note_transition(events, event)
                 follower.enter(event.target, signals)
                 released_once = released_once or event.target == "release"
@@ -184,13 +210,23 @@ def run_trial(plan: TrialPlan, setup: TrialSetup) -> TrialResult:
         violation = monitor.violation(report)
         if violation is not None and success:
             success, failure = False, violation
-    return TrialResult(setup.index, success, failure, events, transitions, recorder.arrays() | replay.arrays(),
-                       time.perf_counter() - wall, dict(perception.seconds), limits=limits,
-                       failure_state=None if success else machine.state)
+    return TrialResult(
+        setup.index,
+        success,
+        failure,
+        events,
+        transitions,
+        recorder.arrays() | replay.arrays(),
+        time.perf_counter() - wall,
+        dict(perception.seconds),
+        limits=limits,
+        failure_state=None if success else machine.state,
+    )
 
 
 def _note_events(events: dict[str, float], state: str, signals: dict[str, float], t: float) -> None:
     """First times of the cues and responses of the latency metric, seen at the signal rate."""
+
     def first(name: str, condition: bool) -> None:
         if condition and name not in events:
             events[name] = t
@@ -216,17 +252,46 @@ def _note_transition(events: dict[str, float], event) -> None:
 class Recorder:
     """The trial's time series at the signal rate."""
 
-    def __init__(self, model: mujoco.MjModel, states: list[str], obj: ObjectSpec, leader: Leader, follower: Follower,
-                 perception: Perception):
+    def __init__(
+        self,
+        model: mujoco.MjModel,
+        states: list[str],
+        obj: ObjectSpec,
+        leader: Leader,
+        follower: Follower,
+        perception: Perception,
+    ):
         """``states``: the task's state names (logged as their index); ``obj``: the task's object."""
         self.perception = perception
         self.leader_wrist = leader.arm.wrist_site
-        self.rows: dict[str, list] = {k: [] for k in ("t", "state", "q", "qdot", "qdot_command", "tcp", "tcp_quat",
-                                                        "wrist", "leader_wrist", "object", "object_quat",
-                                                        "contact_centroid", "pad_normal", "pad_tangential",
-                                                        "taxels", "manipulability", "joint_deviation", "tracked_wrist",
-                                                        "object_estimate", "grasp_site", "grip_force_task",
-                                                        "follower_origin", "leader_gestures")}
+        self.rows: dict[str, list] = {
+            k: []
+            for k in (
+                "t",
+                "state",
+                "q",
+                "qdot",
+                "qdot_command",
+                "tcp",
+                "tcp_quat",
+                "wrist",
+                "leader_wrist",
+                "object",
+                "object_quat",
+                "contact_centroid",
+                "pad_normal",
+                "pad_tangential",
+                "taxels",
+                "manipulability",
+                "joint_deviation",
+                "tracked_wrist",
+                "object_estimate",
+                "grasp_site",
+                "grip_force_task",
+                "follower_origin",
+                "leader_gestures",
+            )
+        }
         for name in LOGGED_SIGNALS:
             self.rows["signal_" + name] = []
         self.states = states
@@ -236,8 +301,9 @@ class Recorder:
         taxels = int(np.prod(C.TACTILE_GRID))
         self.tactile = [(model.sensor_adr[model.sensor(s).id], taxels) for s in follower.tactile_sensors]
         limits = follower.limits  # the robot's joint ranges; None for a human (the indices are robot-only)
-        self.middle, self.span = (None, None) if limits is None else (0.5 * (limits.upper + limits.lower),
-                                                                        limits.upper - limits.lower)
+        self.middle, self.span = (
+            (None, None) if limits is None else (0.5 * (limits.upper + limits.lower), limits.upper - limits.lower)
+        )
 
     def record(self, data: mujoco.MjData, state: str, signals: dict[str, float], follower: Follower) -> None:
         r = self.rows
@@ -263,7 +329,7 @@ class Recorder:
         r["contact_centroid"].append(local)
         r["pad_normal"].append(np.array([c.normal for c in contacts]) if contacts else np.zeros(2))
         r["pad_tangential"].append(np.array([c.tangential for c in contacts]) if contacts else np.zeros((2, 3)))
-        r["taxels"].append(np.concatenate([data.sensordata[a:a + n] for a, n in self.tactile]))
+        r["taxels"].append(np.concatenate([data.sensordata[a : a + n] for a, n in self.tactile]))
         if self.middle is None:
             r["manipulability"].append(np.nan)
             r["joint_deviation"].append(np.nan)

@@ -31,8 +31,9 @@ import os
 import signal
 import sys
 import traceback
+from collections.abc import Callable, Iterable, Iterator
 from multiprocessing.connection import wait
-from typing import Any, Callable, Iterable, Iterator, NamedTuple, Protocol
+from typing import Any, NamedTuple, Protocol
 
 from isot_cli.errors import IsotError
 
@@ -113,8 +114,16 @@ def run_job(job: TrialJob):
     except IsotError as exc:
         return TrialResult(job.index, False, f"error: {exc}", {}, [], {}, 0.0)
     except Exception as exc:  # noqa: BLE001 - one trial's bug must not stop the others
-        return TrialResult(job.index, False, f"exception: {type(exc).__name__}: {exc}", {}, [], {}, 0.0,
-                           traceback=traceback.format_exc())
+        return TrialResult(
+            job.index,
+            False,
+            f"exception: {type(exc).__name__}: {exc}",
+            {},
+            [],
+            {},
+            0.0,
+            traceback=traceback.format_exc(),
+        )
 
 
 def execute(job: TrialJob):
@@ -278,13 +287,15 @@ class RayBackend:
         address = address or os.environ.get("RAY_ADDRESS") or None
         self.started = not ray.is_initialized()
         if self.started:
-            options: dict[str, Any] = dict(address=address, include_dashboard=False, log_to_driver=False,
-                                           logging_level=logging.WARNING)
+            options: dict[str, Any] = dict(
+                address=address, include_dashboard=False, log_to_driver=False, logging_level=logging.WARNING
+            )
             if address is None:
                 options["num_cpus"] = jobs  # the workers inherit this process's environment
             else:
-                options["runtime_env"] = {"env_vars": {name: os.environ[name] for name in (*SINGLE_THREAD, "MUJOCO_GL")
-                                                       if name in os.environ}}
+                options["runtime_env"] = {
+                    "env_vars": {name: os.environ[name] for name in (*SINGLE_THREAD, "MUJOCO_GL") if name in os.environ}
+                }
             try:
                 ray.init(**options)
             except ConnectionError as exc:
@@ -315,8 +326,10 @@ class RayBackend:
                 except ray.exceptions.RayTaskError as exc:  # raised outside run_job's own guard
                     from isot_cli.trial.collab import TrialResult
 
-                    result = _finished(job, TrialResult(job.index, False, f"exception: {exc.cause!r}", {}, [], {},
-                                                        0.0, traceback=str(exc)))
+                    result = _finished(
+                        job,
+                        TrialResult(job.index, False, f"exception: {exc.cause!r}", {}, [], {}, 0.0, traceback=str(exc)),
+                    )
                 except ray.exceptions.RayError:  # the worker (or its node) died on every attempt
                     result = worker_died(job)
                 yield Finished(job, result)
@@ -346,12 +359,21 @@ def make_backend(name: str, jobs: int | None = None, address: str | None = None)
         return LocalBackend(jobs or os.cpu_count() or 1)
     if name == "ray":
         return RayBackend(jobs, address)
-    raise InputError([Problem("--backend", None, "backend", f"unknown backend {name!r}{did_you_mean(name, BACKENDS)} "
-                                                            f"(valid: {', '.join(BACKENDS)})")])
+    raise InputError(
+        [
+            Problem(
+                "--backend",
+                None,
+                "backend",
+                f"unknown backend {name!r}{did_you_mean(name, BACKENDS)} (valid: {', '.join(BACKENDS)})",
+            )
+        ]
+    )
 
 
-def run_jobs(jobs: Iterable[TrialJob], workers: int, on_result: Callable[[Finished], None],
-             backend: Backend | None = None) -> None:
+def run_jobs(
+    jobs: Iterable[TrialJob], workers: int, on_result: Callable[[Finished], None], backend: Backend | None = None
+) -> None:
     """Run every job, longest first, on ``backend`` (default: ``workers`` processes; 1: in this process);
     ``on_result`` gets each outcome as it arrives."""
     backend = backend_for(workers) if backend is None else backend

@@ -10,8 +10,9 @@ process, so that a worker compiles a task's stacks for its first trial only.
 
 from __future__ import annotations
 
+from collections.abc import Mapping, Sequence
 from pathlib import Path
-from typing import TYPE_CHECKING, Mapping, NamedTuple, Sequence
+from typing import TYPE_CHECKING, NamedTuple
 
 from isot_cli.config.experiment import PerceptionSpec, TaskFile, TransitionSpec
 from isot_cli.config.references import task_references
@@ -97,8 +98,10 @@ class TrialPlan(NamedTuple):
         """The states each pipeline runs in (empty without pipelines)."""
         if not self.pipeline:
             return {}
-        return {name: list(self.task.states) if (active := getattr(self.task.perception, name).active) == "all"
-                else active for name in PIPELINES}
+        return {
+            name: list(self.task.states) if (active := getattr(self.task.perception, name).active) == "all" else active
+            for name in PIPELINES
+        }
 
     @property
     def transitions(self) -> Sequence[TransitionSpec]:
@@ -134,7 +137,16 @@ def plan_trial(task: TaskFile, condition: str) -> TrialPlan:
     """The plan of ``task``'s trials under ``condition`` (:data:`CONDITIONS`; anything else is an
     :class:`~isot_cli.errors.InputError` against ``--condition``)."""
     if condition not in CONDITIONS:
-        raise InputError([Problem("--condition", None, "condition", f"unknown condition {condition!r}"
-                                                                     f"{did_you_mean(condition, CONDITIONS)} "
-                                                                     f"(valid: {', '.join(CONDITIONS)})")])
+        raise InputError(
+            [
+                Problem(
+                    "--condition",
+                    None,
+                    "condition",
+                    f"unknown condition {condition!r}"
+                    f"{did_you_mean(condition, CONDITIONS)} "
+                    f"(valid: {', '.join(CONDITIONS)})",
+                )
+            ]
+        )
     return TrialPlan(task, condition, task.perception.mode if condition == "hrc" else "ground_truth")

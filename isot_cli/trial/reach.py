@@ -41,14 +41,24 @@ class ReachResult(NamedTuple):
 def primary_task(stack) -> PoseTask:
     task = next((t for t in stack.levels[0] if isinstance(t, PoseTask)), None)
     if task is None:
-        raise CompileError([stack.spec.source.problem(("levels", 0, "tasks"), "the reach trial needs a cartesian, "
-                                                                              "position or orientation task in "
-                                                                              "the first level")])
+        raise CompileError(
+            [
+                stack.spec.source.problem(
+                    ("levels", 0, "tasks"),
+                    "the reach trial needs a cartesian, position or orientation task in the first level",
+                )
+            ]
+        )
     return task
 
 
-def run_reach(spec: StackSpec, target=DEFAULT_TARGET, duration: float = 4.0, approach_time: float = 2.0,
-              robot: RobotKinematics | None = None) -> ReachResult:
+def run_reach(
+    spec: StackSpec,
+    target=DEFAULT_TARGET,
+    duration: float = 4.0,
+    approach_time: float = 2.0,
+    robot: RobotKinematics | None = None,
+) -> ReachResult:
     """Reach ``target`` [m] (hand orientation kept as at home) from the home pose in the work-cell scene: the
     reference moves there along a minimum-jerk path in ``approach_time`` [s], the run lasts ``duration`` [s]."""
     robot = robot or RobotKinematics()
@@ -58,26 +68,47 @@ def run_reach(spec: StackSpec, target=DEFAULT_TARGET, duration: float = 4.0, app
     loop = start_at_home(model, stack, robot, HumanCapsules(model))
     data = loop.data
     rotation = loop.configuration().pose(task.frame).rotation
-    task.set_target(loop.configuration(), data.time, position=np.asarray(target, dtype=float), rotation=rotation,
-                    duration=min(approach_time, duration))
+    task.set_target(
+        loop.configuration(),
+        data.time,
+        position=np.asarray(target, dtype=float),
+        rotation=rotation,
+        duration=min(approach_time, duration),
+    )
     ticks = int(round(duration / model.opt.timestep))
     max_ratio, min_margin = 0.0, np.inf
     for _ in range(ticks):
         loop.tick()
         max_ratio = max(max_ratio, float(np.max(np.abs(loop.qdot) / robot.limits.velocity)))
-        min_margin = min(min_margin, float(np.min(np.minimum(loop.q - robot.limits.lower,
-                                                             robot.limits.upper - loop.q))))
+        min_margin = min(
+            min_margin, float(np.min(np.minimum(loop.q - robot.limits.lower, robot.limits.upper - loop.q)))
+        )
     pose = loop.configuration().pose(task.frame)
     goal_position, goal_rotation = task.target
     e_p = (goal_position - pose.position)[task.position_mask]
     e_o = orientation_error(pose.rotation, goal_rotation)[task.orientation_mask]
-    return ReachResult(spec.name, tuple(float(x) for x in target), duration, 1000.0 * float(np.linalg.norm(e_p)),
-                       float(2.0 * np.arcsin(min(np.linalg.norm(e_o), 1.0))), max_ratio, min_margin, ticks)
+    return ReachResult(
+        spec.name,
+        tuple(float(x) for x in target),
+        duration,
+        1000.0 * float(np.linalg.norm(e_p)),
+        float(2.0 * np.arcsin(min(np.linalg.norm(e_o), 1.0))),
+        max_ratio,
+        min_margin,
+        ticks,
+    )
 
 
 def check_target(target) -> list[Problem]:
     r = float(np.linalg.norm(np.asarray(target[:2])))
     if not (0.0 < np.linalg.norm(np.asarray(target) - [0, 0, 0.333]) <= 0.855):
-        return [Problem("--target", None, "target", f"{tuple(target)} is out of the Panda's reach (0.855 m from "
-                                                    f"the shoulder at z = 0.333 m); r = {r:.3f} m")]
+        return [
+            Problem(
+                "--target",
+                None,
+                "target",
+                f"{tuple(target)} is out of the Panda's reach (0.855 m from "
+                f"the shoulder at z = 0.333 m); r = {r:.3f} m",
+            )
+        ]
     return []

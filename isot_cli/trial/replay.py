@@ -43,8 +43,10 @@ class ReplayRecorder:
             self.qpos.append(data.qpos.copy())
 
     def arrays(self) -> dict[str, np.ndarray]:
-        return {"replay_t": np.asarray(self.t, dtype=float),
-                "replay_qpos": np.asarray(self.qpos, dtype=float).reshape(len(self.t), -1)}
+        return {
+            "replay_t": np.asarray(self.t, dtype=float),
+            "replay_qpos": np.asarray(self.qpos, dtype=float).reshape(len(self.t), -1),
+        }
 
 
 def model_sha256(model: mujoco.MjModel) -> str:
@@ -64,9 +66,14 @@ def manifest_entry(plan: TrialPlan) -> dict:
     ``nq`` and the hash."""
     args = plan.scene
     model = args.load().model
-    return {"rate": plan.task.log.replay_rate, "scene": args.scene, "human_follower": args.human_follower,
-            "timing": None if args.timing is None else args.timing._asdict(), "nq": int(model.nq),
-            "model_sha256": model_sha256(model)}
+    return {
+        "rate": plan.task.log.replay_rate,
+        "scene": args.scene,
+        "human_follower": args.human_follower,
+        "timing": None if args.timing is None else args.timing._asdict(),
+        "nq": int(model.nq),
+        "model_sha256": model_sha256(model),
+    }
 
 
 class Replay(NamedTuple):
@@ -110,8 +117,9 @@ def load_replay(run: Path, index: int | None = None) -> Replay:
     manifest = json.loads(manifest_path.read_text())
     entry = manifest.get("replay")
     if entry is None:
-        raise InputError([Problem(str(manifest_path), None, "replay", "this run was recorded without replay logs; "
-                                                                      "run it again")])
+        raise InputError(
+            [Problem(str(manifest_path), None, "replay", "this run was recorded without replay logs; run it again")]
+        )
     files = trial_files(run)
     replayable = sorted(k for k, path in files.items() if path.with_suffix(".npz").is_file())
     if index is None:
@@ -119,21 +127,48 @@ def load_replay(run: Path, index: int | None = None) -> Replay:
             raise InputError([Problem(str(run), None, "--trial", "no trial of this run has a log")])
         index = replayable[0]
     if index not in replayable:
-        raise InputError([Problem(str(run), None, "--trial", f"no trial {index} with a log in this run (valid: "
-                                                             f"{', '.join(map(str, replayable)) or 'none'})")])
+        raise InputError(
+            [
+                Problem(
+                    str(run),
+                    None,
+                    "--trial",
+                    f"no trial {index} with a log in this run (valid: {', '.join(map(str, replayable)) or 'none'})",
+                )
+            ]
+        )
     npz = files[index].with_suffix(".npz")
     with np.load(npz) as arrays:
         log = dict(arrays)
     if any(key not in log for key in REPLAY_KEYS):
         raise InputError([Problem(str(npz), None, "replay_qpos", "no replay log in this trial file")])
     timing = entry["timing"]
-    model = copy.deepcopy(SceneArgs(entry["scene"], entry["human_follower"],
-                                    None if timing is None else SensorTiming(**timing)).load().model)
+    model = copy.deepcopy(
+        SceneArgs(entry["scene"], entry["human_follower"], None if timing is None else SensorTiming(**timing))
+        .load()
+        .model
+    )
     if log["replay_qpos"].shape[1] != model.nq:
-        raise InputError([Problem(str(npz), None, "replay_qpos", f"{log['replay_qpos'].shape[1]} joint positions "
-                                                                 f"per row, the rebuilt scene has {model.nq}")])
-    return Replay(model, log["replay_t"], log["replay_qpos"], tuple(manifest["config"]["states"]), log,
-                  json.loads(files[index].read_text()), manifest, model_sha256(model) == entry["model_sha256"])
+        raise InputError(
+            [
+                Problem(
+                    str(npz),
+                    None,
+                    "replay_qpos",
+                    f"{log['replay_qpos'].shape[1]} joint positions per row, the rebuilt scene has {model.nq}",
+                )
+            ]
+        )
+    return Replay(
+        model,
+        log["replay_t"],
+        log["replay_qpos"],
+        tuple(manifest["config"]["states"]),
+        log,
+        json.loads(files[index].read_text()),
+        manifest,
+        model_sha256(model) == entry["model_sha256"],
+    )
 
 
 def qpos_at(replay: Replay, t: float) -> np.ndarray:

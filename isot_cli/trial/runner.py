@@ -13,9 +13,10 @@ import json
 import os
 import sys
 import time
+from collections.abc import Callable
 from importlib import metadata
 from pathlib import Path
-from typing import Callable, NamedTuple
+from typing import NamedTuple
 
 import numpy as np
 
@@ -86,17 +87,24 @@ def _cost(run: RunSpec) -> float:
 
 def _manifest(run: RunSpec) -> dict:
     plan, task = run.plan, run.plan.task
-    return {"command": sys.argv, "task": task.name, "condition": plan.condition.upper(), "seed": run.seed,
-            "trials": run.trials, "perception": plan.perception, "perception_active": plan.perception_active,
-            "ablation": run.ablation,
-            "config": task.model_dump(mode="json", by_alias=True), "config_hash": config_hash(task),
-            "files": task.resolved,
-            "versions": {"isot": __version__, **{p: metadata.version(p) for p in ("mujoco", "placo", "numpy")}},
-            "replay": manifest_entry(plan)}
+    return {
+        "command": sys.argv,
+        "task": task.name,
+        "condition": plan.condition.upper(),
+        "seed": run.seed,
+        "trials": run.trials,
+        "perception": plan.perception,
+        "perception_active": plan.perception_active,
+        "ablation": run.ablation,
+        "config": task.model_dump(mode="json", by_alias=True),
+        "config_hash": config_hash(task),
+        "files": task.resolved,
+        "versions": {"isot": __version__, **{p: metadata.version(p) for p in ("mujoco", "placo", "numpy")}},
+        "replay": manifest_entry(plan),
+    }
 
 
-def run_all(runs: list[RunSpec], jobs: int | None = None, progress: Callable[[int], None] | None = None
-            ) -> list[dict]:
+def run_all(runs: list[RunSpec], jobs: int | None = None, progress: Callable[[int], None] | None = None) -> list[dict]:
     """Run every trial of every run on one pool of ``jobs`` processes (default: one per core), longest first;
     write each run directory (replacing the trial files an earlier run left there) and return each
     ``metrics.json``'s content. Each finished trial is written as soon as it arrives, so an interrupted run keeps
@@ -119,8 +127,19 @@ def run_all(runs: list[RunSpec], jobs: int | None = None, progress: Callable[[in
         if progress is not None:
             progress(1)
 
-    work = [TrialJob(str(run.out), run.plan.task.model_dump_json(by_alias=True), run.plan.condition, k, run.seed,
-                     run.task_number, _cost(run)) for run in runs for k in range(run.trials)]
+    work = [
+        TrialJob(
+            str(run.out),
+            run.plan.task.model_dump_json(by_alias=True),
+            run.plan.condition,
+            k,
+            run.seed,
+            run.task_number,
+            _cost(run),
+        )
+        for run in runs
+        for k in range(run.trials)
+    ]
     run_jobs(work, jobs, finished)
     out = []
     for run in runs:
@@ -128,27 +147,43 @@ def run_all(runs: list[RunSpec], jobs: int | None = None, progress: Callable[[in
         done = sorted(results[key], key=lambda r: r.index)
         metrics = metrics_from_results(done, run.plan.condition, pipeline=run.plan.pipeline)
         (run.out / "metrics.json").write_text(metrics_text(metrics))
-        timing = {"wall_time_s": time.perf_counter() - started, "jobs": jobs,
-                  "trial_wall_time_s": [r.wall_time_s for r in done],
-                  "perception_seconds": [r.perception_seconds for r in done],
-                  "real_time_factor": [float(r.log["t"][-1] / r.wall_time_s) if r.log and r.wall_time_s else None
-                                       for r in done]}
+        timing = {
+            "wall_time_s": time.perf_counter() - started,
+            "jobs": jobs,
+            "trial_wall_time_s": [r.wall_time_s for r in done],
+            "perception_seconds": [r.perception_seconds for r in done],
+            "real_time_factor": [
+                float(r.log["t"][-1] / r.wall_time_s) if r.log and r.wall_time_s else None for r in done
+            ],
+        }
         (run.out / TIMING_FILE).write_text(json.dumps(timing, indent=2) + "\n")
         out.append(metrics)
     return out
 
 
-def run_condition(plan: TrialPlan, trials: int, seed: int, out: Path, jobs: int | None = None,
-                  task_number: int = 0, progress: Callable[[int], None] | None = None, ablation: bool = False
-                  ) -> dict:
+def run_condition(
+    plan: TrialPlan,
+    trials: int,
+    seed: int,
+    out: Path,
+    jobs: int | None = None,
+    task_number: int = 0,
+    progress: Callable[[int], None] | None = None,
+    ablation: bool = False,
+) -> dict:
     """One run: :func:`run_all` of a single :class:`RunSpec`."""
     return run_all([RunSpec(plan, trials, seed, out, task_number, ablation)], jobs, progress)[0]
 
 
 def _trial_record(result) -> dict:
     """``trial_NNNN.json``'s content, as it reads back (with the traceback of a trial that raised one)."""
-    record = {"index": result.index, "success": result.success, "failure": result.failure,
-              "events": result.events, "transitions": result.transitions}
+    record = {
+        "index": result.index,
+        "success": result.success,
+        "failure": result.failure,
+        "events": result.events,
+        "transitions": result.transitions,
+    }
     if result.traceback:
         record["traceback"] = result.traceback
     if result.limits is not None:

@@ -28,9 +28,10 @@ import math
 import os
 import sys
 import time
+from collections.abc import Callable
 from importlib import metadata
 from pathlib import Path
-from typing import Any, Callable, NamedTuple
+from typing import Any, NamedTuple
 
 import numpy as np
 import yaml
@@ -51,8 +52,15 @@ from isot_cli.trial.runner import _to_json, _write_trial, config_hash, load_task
 
 #: The per-trial metrics a sweep summarises (those its trials have): Table I's per-trial values and, for trials
 #: that perceived through the pipelines, the perception errors.
-METRICS = ("latency_s", "motion_s", "grasp_correction_mm", "approach_dr_m", "approach_dtheta_rad",
-           "wrist_tracking_error_mm", "object_localization_error_mm")
+METRICS = (
+    "latency_s",
+    "motion_s",
+    "grasp_correction_mm",
+    "approach_dr_m",
+    "approach_dtheta_rad",
+    "wrist_tracking_error_mm",
+    "object_localization_error_mm",
+)
 #: Keys of a per-trial metrics row that are not metrics (they have their own place in the record).
 _ROW_KEYS = ("index", "success", "failure", "limits")
 MANIFEST, TRIALS, SUMMARY = "manifest.json", "trials.jsonl", "summary.json"
@@ -121,8 +129,9 @@ def _assignments(key: str, value: Any) -> list[str]:
     return [f"{k}={_yaml_text(value)}" for k in grid_keys(key)]
 
 
-def _reported(sweep: SweepFile, loc: Loc, key: str, problems: list[Problem], value_note: str = "",
-              keys: tuple[str, ...] = ()) -> list[Problem]:
+def _reported(
+    sweep: SweepFile, loc: Loc, key: str, problems: list[Problem], value_note: str = "", keys: tuple[str, ...] = ()
+) -> list[Problem]:
     """Problems of the task with a sweep value set, reported at the sweep file's line of ``loc`` as ``key`` (the
     task key a problem names is kept when it is not one of ``keys``, the keys set)."""
     out = []
@@ -140,8 +149,14 @@ def _set_problems(sweep: SweepFile, problems: list[Problem]) -> list[Problem]:
         if p.file != ORIGIN:
             out.append(p)
             continue
-        item = next((i for i, text in enumerate(sweep.set) if text.partition("=")[0].strip() == p.key
-                     or p.key.startswith(text.partition("=")[0].strip() + ".")), None)
+        item = next(
+            (
+                i
+                for i, text in enumerate(sweep.set)
+                if text.partition("=")[0].strip() == p.key or p.key.startswith(text.partition("=")[0].strip() + ".")
+            ),
+            None,
+        )
         loc = ("set",) if item is None else ("set", item)
         out.append(Problem(sweep.source.path, sweep.source.line(loc), f"set.{p.key}" if p.key else "set", p.message))
     return out
@@ -158,11 +173,15 @@ def _check_keys(sweep: SweepFile, data: Any) -> list[Problem]:
                 try:
                     check_key(k, TaskFile, data)
                 except InputError as exc:
-                    problems += [Problem(sweep.source.path, line, f"{section}.{p.key}", p.message)
-                                 for p in exc.problems]
+                    problems += [
+                        Problem(sweep.source.path, line, f"{section}.{p.key}", p.message) for p in exc.problems
+                    ]
                 if k in seen:
-                    problems.append(Problem(sweep.source.path, line, f"{section}.{k}", "swept twice (a key is in "
-                                                                                       "grid or random once)"))
+                    problems.append(
+                        Problem(
+                            sweep.source.path, line, f"{section}.{k}", "swept twice (a key is in grid or random once)"
+                        )
+                    )
                 seen.add(k)
     return problems
 
@@ -200,13 +219,19 @@ def _check_values(sweep: SweepFile, source, overrides: list[str]) -> list[Proble
 def _sweep_config(sweep: SweepFile, seed: int, task: TaskFile) -> dict:
     """What a sweep's results depend on: its condition, seed, grid and random draws, and the task's config hash
     (which covers the task, its scene and its stacks by content). Not its name, description nor trials."""
-    return {"condition": sweep.condition, "seed": seed, "set": sweep.set, "grid": sweep.grid,
-            "random": {key: draw.model_dump(mode="json") for key, draw in sweep.random.items()},
-            "task": config_hash(task)}
+    return {
+        "condition": sweep.condition,
+        "seed": seed,
+        "set": sweep.set,
+        "grid": sweep.grid,
+        "random": {key: draw.model_dump(mode="json") for key, draw in sweep.random.items()},
+        "task": config_hash(task),
+    }
 
 
-def plan_sweep(path: str | Path, overrides: list[str] = (), trials: int | None = None, seed: int | None = None
-               ) -> SweepPlan:
+def plan_sweep(
+    path: str | Path, overrides: list[str] = (), trials: int | None = None, seed: int | None = None
+) -> SweepPlan:
     """Load and check the sweep file at ``path``: its task (resolved from the sweep file, ``overrides`` applied),
     every grid and random key against the task's schema, every grid value and draw range in the task, and every
     point's task; :class:`InputError` lists every problem, each at its line of the sweep file."""
@@ -234,8 +259,9 @@ def plan_sweep(path: str | Path, overrides: list[str] = (), trials: int | None =
             point_task = load_task(task_path, [*overrides, *assignments])
         except InputError as exc:
             shown = ", ".join(f"{k}={v!r}" for k, v in params.items())
-            raise InputError(_reported(sweep, ("grid",), "grid", exc.problems, f" (at point {number}: {shown})")
-                             ) from None
+            raise InputError(
+                _reported(sweep, ("grid",), "grid", exc.problems, f" (at point {number}: {shown})")
+            ) from None
         points.append(Point(number, params, point_task, point_task.model_dump_json(by_alias=True)))
     random = [RandomKey(key, check_key(key, TaskFile), draw) for key, draw in sweep.random.items()]
     seed = sweep.seed if seed is None else seed
@@ -263,9 +289,15 @@ def outcome(job: TrialJob, result: TrialResult, keep_log: bool = False) -> Sweep
     task = job_task(job)
     row = metrics_from_results([result], job.condition, plan_trial(task, job.condition).pipeline)["trials"][0]
     offset = trial_setup(task, job.index, job.seed, job.task_number).object_offset
-    return SweepOutcome(result.success, result.failure, {k: v for k, v in row.items() if k not in _ROW_KEYS},
-                        [float(v) for v in offset], result.wall_time_s, result.traceback,
-                        result if keep_log else None)
+    return SweepOutcome(
+        result.success,
+        result.failure,
+        {k: v for k, v in row.items() if k not in _ROW_KEYS},
+        [float(v) for v in offset],
+        result.wall_time_s,
+        result.traceback,
+        result if keep_log else None,
+    )
 
 
 def _finite(value):
@@ -299,8 +331,16 @@ def read_records(path: Path) -> list[dict]:
             record = None
         if not isinstance(record, dict) or not {"point", "index"} <= set(record):
             if not last:
-                raise InputError([Problem(str(path), number, "", "not a trial record (the file was edited?); "
-                                                                 "remove the line to resume")])
+                raise InputError(
+                    [
+                        Problem(
+                            str(path),
+                            number,
+                            "",
+                            "not a trial record (the file was edited?); remove the line to resume",
+                        )
+                    ]
+                )
             with path.open("r+b") as file:
                 file.truncate(offset)
             break
@@ -325,8 +365,10 @@ def _changes(manifest: dict, plan: SweepPlan) -> list[str]:
     for role in ("sweep", "task", "scene"):
         old, new = old_files.get(role, {}), new_files.get(role, {})
         if old.get("sha256") != new.get("sha256"):
-            changed.append(f"the {role} file {new.get('path', old.get('path'))} (sha256 {old.get('sha256', '?')[:12]}"
-                           f" -> {new.get('sha256', '?')[:12]})")
+            changed.append(
+                f"the {role} file {new.get('path', old.get('path'))} (sha256 {old.get('sha256', '?')[:12]}"
+                f" -> {new.get('sha256', '?')[:12]})"
+            )
     old_stacks, new_stacks = old_files.get("stacks", {}), new_files.get("stacks", {})
     for name in sorted(set(old_stacks) | set(new_stacks)):
         old, new = old_stacks.get(name, {}), new_stacks.get(name, {})
@@ -354,12 +396,24 @@ def _versions() -> dict:
 
 def _manifest(plan: SweepPlan) -> dict:
     sweep, task = plan.sweep, plan.task
-    return {"sweep": sweep.name, "description": sweep.description, "task": task.name,
-            "condition": sweep.condition.upper(), "perception": plan_trial(task, sweep.condition).perception,
-            "trials": plan.trials, "seed": plan.seed, "grid": sweep.grid,
-            "random": plan.config["random"], "points": [{"point": p.index, "params": p.params} for p in plan.points],
-            "overrides": plan.overrides, "config": plan.config, "config_hash": plan.config_hash,
-            "files": plan.files, "versions": _versions(), "invocations": []}
+    return {
+        "sweep": sweep.name,
+        "description": sweep.description,
+        "task": task.name,
+        "condition": sweep.condition.upper(),
+        "perception": plan_trial(task, sweep.condition).perception,
+        "trials": plan.trials,
+        "seed": plan.seed,
+        "grid": sweep.grid,
+        "random": plan.config["random"],
+        "points": [{"point": p.index, "params": p.params} for p in plan.points],
+        "overrides": plan.overrides,
+        "config": plan.config,
+        "config_hash": plan.config_hash,
+        "files": plan.files,
+        "versions": _versions(),
+        "invocations": [],
+    }
 
 
 def _jobs(plan: SweepPlan, done: set[tuple[int, int]], keep_logs: bool) -> list[TrialJob]:
@@ -371,8 +425,17 @@ def _jobs(plan: SweepPlan, done: set[tuple[int, int]], keep_logs: bool) -> list[
                 continue
             seed = trial_seed(plan.seed, point.index, index)
             overrides = tuple((r.loc, value) for r, value in zip(plan.random, draws(plan, seed).values()))
-            jobs.append(TrialJob(str(point.index), point.task_json, plan.sweep.condition, index, seed,
-                                 overrides=overrides, finish=finish))
+            jobs.append(
+                TrialJob(
+                    str(point.index),
+                    point.task_json,
+                    plan.sweep.condition,
+                    index,
+                    seed,
+                    overrides=overrides,
+                    finish=finish,
+                )
+            )
     return jobs
 
 
@@ -386,19 +449,38 @@ def open_sweep(plan: SweepPlan, out: Path, resume: bool = False, keep_logs: bool
             raise InputError([Problem(str(out), None, "--resume", f"no {MANIFEST}: not a sweep directory")])
         manifest = json.loads(manifest_path.read_text())
         if manifest.get("config_hash") != plan.config_hash:
-            raise InputError([Problem(str(out), None, "--resume", f"the sweep has changed since {out} was started: "
-                                                                  f"{'; '.join(_changes(manifest, plan))}")])
+            raise InputError(
+                [
+                    Problem(
+                        str(out),
+                        None,
+                        "--resume",
+                        f"the sweep has changed since {out} was started: {'; '.join(_changes(manifest, plan))}",
+                    )
+                ]
+            )
         records = read_records(trials_path)
     else:
         if manifest_path.exists() or trials_path.exists():
-            raise InputError([Problem(str(out), None, "--out", "already holds a sweep: --resume continues it, "
-                                                               "or choose another --out")])
+            raise InputError(
+                [
+                    Problem(
+                        str(out), None, "--out", "already holds a sweep: --resume continues it, or choose another --out"
+                    )
+                ]
+            )
         out.mkdir(parents=True, exist_ok=True)
         manifest, records = _manifest(plan), []
     unique = {(r["point"], r["index"]): r for r in records}
     manifest["trials"] = plan.trials
-    manifest["invocations"].append({"command": sys.argv, "started": datetime.datetime.now().isoformat(
-        timespec="seconds"), "resumed": resume, "keep_logs": keep_logs})
+    manifest["invocations"].append(
+        {
+            "command": sys.argv,
+            "started": datetime.datetime.now().isoformat(timespec="seconds"),
+            "resumed": resume,
+            "keep_logs": keep_logs,
+        }
+    )
     _write_json(manifest_path, manifest)
     return SweepState(out, list(unique.values()), _jobs(plan, set(unique), keep_logs), manifest)
 
@@ -413,9 +495,15 @@ class SweepResult(NamedTuple):
     summary: dict
 
 
-def run_sweep(plan: SweepPlan, state: SweepState, backend: Backend | None, keep_logs: bool = False,
-              progress: Callable[[dict], None] | None = None, backend_name: str = "local",
-              jobs: int | None = None) -> SweepResult:
+def run_sweep(
+    plan: SweepPlan,
+    state: SweepState,
+    backend: Backend | None,
+    keep_logs: bool = False,
+    progress: Callable[[dict], None] | None = None,
+    backend_name: str = "local",
+    jobs: int | None = None,
+) -> SweepResult:
     """Run the missing trials of ``state`` on ``backend`` (None: there are none), appending each record to
     ``trials.jsonl`` (and with ``keep_logs`` its trial files) as it arrives; then write ``summary.json``. An
     interruption leaves every finished trial recorded (``open_sweep(..., resume=True)`` continues). ``backend_name``
@@ -425,6 +513,7 @@ def run_sweep(plan: SweepPlan, state: SweepState, backend: Backend | None, keep_
     ran = 0
 
     with (state.out / TRIALS).open("a") as file:
+
         def arrived(item: Finished) -> None:
             nonlocal ran
             job, result = item.job, item.result
@@ -433,10 +522,18 @@ def run_sweep(plan: SweepPlan, state: SweepState, backend: Backend | None, keep_
                 logs = state.out / "logs" / f"point_{point.index:04d}"
                 logs.mkdir(parents=True, exist_ok=True)
                 _write_trial(logs, result.result)
-            record = {"point": point.index, "params": point.params, "index": job.index, "seed": job.seed,
-                      "draws": {r.key: value for r, (_, value) in zip(plan.random, job.overrides)},
-                      "object_offset": result.object_offset, "success": result.success,
-                      "failure": result.failure, "metrics": result.metrics, "wall_time_s": result.wall_time_s}
+            record = {
+                "point": point.index,
+                "params": point.params,
+                "index": job.index,
+                "seed": job.seed,
+                "draws": {r.key: value for r, (_, value) in zip(plan.random, job.overrides)},
+                "object_offset": result.object_offset,
+                "success": result.success,
+                "failure": result.failure,
+                "metrics": result.metrics,
+                "wall_time_s": result.wall_time_s,
+            }
             if result.traceback:
                 record["traceback"] = result.traceback
             file.write(record_line(record))
@@ -459,8 +556,12 @@ def run_sweep(plan: SweepPlan, state: SweepState, backend: Backend | None, keep_
 
 
 def _note_invocation(state: SweepState, ran: int, wall: float, backend: str, jobs: int | None) -> None:
-    state.manifest["invocations"][-1] |= {"trials_run": ran, "wall_time_s": round(wall, 3), "backend": backend,
-                                          "jobs": jobs}
+    state.manifest["invocations"][-1] |= {
+        "trials_run": ran,
+        "wall_time_s": round(wall, 3),
+        "backend": backend,
+        "jobs": jobs,
+    }
     _write_json(state.out / MANIFEST, state.manifest)
 
 
@@ -482,19 +583,32 @@ def summarize(plan: SweepPlan, records: list[dict]) -> dict:
     for point in plan.points:
         rows = by_point[point.index]
         ok = [r for r in rows if r["success"]]
-        entry = {"point": point.index, "params": point.params, "trials": len(rows), "successes": len(ok),
-                 "success_rate": len(ok) / len(rows) if rows else None,
-                 "success_rate_ci95": _interval(wilson_interval(len(ok), len(rows))),
-                 "failures": dict(sorted(collections.Counter(r["failure"] for r in rows if not r["success"]).items()))}
+        entry = {
+            "point": point.index,
+            "params": point.params,
+            "trials": len(rows),
+            "successes": len(ok),
+            "success_rate": len(ok) / len(rows) if rows else None,
+            "success_rate_ci95": _interval(wilson_interval(len(ok), len(rows))),
+            "failures": dict(sorted(collections.Counter(r["failure"] for r in rows if not r["success"]).items())),
+        }
         for key in metrics:
             values = [r["metrics"][key] for r in ok if r["metrics"].get(key) is not None]
             entry[key] = float(np.mean(values)) if values else None
             entry[key + "_n"] = len(values)
             entry[key + "_ci95"] = _interval(bootstrap_interval(values, seed=key))
         points.append(entry)
-    return {"sweep": plan.sweep.name, "task": plan.task.name, "condition": plan.sweep.condition.upper(),
-            "trials": plan.trials, "seed": plan.seed, "grid": list(plan.sweep.grid),
-            "random": [r.key for r in plan.random], "metrics": metrics, "points": points}
+    return {
+        "sweep": plan.sweep.name,
+        "task": plan.task.name,
+        "condition": plan.sweep.condition.upper(),
+        "trials": plan.trials,
+        "seed": plan.seed,
+        "grid": list(plan.sweep.grid),
+        "random": [r.key for r in plan.random],
+        "metrics": metrics,
+        "points": points,
+    }
 
 
 def summary_text(summary: dict) -> str:

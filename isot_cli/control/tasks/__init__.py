@@ -17,5 +17,15 @@ TASK_TYPES: dict[str, type[Task]] = {
     "regularization": RegularizationTask,
 }
 
-__all__ = ["TASK_TYPES", "Task", "TaskRows", "CartesianTask", "PositionTask", "OrientationTask", "PostureTask",
-           "ManipulabilityTask", "JointLimitAvoidanceTask", "RegularizationTask"]
+__all__ = [
+    "TASK_TYPES",
+    "Task",
+    "TaskRows",
+    "CartesianTask",
+    "PositionTask",
+    "OrientationTask",
+    "PostureTask",
+    "ManipulabilityTask",
+    "JointLimitAvoidanceTask",
+    "RegularizationTask",
+]

@@ -39,7 +39,7 @@ def orientation_error(rotation: np.ndarray, desired: np.ndarray) -> np.ndarray:
 def minimum_jerk(s: float) -> float:
     """Flash & Hogan (1985) minimum-jerk time scaling on s in [0, 1]."""
     s = min(max(s, 0.0), 1.0)
-    return s ** 3 * (10.0 - 15.0 * s + 6.0 * s ** 2)
+    return s**3 * (10.0 - 15.0 * s + 6.0 * s**2)
 
 
 class _Reference:
@@ -59,8 +59,14 @@ class _Reference:
 
     def move(self, current: tuple[np.ndarray, np.ndarray], position, rotation, t: float, duration: float) -> None:
         start_position, start_quat = np.array(current[0], dtype=float), matrix_to_quat(current[1])
-        self._set(start_position, start_quat, None if position is None else np.asarray(position, dtype=float),
-                  None if rotation is None else matrix_to_quat(rotation), t, max(duration, 0.0))
+        self._set(
+            start_position,
+            start_quat,
+            None if position is None else np.asarray(position, dtype=float),
+            None if rotation is None else matrix_to_quat(rotation),
+            t,
+            max(duration, 0.0),
+        )
 
     def _set(self, start_position, start_quat, goal_position, goal_quat, t: float, duration: float) -> None:
         self.start_position, self.start_quat = start_position, start_quat
