@@ -38,11 +38,27 @@ class Follower(Protocol):
     :meth:`update` at the signal rate (100 Hz), :meth:`tick` at every physics step (1 kHz), and the follower-side
     guard signals :meth:`at_target` and :meth:`grasp_failed`. The rest is what the trial logs and reports."""
 
-    tool_site: int  #: the site logged as the tool: the robot's TCP, the person's pinch point
-    tactile_sensors: tuple[str, ...]  #: the two pads' MuJoCo tactile sensors (logged taxels)
-    monitor: LimitsMonitor | None  #: the robot's limits monitor (its report and violation); None for a person
-    aborted: str | None  #: why the follower gave up, once it has (the trial's failure); None until then
-    grip_log: tuple[float, float]  #: f_d, f_n of the grip-force task [N]; NaN without one
+    # read-only members (properties): the trial only reads them, and each follower may narrow their types (the
+    # robot always has a limits monitor, a person never)
+    @property
+    def tool_site(self) -> int:
+        """The site logged as the tool: the robot's TCP, the person's pinch point."""
+
+    @property
+    def tactile_sensors(self) -> tuple[str, ...]:
+        """The two pads' MuJoCo tactile sensors (logged taxels)."""
+
+    @property
+    def monitor(self) -> LimitsMonitor | None:
+        """The robot's limits monitor (its report and violation); None for a person."""
+
+    @property
+    def aborted(self) -> str | None:
+        """Why the follower gave up, once it has (the trial's failure); None until then."""
+
+    @property
+    def grip_log(self) -> tuple[float, float]:
+        """f_d, f_n of the grip-force task [N]; NaN without one."""
 
     @property
     def limits(self) -> JointLimits | None:

@@ -7,6 +7,7 @@ from typing import NamedTuple
 
 import mujoco
 import numpy as np
+import numpy.typing as npt
 
 ARM_JOINT_NAMES = ("shoulder_flex", "shoulder_abd", "shoulder_rot", "elbow", "pronation", "wrist_flex", "wrist_dev")
 
@@ -69,7 +70,7 @@ class HumanArm:
         self,
         data: mujoco.MjData,
         position: np.ndarray,
-        axis: np.ndarray | None = None,
+        axis: npt.ArrayLike | None = None,
         q_start: np.ndarray | None = None,
         iterations: int = 80,
         damping: float = 0.05,
@@ -162,6 +163,7 @@ class HumanArm:
                 best, best_error = q, error
             if error <= tolerance:
                 break
+        assert best is not None, "at least one start, each with a finite error"
         return best
 
 

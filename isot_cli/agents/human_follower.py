@@ -9,6 +9,7 @@ from __future__ import annotations
 
 import math
 from collections.abc import Mapping
+from typing import TYPE_CHECKING
 
 import mujoco
 import numpy as np
@@ -29,6 +30,9 @@ from isot_cli.agents.human_arm import HumanArm
 from isot_cli.config.experiment import ExGaussian, HumanFollowerSpec, Latency, ObjectSpec, StateSpec
 from isot_cli.control.tasks.cartesian import minimum_jerk
 from isot_cli.perception.human import skin_friction
+
+if TYPE_CHECKING:
+    from isot_cli.control.monitor import LimitsMonitor
 
 #: The hand counts as arrived when its reach has ended and it moves slower than this [m/s].
 SETTLED_SPEED = 0.02
@@ -75,27 +79,27 @@ class HumanFollower:
         self.pinch_qpos = model.jnt_qposadr[model.joint(C.FOLLOWER_PINCH_JOINT).id]
         self.tool_site = self.arm.tool_site
         self.tactile_sensors = C.FOLLOWER_TACTILE_SENSORS
-        self.limits = None  # the robot's Eq. 7 / Eq. 8 indices are not defined for a human arm
-        self.monitor = None
-        self.aborted = None  # a person does not give up
+        self.limits: None = None  # the robot's Eq. 7 / Eq. 8 indices are not defined for a human arm
+        self.monitor: LimitsMonitor | None = None
+        self.aborted: str | None = None  # a person does not give up
         self.grip_log = (np.nan, np.nan)  # no grip-force task
         self.q_home = self.arm.q(data)
         self.home_tool = data.site_xpos[self.arm.tool_site].copy()
         self.arm.command(data, self.q_home)
         self._open()
-        self.spec = None
+        self.spec: StateSpec | None = None
         self.phase, self.phase_time = "", 0.0
         self.reach_start = self.reach_end = 0.0
         self.path = np.array([self.q_home, self.q_home])  # postures the current reach passes through [rad]
         self.pending: tuple | None = None  # the planned reach: (onset, _reach's arguments)
         self.open_at: float | None = None  # when the pinch opens: a release after its reaction time [s]
         self.goal: np.ndarray | None = None
-        self.wrist_height = None
-        self.lift_height = None  # the intended lift height, kept across regrasps [m]
+        self.wrist_height: float | None = None
+        self.lift_height: float | None = None  # the intended lift height, kept across regrasps [m]
         self.placement = 0.0  # pinch placement along the object's axis, drawn per grasp [m]
         self.feels_object = False  # both digits felt on the object at the last update
         self.corrections = 0  # corrective submovements of the current grasp approach
-        self.grasp_point = None
+        self.grasp_point: np.ndarray | None = None
         self.axis = np.array([0.0, 0.0, 1.0])
         self.grip = self.h.grip_baseline  # per digit [N]
         self.skin_friction = skin_friction(model)
@@ -166,6 +170,7 @@ class HumanFollower:
         """Start the pending reach: endpoint noise with SD proportional to the distance, inverse kinematics that keeps
         the current arm configuration when it can, a straight hand path to the goal (the resting posture: a joint
         interpolation), and a duration drawn around Fitts' law."""
+        assert self.pending is not None, "tick launches a planned reach"
         _, position, axis, q_goal, keep, over = self.pending
         self.pending = None
         h = self.h
@@ -199,7 +204,9 @@ class HumanFollower:
             rise = self.arm.straight_path(self.data, q, via)
             across = None if rise is None else self.arm.straight_path(self.data, via, q_goal)
             length = float(np.linalg.norm(above - here) + np.linalg.norm(goal - above))
-            return (None if across is None else np.vstack([rise, across[1:]])), length
+            if rise is None or across is None:
+                return None, length
+            return np.vstack([rise, across[1:]]), length
         return self.arm.straight_path(self.data, q, q_goal), float(np.linalg.norm(goal - here))
 
     def _open(self) -> None:
@@ -216,7 +223,7 @@ class HumanFollower:
             or (kind == "release" and self.open_at is not None)
         )
 
-    def _update_grip(self, signals: dict[str, float]) -> None:
+    def _update_grip(self, signals: Mapping[str, float]) -> None:
         """Grip force per digit coupled to the felt load (Johansson & Westling 1984; Flanagan & Wing 1995):
         baseline + safety margin x load / (2 mu), mu the friction felt on contact, between the baseline and the
         strongest pinch. While holding, a grip losing a digit's contact is kept, not relaxed; open, the baseline."""
@@ -239,7 +246,7 @@ class HumanFollower:
         self.model.actuator_forcerange[self.pinch] = [-2.0 * self.grip, 2.0 * self.grip]
 
     # -- states ----------------------------------------------------------------------------------------------------
-    def enter(self, name: str, signals: dict[str, float]) -> None:
+    def enter(self, name: str, signals: Mapping[str, float]) -> None:
         spec = self.states[name]
         self.spec, self.phase, self.phase_time = spec, "", self.data.time
         self.open_at = None
@@ -271,7 +278,7 @@ class HumanFollower:
         elif spec.kind == "release":  # the hand stays; the pinch opens after the reaction time
             self.open_at = self.data.time + self._seen_response()
 
-    def update(self, signals: dict[str, float]) -> None:
+    def update(self, signals: Mapping[str, float]) -> None:
         """State logic at the signal rate: grasp approach, descend onto the object as seen now, close; the grip."""
         t = self.data.time
         self._update_grip(signals)
@@ -291,6 +298,7 @@ class HumanFollower:
             seen = seen_position(signals)
             if seen is not None:  # a last look before the final approach
                 self.grasp_point = seen + self.placement * self.axis
+            assert self.grasp_point is not None and self.goal is not None, "set when the approach started"
             approach = self.grasp_point + self.spec.approach_height * self.axis
             if np.linalg.norm(approach - self.goal) > CORRECTION_DISTANCE and self.corrections < MAX_CORRECTIONS:
                 self.goal = approach

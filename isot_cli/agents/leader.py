@@ -100,6 +100,12 @@ class Leader:
         self.move = _Move(self.arm.q(data), goal_q, data.time, duration)
         self.phase, self.phase_start = phase, data.time
 
+    def _move_done(self, t: float) -> bool:
+        """The current joint move has ended (the phases that wait on one, reach, lift, palm and return, start
+        with :meth:`_go`)."""
+        assert self.move is not None, f"phase {self.phase!r} has no move"
+        return self.move.done(t)
+
     def _grip_target(self, data: mujoco.MjData) -> np.ndarray:
         return data.site_xpos[self.base_site].copy()
 
@@ -130,11 +136,11 @@ class Leader:
         if self.phase == "rest" and t >= spec.start_delay * self.draw.time_scale[0]:
             goal = self.arm.solve(data, self._grip_target(data), axis=[0.0, 0.0, 1.0], q_start=self.q_home)
             self._go(data, goal, self._duration(1, spec.reach_time), "reach")
-        elif self.phase == "reach" and self.move.done(t):
+        elif self.phase == "reach" and self._move_done(t):
             self.weld.close(self.model, data)
             self.hold_target = self._grip_target(data) + np.array([*spec.hold_offset, spec.hold_height])
             self._present(data, self._duration(2, spec.lift_time))
-        elif self.phase == "lift" and self.move.done(t):
+        elif self.phase == "lift" and self._move_done(t):
             self.phase, self.phase_start = "wait", t
         elif self.phase == "wait" and follower_grasping:
             self.phase, self.phase_start, self.rest_since, self.let_go_since = "follow", t, None, None
@@ -157,9 +163,9 @@ class Leader:
                 self.rest_since = None
         elif self.phase == "act":
             self._act(data)
-        elif self.phase == "palm" and self.move.done(t) and t - self.phase_start >= self._duration(4, spec.palm_time):
+        elif self.phase == "palm" and self._move_done(t) and t - self.phase_start >= self._duration(4, spec.palm_time):
             self._go(data, self.q_home, self._duration(5, spec.home_time), "return")
-        elif self.phase == "return" and self.move.done(t):
+        elif self.phase == "return" and self._move_done(t):
             self.phase = "done"
 
     def _present(self, data: mujoco.MjData, duration: float) -> None:

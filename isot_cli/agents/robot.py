@@ -22,9 +22,10 @@ from isot_cli.config.experiment import ObjectSpec, StateSpec, TaskFile
 from isot_cli.control.compiler import CompiledStack
 from isot_cli.control.controller import StackController
 from isot_cli.control.grip import PadForce
-from isot_cli.control.kinematics import RobotKinematics
+from isot_cli.control.kinematics import JointLimits, RobotKinematics
 from isot_cli.control.loop import ControlLoop
 from isot_cli.control.monitor import LimitsMonitor
+from isot_cli.control.tasks.base import Task
 from isot_cli.control.tasks.cartesian import PoseTask
 from isot_cli.control.tasks.posture import PostureTask
 from isot_cli.models.humans import HumanCapsules
@@ -79,10 +80,10 @@ class RobotFollower:
         self.goal: np.ndarray | None = None
         self.phase = ""
         self.phase_time = 0.0
-        self.wrist_height = None  # Z_w when the pregrasp started
+        self.wrist_height: float | None = None  # Z_w when the pregrasp started
         self.reseated = False
         self.mu = mu
-        self.grasp_point = None
+        self.grasp_point: np.ndarray | None = None
         self.pad_forces = pad_forces
         self.contact_force = contact_force
         self.grip_log = (np.nan, np.nan)  # f_d, f_n of the grip-force task [N]
@@ -106,7 +107,7 @@ class RobotFollower:
         return self.loop.qdot_command.copy()
 
     @property
-    def limits(self):
+    def limits(self) -> JointLimits:
         return self.robot.limits
 
     # -- follower-side signals -------------------------------------------------------------------------------------
@@ -130,7 +131,7 @@ class RobotFollower:
             return (
                 isinstance(task, PostureTask) and float(np.abs(self.loop.q - task.q_target).max()) < POSTURE_TOLERANCE
             )
-        task = stack.task("ee")
+        task = _ee(stack)
         reference_done = t >= task.reference.t0 + task.reference.duration
         config = self.loop.configuration()
         close = float(np.linalg.norm(config.pose(task.frame).position - self.goal)) < POSITION_TOLERANCE
@@ -143,7 +144,7 @@ class RobotFollower:
         )
 
     # -- states ----------------------------------------------------------------------------------------------------
-    def enter(self, name: str, signals: dict[str, float]) -> None:
+    def enter(self, name: str, signals: Mapping[str, float]) -> None:
         spec = self.states[name]
         self._count_attempt(self.spec, spec, signals)
         self.spec, self.phase, self.phase_time = spec, "", self.data.time
@@ -184,16 +185,19 @@ class RobotFollower:
             self._grip(C.GRIPPER_OPEN)
             self.goal = tcp.position.copy()
 
-    def update(self, signals: dict[str, float]) -> None:
+    def update(self, signals: Mapping[str, float]) -> None:
         """State logic at the signal rate (grasp: approach, descend, close; once the object sits between both
         pads, re-seat the grasp once if it is outside the friction cone)."""
         if self.spec is None or self.spec.kind != "grasp":
             return
-        t, ee = self.data.time, self.controller.active.task("ee")
+        stack = self.controller.active
+        assert stack is not None, "a state has been entered: its stack is active"
+        t, ee = self.data.time, _ee(stack)
         if self.phase == "reopen" and t - self.phase_time > REOPEN_TIME:
             self._grip(self._closed())
             self.phase, self.phase_time = "closing", t
         elif self.phase == "approach" and self._arrived(ee):
+            assert self.grasp_point is not None, "set with the approach"
             self.goal = self.grasp_point.copy()
             self._move(ee, self.goal, None, 0.8 * self.spec.move_time)
             self.phase, self.phase_time = "descend", t
@@ -218,6 +222,7 @@ class RobotFollower:
         if (
             grip is not None
             and self.pad_forces is not None
+            and self.spec is not None  # set with the active stack
             and (self.spec.kind == "manipulate" or self.phase == "closing")
         ):
             pads = self.pad_forces(self.data)
@@ -229,7 +234,7 @@ class RobotFollower:
                 self.grip_log = (command.desired, command.normal)
         self.loop.tick()
 
-    def _count_attempt(self, previous: StateSpec | None, spec: StateSpec, signals: dict[str, float]) -> None:
+    def _count_attempt(self, previous: StateSpec | None, spec: StateSpec, signals: Mapping[str, float]) -> None:
         """Give up (``aborted``) after the grasp state's ``retries`` failed grasps of a localized object, or the
         pregrasp state's ``retries`` withdrawals without finding it."""
         if spec.kind == "grasp" and seen_position(signals) is not None:
@@ -245,12 +250,14 @@ class RobotFollower:
     # -- helpers ---------------------------------------------------------------------------------------------------
     def _closed(self) -> float:
         """The finger opening commanded to close on the object: half its width less the state's squeeze [m]."""
+        assert self.spec is not None, "only within a state"
         return max(0.5 * self.obj.width - self.spec.squeeze, 0.0)
 
     def _grip(self, opening: float) -> None:
         self.data.ctrl[self.gripper] = opening
 
-    def _move(self, task: PoseTask, position, rotation, duration: float) -> None:
+    def _move(self, task: Task | None, position: np.ndarray, rotation: np.ndarray | None, duration: float) -> None:
+        assert isinstance(task, PoseTask), "the states that move the hand have a pose task 'ee'"
         task.set_target(
             self.loop.configuration(), self.data.time, position=position, rotation=rotation, duration=duration
         )
@@ -259,6 +266,13 @@ class RobotFollower:
         done = self.data.time >= task.reference.t0 + task.reference.duration
         position = self.loop.configuration().pose(task.frame).position
         return done and float(np.linalg.norm(position - self.goal)) < POSITION_TOLERANCE
+
+
+def _ee(stack: CompiledStack) -> PoseTask:
+    """The stack's hand task, ``ee``."""
+    task = stack.task("ee")
+    assert isinstance(task, PoseTask), f"stack {stack.name!r}: task 'ee' is not a pose task"
+    return task
 
 
 def friction_threshold(task: TaskFile) -> float:

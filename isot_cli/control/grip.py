@@ -24,8 +24,15 @@ from isot_cli.config.stack import GripForceSpec
 
 
 class PadForce(Protocol):
-    normal: float  #: [N]
-    tangential: np.ndarray  #: (3,) base frame [N]
+    """One pad's contact force, as the grip-force task reads it (read-only: a NamedTuple satisfies it)."""
+
+    @property
+    def normal(self) -> float:
+        """[N]"""
+
+    @property
+    def tangential(self) -> np.ndarray:
+        """(3,) base frame [N]"""
 
 
 class GripCommand(NamedTuple):

@@ -52,7 +52,7 @@ LEADER_GESTURES = ("holding_up", "open_palm", "at_home")
 class TrialSetup(NamedTuple):
     """What trial k shares across conditions (paired design): the object's start pose and the leader's draw."""
 
-    index: int
+    index: int  # type: ignore[assignment]  # shadows tuple.index (mypy flags the override): the outputs name it so
     seed: tuple[int, ...]
     object_offset: np.ndarray  #: dx, dy [m], dyaw [rad]
 
@@ -64,7 +64,7 @@ def trial_setup(task: TaskFile, index: int, seed: int, task_number: int = 0) -> 
 
 
 class TrialResult(NamedTuple):
-    index: int
+    index: int  # type: ignore[assignment]  # shadows tuple.index (mypy flags the override): the outputs name it so
     success: bool
     failure: str | None
     events: dict[str, float]  #: first time of each named event [s]
@@ -138,6 +138,7 @@ def run_trial(plan: TrialPlan, setup: TrialSetup) -> TrialResult:
     if human:
         follower = HumanFollower(model, data, task.human_follower, task.states, task.object, stream(FOLLOWER_STREAM))
     else:
+        assert plan.stacks is not None and plan.robot is not None, "an HRC plan is compiled"
         follower = RobotFollower(
             model,
             data,
@@ -301,6 +302,8 @@ class Recorder:
         taxels = int(np.prod(C.TACTILE_GRID))
         self.tactile = [(model.sensor_adr[model.sensor(s).id], taxels) for s in follower.tactile_sensors]
         limits = follower.limits  # the robot's joint ranges; None for a human (the indices are robot-only)
+        self.middle: np.ndarray | None
+        self.span: np.ndarray | None
         self.middle, self.span = (
             (None, None) if limits is None else (0.5 * (limits.upper + limits.lower), limits.upper - limits.lower)
         )
