@@ -8,7 +8,14 @@ import numpy as np
 
 from isot_cli import constants as C
 from isot_cli.config.source import did_you_mean
-from isot_cli.config.stack import AccelerationLimitsSpec, JerkLimitsSpec, JointLimitsSpec, StackSpec, VelocityLimitsSpec
+from isot_cli.config.stack import (
+    AccelerationLimitsSpec,
+    JerkLimitsSpec,
+    JointLimitsSpec,
+    PostureSpec,
+    StackSpec,
+    VelocityLimitsSpec,
+)
 from isot_cli.control import qp
 from isot_cli.control.constraints import (
     CONSTRAINT_TYPES,
@@ -197,7 +204,7 @@ def _check_names(spec: StackSpec, levels: list[list[Task]], constraints: list[Co
                     )
             for index, joint in enumerate(task.joints()):
                 if joint not in C.ARM_JOINTS:
-                    key = ("target", joint) if task.spec.type == "posture" else ("joints", index)
+                    key = ("target", joint) if isinstance(task.spec, PostureSpec) else ("joints", index)
                     problems.append(
                         source.problem(
                             ("levels", i, "tasks", j) + key,
@@ -230,7 +237,9 @@ def _check_names(spec: StackSpec, levels: list[list[Task]], constraints: list[Co
 
 def _check_dimensions(spec: StackSpec, levels: list[list[Task]], n: int) -> tuple[list[Problem], list[Problem]]:
     """The paper's n - pi_0 >= pi_1, generalised to every level; regularization rows are a tie-break and exempt."""
-    source, errors, warnings = spec.source, [], []
+    source = spec.source
+    errors: list[Problem] = []
+    warnings: list[Problem] = []
     dims = [sum(t.dim for t in level if not isinstance(t, RegularizationTask)) for level in levels]
     if spec.resolution == "weighted":
         stack = CompiledStack(spec, levels, [], [])
@@ -266,7 +275,9 @@ def _check_dimensions(spec: StackSpec, levels: list[list[Task]], n: int) -> tupl
 
 def _check_rank(spec: StackSpec, stack: CompiledStack, config: Configuration) -> tuple[list[Problem], list[Problem]]:
     """Rank of each level's stacked Jacobian (projected into the null space above) at the start configuration."""
-    source, errors, warnings = spec.source, [], []
+    source = spec.source
+    errors: list[Problem] = []
+    warnings: list[Problem] = []
     basis = np.eye(config.n)
     for k, level in enumerate(stack.levels):
         tasks = [t for t in level if not isinstance(t, RegularizationTask)]

@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import abc
 import math
+from collections.abc import Callable
 from typing import NamedTuple
 
 import numpy as np
@@ -413,7 +414,8 @@ class HumanDistanceConstraint(Constraint):
 _UP = np.array([0.0, 0.0, 1.0])
 
 
-CONSTRAINT_TYPES: dict[str, type[Constraint]] = {
+#: Each constraint type's class, called with its spec (a different spec type per class) and the robot.
+CONSTRAINT_TYPES: dict[str, Callable[..., Constraint]] = {
     "joint_limits": JointLimitsConstraint,
     "velocity_limits": VelocityLimitsConstraint,
     "acceleration_limits": AccelerationLimitsConstraint,

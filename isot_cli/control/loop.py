@@ -8,7 +8,7 @@ import mujoco
 import numpy as np
 
 from isot_cli import constants as C
-from isot_cli.control.compiler import StackSolution
+from isot_cli.control.compiler import CompiledStack, StackSolution
 from isot_cli.control.controller import StackController
 from isot_cli.control.kinematics import Configuration
 from isot_cli.control.monitor import LimitsMonitor
@@ -47,7 +47,7 @@ class ControlLoop:
         self.obstacles = obstacles
         self._obstacle_period = max(1, int(round(1.0 / (OBSTACLE_RATE * model.opt.timestep))))
         self._ticks = 0
-        self._obstacle_stack = None
+        self._obstacle_stack: CompiledStack | None = None
         self.io = ArmIO(model)
         self.dt = model.opt.timestep
         self.lead = self.dt + float(model.actuator_delay[self.io.ctrl].max())  #: Delta t + tau [s]

@@ -19,7 +19,7 @@ every inequality it *is* the QP's solution, and the QP solver is not needed. Oth
 from __future__ import annotations
 
 from collections.abc import Sequence
-from typing import NamedTuple
+from typing import NamedTuple, TypeGuard
 
 import numpy as np
 import placo
@@ -192,6 +192,7 @@ def build_level(
     ~1e-9 outside its active constraints) stays feasible. ``inequalities`` may
     be given as an :class:`InequalityBlock` already."""
     workspace = workspace or Workspace()
+    names: tuple[str, ...]
     if isinstance(inequalities, InequalityBlock) or inequalities is None:
         block, names = inequalities, ()
     else:
@@ -215,6 +216,7 @@ def _least_squares(qp: QP) -> np.ndarray | None:
     n, A, b, rho = qp.size, qp.cost_matrix, qp.cost_target, qp.regularization
     if A is None:
         return np.zeros(n)
+    assert b is not None, "A and b come together"
     if len(b) < n:  # A^T (A A^T + rho I)^-1 b
         gram = A @ A.T
         gram.flat[:: len(b) + 1] += rho
@@ -233,7 +235,7 @@ def _expression(matrix: np.ndarray, offset: np.ndarray) -> placo.Expression:
     return expression
 
 
-def _feasible(x: np.ndarray | None, block: InequalityBlock | None, tolerance: float = 0.0) -> bool:
+def _feasible(x: np.ndarray | None, block: InequalityBlock | None, tolerance: float = 0.0) -> TypeGuard[np.ndarray]:
     """``x`` exists and satisfies every inequality (NaN never does)."""
     if x is None:
         return False
@@ -267,17 +269,22 @@ def _solve_placo(qp: QP, workspace: Workspace) -> np.ndarray:
 
 def _placo(qp: QP, workspace: Workspace, slack: bool) -> np.ndarray:
     n, block = qp.size, qp.inequalities
-    k = int(block.soft.sum()) if slack else 0
+    k = 0
+    if slack:  # only with soft rows (_solve_placo)
+        assert block is not None and block.soft is not None
+        k = int(block.soft.sum())
 
     def widen(matrix: np.ndarray) -> np.ndarray:  # the rows in (x, s)
         return matrix if k == 0 else np.hstack([matrix, np.zeros((len(matrix), k))])
 
     problem, variable = workspace.problem(n + k)
     if qp.cost_matrix is not None:
+        assert qp.cost_target is not None, "A and b come together"
         problem.add_constraint(_expression(widen(qp.cost_matrix), -qp.cost_target) == 0).configure("soft", 1.0)
     if block is not None:
         G = widen(block.matrix)
         if k:
+            assert block.soft is not None, "k > 0: soft rows"
             G[np.flatnonzero(block.soft), n + np.arange(k)] = -1.0  # G_s x - s <= h_s
             slacks = np.hstack([np.zeros((k, n)), np.eye(k)])
             problem.add_constraint(_expression(-slacks, np.zeros(k)) <= 0)  # s >= 0

@@ -25,7 +25,10 @@ def holds(guard: Guard, value: float) -> bool:
     """NaN (signal not available) never satisfies a guard."""
     if value is None or math.isnan(value):
         return False
-    return value > guard.above if guard.above is not None else value < guard.below
+    if guard.above is not None:
+        return value > guard.above
+    assert guard.below is not None, "a guard has exactly one bound"
+    return value < guard.below
 
 
 class StateMachine:
