@@ -375,7 +375,7 @@ class TaskFile(FileModel):
     @model_validator(mode="after")
     def _check_machine(self) -> TaskFile:
         names = list(self.states)
-        machines = {"transitions": self.transitions}
+        machines: dict[str, list[TransitionSpec] | list[HumanTransitionSpec]] = {"transitions": self.transitions}
         if self.human_follower.transitions is not None:
             machines["human_follower.transitions"] = self.human_follower.transitions
         problems = []

@@ -71,8 +71,10 @@ def candidates(reference: str, kind: str, folder: Path | None) -> list[Path]:
         path = Path(reference).expanduser()
         return [_with_suffix(path if path.is_absolute() or folder is None else folder / path, spec)]
     name = _with_suffix(Path(reference), spec).name
-    sibling = None if folder is None else Path(os.path.normpath(folder / ".." / spec.folder))
-    folders = [] if folder is None else [folder, folder / spec.folder, sibling]
+    folders: list[Path] = []
+    if folder is not None:
+        sibling = Path(os.path.normpath(folder / ".." / spec.folder))
+        folders = [folder, folder / spec.folder, sibling]
     unique: dict[Path, Path] = {}
     for candidate in [*folders, spec.library]:
         unique.setdefault(candidate.resolve(), candidate)
@@ -149,7 +151,7 @@ def _resolve_all(source: Source, wanted: list[tuple[Loc, str, str]]) -> list[Res
 def task_references(task: TaskFile) -> list[Resolved]:
     """The task's scene, then each state's stack, resolved from the task file; :class:`InputError` lists every
     reference that does not resolve."""
-    wanted = [(("scene",), task.scene, "scene")]
+    wanted: list[tuple[Loc, str, str]] = [(("scene",), task.scene, "scene")]
     wanted += [(("states", name, "stack"), state.stack, "stack") for name, state in task.states.items()]
     return _resolve_all(task.source, wanted)
 

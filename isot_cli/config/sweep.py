@@ -49,6 +49,7 @@ class Draw(StrictModel):
         """The smallest and largest value a draw can take."""
         if self.uniform is not None:
             return self.uniform
+        assert self.normal is not None, "exactly one of uniform and normal"
         mean, sd = self.normal
         return mean - NORMAL_TRUNCATION * sd, mean + NORMAL_TRUNCATION * sd
 

@@ -7,6 +7,7 @@ import typing
 from typing import Any, TypeVar
 
 from pydantic import BaseModel, ConfigDict, PrivateAttr, ValidationError
+from pydantic_core import ErrorDetails
 
 from isot_cli.config.source import Loc, Source, did_you_mean, load_yaml
 from isot_cli.errors import InputError, Problem
@@ -94,7 +95,7 @@ def _walk(root: type[BaseModel], loc: Loc) -> tuple[Loc, Any]:
     return tuple(clean), holder
 
 
-def _message(error: dict[str, Any], holder: Any, loc: Loc) -> str:
+def _message(error: ErrorDetails, holder: Any, loc: Loc) -> str:
     kind, ctx = error["type"], error.get("ctx", {})
     if kind == "extra_forbidden":
         valid = sorted(holder.model_fields) if isinstance(holder, type) and issubclass(holder, BaseModel) else []
