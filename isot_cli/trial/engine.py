@@ -54,8 +54,7 @@ class TrialJob(NamedTuple):
     run: str  #: the run (output directory; a sweep's grid point) it belongs to; (run, index) names the trial
     task_json: str  #: the resolved task file (``TaskFile.model_dump_json(by_alias=True)``)
     condition: str  #: "hrc" or "hhc"
-    #: trial index within its run
-    index: int  # type: ignore[assignment]  # shadows tuple.index (mypy flags the override): the outputs name it so
+    index: int  #: trial index within its run
     seed: int  #: the run's seed; the trial's own seeds derive from (seed, task_number, index)
     task_number: int = 0  #: the task's number in its protocol (paired design)
     cost: float = 1.0  #: expected wall time relative to the other jobs (longest first)
