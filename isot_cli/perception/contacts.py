@@ -29,6 +29,7 @@ class GraspContacts:
 
     def measure(self, data: mujoco.MjData) -> list[PadContact]:
         pads = len(self.pads)
+        selected: np.ndarray | tuple[()]
         if data.ncon:
             geom = data.contact.geom
             pad1, pad2 = self._pad_of[geom[:, 0]], self._pad_of[geom[:, 1]]

@@ -55,6 +55,7 @@ from pathlib import Path
 from typing import NamedTuple
 
 import numpy as np
+import numpy.typing as npt
 import open3d as o3d
 from scipy.spatial.distance import pdist
 from sklearn.calibration import CalibratedClassifierCV
@@ -270,7 +271,7 @@ def cluster_features(points: np.ndarray, k: Intrinsics, pose: CameraPose, params
     pairs = pdist(sample)
     d2 = np.histogram(np.minimum(pairs, D2_EDGES[-1] - 1e-9), D2_EDGES)[0] / max(len(pairs), 1)
     cloud = surface_normals(points, camera, params)
-    fpfh = o3d.pipelines.registration.compute_fpfh_feature(
+    fpfh = o3d.pipelines.registration.compute_fpfh_feature(  # type: ignore[call-arg]  # open3d's stub drops the default of indices (empty: every point)
         cloud, o3d.geometry.KDTreeSearchParamHybrid(radius=params.fpfh_radius, max_nn=60)
     )
     fpfh = np.asarray(fpfh.data).mean(axis=1) / 100.0
@@ -486,7 +487,7 @@ def locate(
 def object_axis(
     detections: list[Detection],
     chosen: Detection,
-    prior: np.ndarray,
+    prior: npt.ArrayLike,
     face_angle: float = 20.0,
     part_radius: float = PART_RADIUS,
     normal_radius: float = 0.008,

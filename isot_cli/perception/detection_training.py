@@ -187,7 +187,7 @@ class DatasetRenderer:
         object."""
         d = self.data
         d.mocap_pos[:] = FAR
-        rot = np.zeros(9)
+        rot: np.ndarray = np.zeros(9)
         mujoco.mju_quat2Mat(rot, quat)
         rot = rot.reshape(3, 3)
         obj = self.mocap[f"obj_{cls.name}"]
@@ -317,6 +317,7 @@ def train_detector(
         test_fraction=test_fraction,
         param_names=np.array(list(scalars)),
         param_values=np.array(list(scalars.values()), float),
+        allow_pickle=True,  # numpy's default, given so that the ** mapping below is not typed against it
         **{models.PROVENANCE: models.provenance_entry(record)},
     )
     figure = out / models.DETECTOR_CONFUSION

@@ -6,7 +6,7 @@ import mujoco
 import numpy as np
 
 from isot_cli import constants as C
-from isot_cli.perception.contacts import GraspContacts, slip_ratio
+from isot_cli.perception.contacts import GraspContacts, PadContact, slip_ratio
 
 #: Thresholds of the posture signals [m].
 HOLD_LIFT = 0.05  #: object above its resting height while held up
@@ -46,7 +46,7 @@ class GroundTruthPerception:
             self.tan_y = np.tan(fovy / 2)
             self.tan_x = self.tan_y * width / height
         self.object_rest_z = float(data.xpos[leader.body][2])  #: the object's height on the table [m]
-        self.last_contacts = None
+        self.last_contacts: list[PadContact] | None = None
         self.last_signals: dict[str, float] = {}
 
     @property

@@ -92,7 +92,10 @@ class HumanPerception:
 
     def signals(self, data: mujoco.MjData, state: str | None = None) -> dict[str, float]:
         """Every perception signal and the human ones (``HUMAN_SIGNALS``), the seen ones delayed and noisy."""
-        now = self.truth.signals(data, state) | felt_grip(self.truth.last_contacts, self.skin_friction)
+        now = self.truth.signals(data, state)
+        contacts = self.truth.last_contacts
+        assert contacts is not None, "measured by the signals just read"
+        now = now | felt_grip(contacts, self.skin_friction)
         self.history.append((data.time, now))
         horizon = data.time - max(self.spec.visual_delay, self.spec.tactile_delay)
         while len(self.history) > 1 and self.history[1][0] <= horizon + 1e-9:

@@ -18,6 +18,7 @@ from __future__ import annotations
 import hashlib
 import json
 import zipfile
+from collections.abc import Callable
 from pathlib import Path
 from typing import Any, NamedTuple
 
@@ -123,6 +124,7 @@ def recorded(path: Path) -> dict | None:
 def current(generator: str) -> dict:
     """What ``generator`` (``isot train detector`` or ``isot train tactile``) would record now, with the options of
     the shipped datasets (the commands' defaults)."""
+    make: Callable[[], dict]
     if generator == DATASETS[DETECTOR_DATASET]:
         from isot_cli.perception.detection_training import provenance as make
     elif generator == DATASETS[TACTILE_DATASET]:
@@ -170,7 +172,7 @@ def stale(path: Path, generator: str | None = None) -> str | None:
     path = Path(path)
     made = recorded(path)
     generator = generator or (made or {}).get("generator") or DATASETS.get(path.name)
-    if generator not in DATASETS.values():
+    if generator is None or generator not in DATASETS.values():
         raise ValueError(f"not a perception dataset (no record, and not named {' or '.join(DATASETS)})")
     if made is None:
         return f"records no model hashes (made before datasets recorded them); regenerate with {generator}"

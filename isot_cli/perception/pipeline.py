@@ -19,6 +19,7 @@ from typing import NamedTuple
 
 import mujoco
 import numpy as np
+import numpy.typing as npt
 
 from isot_cli import constants as C
 from isot_cli.config.experiment import DetectionSpec, DetectorSettings, PerceptionSpec
@@ -35,7 +36,7 @@ from isot_cli.perception.detection import (
     object_axis,
 )
 from isot_cli.perception.ground_truth import GroundTruthPerception
-from isot_cli.perception.tactile import TactilePerception, load_tactile_model, slip_ratio
+from isot_cli.perception.tactile import TactileEstimate, TactilePerception, load_tactile_model, slip_ratio
 from isot_cli.perception.tracking import SkeletonTracker, gestures
 
 #: Pipeline stages whose cost the trial benchmark reports.
@@ -64,7 +65,7 @@ class SmoothedSighting(NamedTuple):
     axis: np.ndarray  #: unit, z >= 0
 
 
-def smooth(sightings, prior: np.ndarray) -> SmoothedSighting:
+def smooth(sightings, prior: npt.ArrayLike) -> SmoothedSighting:
     axes = [s.axis for s in sightings if s.axis is not None]
     total = np.sum(axes, axis=0) if axes else np.asarray(prior, dtype=float)
     return SmoothedSighting(np.median([s.grasp_point for s in sightings], axis=0), total / np.linalg.norm(total))
@@ -116,6 +117,7 @@ class DetectionStage:
             middle = time.perf_counter()
             focus = focus if self.spec.focus_on_wrist and focus is not None and np.all(np.isfinite(focus)) else None
             detections = self.detector.detect(depth, self.camera.intrinsics, self.camera.pose(data), focus=focus)
+            assert self.spec.object_class is not None, "a detector class: checked on construction"
             found = locate(detections, self.spec.object_class, self.spec.min_score)
             self.seconds["detection_render"] += middle - start
             self.seconds["detection"] += time.perf_counter() - middle
@@ -163,8 +165,8 @@ class PipelinePerception:
         self.wrist_home: np.ndarray | None = None
         self._seconds = {"tracking": 0.0, "tactile": 0.0}
         self.state: str | None = None  # the state of the last signals
-        self.last_estimates = None
-        self._estimated_at = None  # the simulation time of ``last_estimates`` [s]
+        self.last_estimates: list[TactileEstimate] | None = None
+        self._estimated_at: float | None = None  # the simulation time of ``last_estimates`` [s]
 
     @property
     def seconds(self) -> dict[str, float]:

@@ -178,7 +178,7 @@ class Grasp:
         return np.array([c.normal for c in self.contacts.measure(self.data)])
 
 
-def _sample(rng: np.random.Generator) -> tuple[np.ndarray, np.ndarray, dict] | None:
+def _sample(rng: np.random.Generator) -> tuple[tuple[np.ndarray, np.ndarray], np.ndarray, dict] | None:
     obj = OBJECTS[rng.integers(len(OBJECTS))]
     squeeze = float(np.exp(rng.uniform(np.log(0.0015), np.log(0.014))))
     offset = rng.uniform(-0.003, 0.003, size=2)
@@ -229,7 +229,12 @@ def provenance(seed: int = 0, train_samples: int = 100, test_samples: int = 20) 
 def collect(grasps: int, seed: int = 0) -> dict:
     """``grasps`` successful grasps (both pads touching after the load), deterministic from ``seed``."""
     rng = np.random.default_rng(seed)
-    readings, markers, labels, objects, shares, squeezes = [], [], [], [], [], []
+    readings: list[np.ndarray] = []
+    markers: list[np.ndarray] = []
+    labels: list[np.ndarray] = []
+    objects: list[str] = []
+    shares: list[float] = []
+    squeezes: list[float] = []
     attempts = 0
     while len(readings) < grasps:
         attempts += 1
@@ -326,6 +331,7 @@ def train_tactile(
         squeeze=np.repeat(raw["squeeze"], 2),
         train=n,
         seed=seed,
+        allow_pickle=True,  # numpy's default, given so that the ** mapping below is not typed against it
         **{trained.PROVENANCE: trained.provenance_entry(record)},
     )
     files = [dataset]
