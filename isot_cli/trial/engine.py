@@ -237,6 +237,7 @@ class LocalBackend:
                 if worker.conn not in ready and worker.process.sentinel not in ready:
                     continue
                 job, worker.job = worker.job, None
+                assert job is not None, "a busy worker holds its job"
                 try:
                     if worker.conn.poll():
                         yield Finished(job, worker.conn.recv())

@@ -89,10 +89,10 @@ def run_reach(
     e_o = orientation_error(pose.rotation, goal_rotation)[task.orientation_mask]
     return ReachResult(
         spec.name,
-        tuple(float(x) for x in target),
+        (float(target[0]), float(target[1]), float(target[2])),
         duration,
         1000.0 * float(np.linalg.norm(e_p)),
-        float(2.0 * np.arcsin(min(np.linalg.norm(e_o), 1.0))),
+        float(2.0 * np.arcsin(min(float(np.linalg.norm(e_o)), 1.0))),
         max_ratio,
         min_margin,
         ticks,

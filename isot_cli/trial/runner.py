@@ -13,10 +13,10 @@ import json
 import os
 import sys
 import time
-from collections.abc import Callable
+from collections.abc import Callable, Sequence
 from importlib import metadata
 from pathlib import Path
-from typing import NamedTuple
+from typing import Any, NamedTuple
 
 import numpy as np
 
@@ -35,7 +35,7 @@ from isot_cli.trial.replay import manifest_entry
 TIMING_FILE = "timing.json"
 
 
-def load_task(path: str | Path, overrides: list[str] = (), protocol: dict | None = None) -> TaskFile:
+def load_task(path: str | Path, overrides: Sequence[str] = (), protocol: dict | None = None) -> TaskFile:
     """The task file at ``path`` with ``--set`` overrides (:mod:`isot_cli.config.overrides`), its references
     resolved from the file (:func:`~isot_cli.config.references.resolve_task`: ``scene`` and each state's ``stack``
     become the files' absolute paths; ``protocol``: the record of the protocol that named the task) and its stack
@@ -50,7 +50,7 @@ def config_hash(task: TaskFile) -> str:
     they resolve to: the same files give the same hash wherever they are."""
     config = task.model_dump(mode="json", by_alias=True)
     for r in task_references(task):
-        parent = config
+        parent: Any = config  # the JSON document: dicts and lists, keyed by the reference's path
         for part in r.key[:-1]:
             parent = parent[part]
         parent[r.key[-1]] = sha256(r.path)

@@ -28,7 +28,7 @@ import math
 import os
 import sys
 import time
-from collections.abc import Callable
+from collections.abc import Callable, Sequence
 from importlib import metadata
 from pathlib import Path
 from typing import Any, NamedTuple
@@ -114,6 +114,7 @@ def draws(plan: SweepPlan, seed: int) -> dict[str, float]:
             while abs(value - mean) > NORMAL_TRUNCATION * sd:
                 value = float(rng.normal(mean, sd))
         else:
+            assert draw.uniform is not None, "exactly one of uniform and normal"
             value = float(rng.uniform(*draw.uniform))
         out[key] = value
     return out
@@ -230,7 +231,7 @@ def _sweep_config(sweep: SweepFile, seed: int, task: TaskFile) -> dict:
 
 
 def plan_sweep(
-    path: str | Path, overrides: list[str] = (), trials: int | None = None, seed: int | None = None
+    path: str | Path, overrides: Sequence[str] = (), trials: int | None = None, seed: int | None = None
 ) -> SweepPlan:
     """Load and check the sweep file at ``path``: its task (resolved from the sweep file, ``overrides`` applied),
     every grid and random key against the task's schema, every grid value and draw range in the task, and every
@@ -517,6 +518,7 @@ def run_sweep(
         def arrived(item: Finished) -> None:
             nonlocal ran
             job, result = item.job, item.result
+            assert isinstance(result, SweepOutcome), "a sweep job's finish makes its outcome"
             point = points[job.run]
             if keep_logs and result.result is not None:
                 logs = state.out / "logs" / f"point_{point.index:04d}"
