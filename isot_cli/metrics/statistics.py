@@ -54,11 +54,11 @@ def bootstrap_interval(
     :func:`seed_of`). For a set-level statistic pass the trial indices as ``values`` and a ``statistic`` of the
     resampled indices; a resample it returns None (or NaN) for is left out. None with fewer than two values or
     when no resample is defined."""
-    values = np.asarray(values)
-    if len(values) < 2:
+    array = np.asarray(values)
+    if len(array) < 2:
         return None
     rng = np.random.default_rng(seed_of(seed) if isinstance(seed, str) else seed)
-    draws = values[rng.integers(0, len(values), size=(resamples, len(values)))]
+    draws = array[rng.integers(0, len(array), size=(resamples, len(array)))]
     if statistic is None:
         stats = draws.mean(axis=1)
     else:

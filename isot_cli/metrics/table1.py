@@ -258,15 +258,15 @@ def _mean_over(matrix: np.ndarray, a: np.ndarray, b: np.ndarray) -> float | None
 
 def consecutive_mean(matrix: np.ndarray, trials: Sequence[int]) -> float | None:
     """Mean of ``matrix[k, k']`` over consecutive entries k, k' of ``trials`` that are different trials."""
-    trials = np.asarray(trials, dtype=int)
-    return _mean_over(matrix, trials[:-1], trials[1:])
+    index = np.asarray(trials, dtype=int)
+    return _mean_over(matrix, index[:-1], index[1:])
 
 
 def pair_mean(matrix: np.ndarray, trials: Sequence[int]) -> float | None:
     """Mean of ``matrix[k, k']`` over the pairs of entries of ``trials`` that are different trials."""
-    trials = np.asarray(trials, dtype=int)
-    a, b = np.triu_indices(len(trials), 1)
-    return _mean_over(matrix, trials[a], trials[b])
+    index = np.asarray(trials, dtype=int)
+    a, b = np.triu_indices(len(index), 1)
+    return _mean_over(matrix, index[a], index[b])
 
 
 def posture_deviation(paths: Sequence[np.ndarray]) -> float | None:
@@ -331,14 +331,14 @@ def summarize(trials: Sequence[dict], paths: Sequence[np.ndarray]) -> dict:
         out[key + "_n"] = len(values)
         out[key + "_ci95"] = _interval(values, statistic, key)
     trial_ids = list(range(len(paths)))
-    for key, matrix, statistic in (
+    for key, matrix, set_mean in (
         ("posture_deviation_pct", deviation_matrix(paths), consecutive_mean),
         ("repeatability_C", consistency_matrix(paths), pair_mean),
     ):
-        out[key] = statistic(matrix, trial_ids)
+        out[key] = set_mean(matrix, trial_ids)
         out[key + "_n"] = len(paths)
         out[key + "_ci95"] = (
-            _interval(trial_ids, lambda ids, statistic=statistic, matrix=matrix: statistic(matrix, list(ids)), key)
+            _interval(trial_ids, lambda ids, set_mean=set_mean, matrix=matrix: set_mean(matrix, list(ids)), key)
             if len(paths) >= MIN_SET_TRIALS
             else None
         )
