@@ -16,7 +16,7 @@ from isot_cli.config.references import file_record, protocol_references
 from isot_cli.config.validation import load
 from isot_cli.metrics.run import table_cell, table_text
 from isot_cli.report.markdown import render
-from isot_cli.trial.plan import plan_trial
+from isot_cli.trial.plan import TrialPlan, plan_trial
 from isot_cli.trial.runner import RunSpec, load_task, run_all
 
 compare_app = typer.Typer(help="Comparative experiments.", no_args_is_help=True)
@@ -45,8 +45,9 @@ def hhc_hrc(
         paths = [r.path for r in protocol_references(protocol)]
         tasks = [load_task(path, set_ or [], record) for path in paths]
         directory = out or C.REPORTS_DIR / f"compare-{datetime.datetime.now().strftime('%Y%m%d-%H%M%S')}"
-        table = {"protocol": protocol.name, "conditions": {}}
-        runs = [
+        conditions: dict[str, dict[str, dict]] = {}  # label -> task -> Table I cell
+        table = {"protocol": protocol.name, "conditions": conditions}
+        runs: list[tuple[int, TrialPlan, str]] = [
             (number, plan_trial(task, condition.lower()), condition)
             for number, task in enumerate(tasks)
             for condition in protocol.conditions
@@ -78,7 +79,7 @@ def hhc_hrc(
             bar = progress.add_task("trials", total=trials * len(runs))
             results = run_all(specs, jobs, progress=lambda n: progress.advance(bar, n))
         for (_, plan, label), metrics in zip(runs, results):
-            table["conditions"].setdefault(label, {})[plan.task.name] = table_cell(metrics["summary"])
+            conditions.setdefault(label, {})[plan.task.name] = table_cell(metrics["summary"])
         directory.mkdir(parents=True, exist_ok=True)
         (directory / "table.json").write_text(table_text(table))
         (directory / "report.md").write_text(render(directory))

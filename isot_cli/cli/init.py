@@ -55,7 +55,9 @@ def _rewrite(text: str, task: TaskFile, key: tuple, field: str, written: str, na
     if written == name:
         return text
     lines = text.splitlines(keepends=True)
-    number = task.source.line(key) - 1
+    line_of = task.source.line(key)
+    assert line_of is not None, "a reference read from the file has its line"
+    number = line_of - 1
     pattern = rf"(\b{field}\s*:\s*)(['\"]?){re.escape(written)}\2"
     line, count = re.subn(pattern, lambda m: m.group(1) + name, lines[number], count=1)
     if not count:
@@ -77,7 +79,8 @@ def copy_task(path: Path) -> Copied:
     its bundled name (a scene of its own cannot be copied: its includes would break)."""
     task = load(TaskFile, path)
     references = task_references(task)
-    text, stacks = path.read_text(encoding="utf-8"), {}
+    text = path.read_text(encoding="utf-8")
+    stacks: dict[str, Path] = {}
     scene = references[0]
     if scene.path.resolve().parent != C.SCENES_DIR.resolve():
         raise InputError(
