@@ -197,7 +197,7 @@ def _check_sweep(path: Path, robot: RobotKinematics) -> Checked:
 
 def _stack_names(stack: StackSpec) -> list[tuple[Loc, str, tuple[str, ...]]]:
     """(key, name, the MJCF elements it may be) of every robot frame, joint and link the stack names."""
-    names = []
+    names: list[tuple[Loc, str, tuple[str, ...]]] = []
     for i, level in enumerate(stack.levels):
         for j, task in enumerate(level.tasks):
             key = ("levels", i, "tasks", j)

@@ -31,7 +31,7 @@ import numpy as np
 from isot_cli import constants as C
 from isot_cli.config.experiment import TrackingSpec
 from isot_cli.models.scene import keypoint_sensor
-from isot_cli.perception.camera import DepthCamera, deproject, project, to_base, to_camera
+from isot_cli.perception.camera import CameraPose, DepthCamera, deproject, project, to_base, to_camera
 
 #: Parent of each keypoint in the COCO-18 skeleton (the neck is the root).
 PARENT = {
@@ -68,7 +68,7 @@ class SkeletonFrame(NamedTuple):
 class Capture(NamedTuple):
     """What the camera saw at a frame instant, waiting for its delayed keypoint pixels."""
 
-    pose: object  #: the camera's :class:`~isot_cli.perception.camera.CameraPose`
+    pose: CameraPose  #: the camera's pose
     pixel_noise: np.ndarray  #: (18, 2) [px]
     depth: np.ndarray  #: (18,) median depth of each keypoint's window, NaN outside the image [m]
 

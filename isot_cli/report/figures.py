@@ -24,6 +24,7 @@ import matplotlib.pyplot as plt  # noqa: E402
 import mujoco  # noqa: E402
 import numpy as np  # noqa: E402
 from matplotlib.patches import Patch  # noqa: E402
+from matplotlib.typing import ColorType  # noqa: E402
 
 from isot_cli import constants as C  # noqa: E402
 from isot_cli.config.experiment import TaskFile  # noqa: E402
@@ -62,12 +63,12 @@ class Figure(NamedTuple):
     path: Path
 
 
-def state_colours(runs: dict) -> dict[str, tuple]:
+def state_colours(runs: dict) -> dict[str, ColorType]:
     """One colour per state name (tab10, in the order the task files declare the states, over all runs)."""
     names: list[str] = []
     for run in runs.values():
         names += [s for s in _states(run) if s not in names]
-    palette = plt.get_cmap("tab10").colors
+    palette = matplotlib.color_sequences["tab10"]  # the tab10 colormap's colours
     return {name: palette[i % len(palette)] for i, name in enumerate(names)}
 
 
@@ -271,7 +272,7 @@ def detection_figure(directory: Path, key: tuple[str, str], replay: Replay) -> F
             depth = depth + rng.normal(0.0, spec.depth_noise, depth.shape).astype(depth.dtype)
             k, view = camera.intrinsics, camera.pose(data)
             tracked = _log_at(log, "tracked_wrist", t)
-            focus = tracked if np.all(np.isfinite(tracked)) else _log_at(log, "leader_wrist", t)
+            focus: np.ndarray | None = tracked if np.all(np.isfinite(tracked)) else _log_at(log, "leader_wrist", t)
             focus_kind = "the tracked wrist" if np.all(np.isfinite(tracked)) else "the leader's true wrist (oracle run)"
             if not spec.focus_on_wrist:
                 focus, focus_kind = None, "none"
@@ -321,7 +322,7 @@ def detection_figure(directory: Path, key: tuple[str, str], replay: Replay) -> F
         azim,
         zoom,
     )
-    palette = plt.get_cmap("tab10").colors
+    palette = matplotlib.color_sequences["tab10"]  # the tab10 colormap's colours
     for i, points in enumerate(clusters):
         ax.scatter(*points[:: max(1, len(points) // PLOT_POINTS)].T, s=0.8, color=palette[i % 10], depthshade=False)
     ax = _cloud_panel(
@@ -486,7 +487,7 @@ def trajectories(directory: Path, runs: dict, colours: dict) -> Figure:
     fig = plt.figure(figsize=(4.2 * max(len(runs), 1), 4))
     for i, (key, run) in enumerate(runs.items()):
         meta, log = shown_trial(run.trials)
-        if log is None:
+        if meta is None or log is None:  # both or neither
             continue
         states = _states(run)
         ax = fig.add_subplot(1, max(len(runs), 1), i + 1, projection="3d")
@@ -522,6 +523,7 @@ def manipulability(directory: Path, runs: dict, colours: dict) -> Figure | None:
     shown: set[str] = set()
     for column, (key, run) in enumerate(robot.items()):
         meta, log = shown_trial(run.trials)
+        assert meta is not None and log is not None, "a robot run has a shown trial"
         for row, (series, label) in enumerate(
             (("manipulability", "Eq. 7 manipulability [-]"), ("joint_deviation", "‖(q − q_mid) / range‖ [-]"))
         ):
@@ -550,7 +552,7 @@ def grasp_force(directory: Path, runs: dict, colours: dict) -> Figure:
     lines = []
     for ax, (key, run) in zip(axes[0], runs.items()):
         meta, log = shown_trial(run.trials)
-        if log is None:
+        if meta is None or log is None:  # both or neither
             continue
         shown |= _state_spans(ax, log, _states(run), colours)
         lines = ax.plot(log["t"], log["pad_normal"].sum(axis=1), color="k", linewidth=1, label="normal (both pads)")

@@ -198,7 +198,9 @@ def _videos(directory: Path, runs: dict) -> list[str]:
     lines = []
     for (condition, task), (run, manifest, _, trials) in runs.items():
         meta, log = shown_trial(trials)
-        if meta is None or "replay" not in manifest or "replay_qpos" not in log:  # recorded before replay logs
+        if (
+            meta is None or log is None or "replay" not in manifest or "replay_qpos" not in log
+        ):  # recorded before replay logs
             continue
         gif = report_gif(run, meta["index"], directory / "videos" / f"{condition}_{task}.gif")
         if gif is not None:

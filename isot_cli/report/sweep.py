@@ -120,7 +120,7 @@ def _plot(path: Path, xlabel: str, ticks: list[str] | None, series: list[Series]
 def _grid_series(records: list[dict], grid: dict, key: str) -> tuple[list[float], list[str] | None, list[Series]]:
     """Per value of grid ``key``: a line per combination of the other grid keys, or one pooled line."""
     values = grid[key]
-    x = [float(v) for v in values] if _numeric(values) else list(range(len(values)))
+    x: list[float] = [float(v) for v in values] if _numeric(values) else list(range(len(values)))
     ticks = None if _numeric(values) else [json.dumps(v) for v in values]
     others = [k for k in grid if k != key]
     combinations = sorted({json.dumps([r["params"][k] for k in others]) for r in records})
@@ -131,7 +131,9 @@ def _grid_series(records: list[dict], grid: dict, key: str) -> tuple[list[float]
             r for r in records if combination is None or json.dumps([r["params"][k] for k in others]) == combination
         ]
         groups = [[r for r in chosen if json.dumps(r["params"][key]) == json.dumps(v)] for v in values]
-        label = ", ".join(f"{k}={v}" for k, v in zip(others, json.loads(combination))) if split else ""
+        label = (
+            ", ".join(f"{k}={v}" for k, v in zip(others, json.loads(combination))) if combination is not None else ""
+        )
         series.append(Series(label, x, groups))
     return x, ticks, series
 
@@ -181,16 +183,16 @@ def write_report(directory: Path) -> Path:
         _plot(plots / name, key, ticks, series, keys)
         figures.append((f"against `{key}`", name))
     for key in summary["random"]:
-        series = _binned(records, lambda r, key=key: r["draws"][key])
-        if series is not None:
+        binned = _binned(records, lambda r, key=key: r["draws"][key])
+        if binned is not None:
             name = f"random_{_slug(key)}.png"
-            _plot(plots / name, f"{key} (drawn per trial; bins pooled over the points)", None, [series], keys)
+            _plot(plots / name, f"{key} (drawn per trial; bins pooled over the points)", None, [binned], keys)
             figures.append((f"against the draws of `{key}`", name))
     for variable, (label, value) in OFFSETS.items():
-        series = _binned(records, lambda r, value=value: value(r["object_offset"]))
-        if series is not None:
+        binned = _binned(records, lambda r, value=value: value(r["object_offset"]))
+        if binned is not None:
             name = f"{_slug(variable)}.png"
-            _plot(plots / name, f"{label} (bins pooled over the points)", None, [series], keys)
+            _plot(plots / name, f"{label} (bins pooled over the points)", None, [binned], keys)
             figures.append((f"against the {variable}", name))
     (directory / "report.md").write_text(_markdown(manifest, summary, records, figures))
     return directory / "report.md"

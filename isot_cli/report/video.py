@@ -194,7 +194,7 @@ def write_video(
     if path.suffix.lower() == ".mp4":
         import imageio.v2 as imageio
 
-        with imageio.get_writer(
+        writer = imageio.get_writer(
             path,
             format="FFMPEG",
             fps=fps,
@@ -203,7 +203,8 @@ def write_video(
             quality=7,
             macro_block_size=2,
             ffmpeg_log_level="error",
-        ) as writer:
+        )
+        with writer:  # not "as": imageio's stub types __enter__ as the base class, without append_data
             for image in images:
                 writer.append_data(image)
                 count += 1
