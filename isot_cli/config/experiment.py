@@ -142,7 +142,10 @@ class HumanGuard(Guard):
 
 
 class HumanTransitionSpec(TransitionSpec):
-    when: list[HumanGuard] = Field(min_length=1, description="all guards must hold")
+    # a pydantic field narrowed in a subclass (validated as such); Sequence would change the message users see
+    when: list[HumanGuard] = Field(  # type: ignore[assignment]
+        min_length=1, description="all guards must hold"
+    )
 
 
 class ExGaussian(StrictModel):

@@ -52,7 +52,7 @@ LEADER_GESTURES = ("holding_up", "open_palm", "at_home")
 class TrialSetup(NamedTuple):
     """What trial k shares across conditions (paired design): the object's start pose and the leader's draw."""
 
-    index: int
+    index: int  # type: ignore[assignment]  # a field named index shadows tuple.index (mypy#5380)
     seed: tuple[int, ...]
     object_offset: np.ndarray  #: dx, dy [m], dyaw [rad]
 
@@ -64,7 +64,7 @@ def trial_setup(task: TaskFile, index: int, seed: int, task_number: int = 0) -> 
 
 
 class TrialResult(NamedTuple):
-    index: int
+    index: int  # type: ignore[assignment]  # a field named index shadows tuple.index (mypy#5380)
     success: bool
     failure: str | None
     events: dict[str, float]  #: first time of each named event [s]

@@ -54,7 +54,8 @@ class TrialJob(NamedTuple):
     run: str  #: the run (output directory; a sweep's grid point) it belongs to; (run, index) names the trial
     task_json: str  #: the resolved task file (``TaskFile.model_dump_json(by_alias=True)``)
     condition: str  #: "hrc" or "hhc"
-    index: int  #: trial index within its run
+    #: trial index within its run
+    index: int  # type: ignore[assignment]  # a field named index shadows tuple.index (mypy#5380)
     seed: int  #: the run's seed; the trial's own seeds derive from (seed, task_number, index)
     task_number: int = 0  #: the task's number in its protocol (paired design)
     cost: float = 1.0  #: expected wall time relative to the other jobs (longest first)

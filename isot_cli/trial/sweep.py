@@ -69,7 +69,7 @@ MANIFEST, TRIALS, SUMMARY = "manifest.json", "trials.jsonl", "summary.json"
 class Point(NamedTuple):
     """One point of the grid."""
 
-    index: int
+    index: int  # type: ignore[assignment]  # a field named index shadows tuple.index (mypy#5380)
     params: dict[str, Any]  #: grid key (as the sweep file writes it) -> value
     task: TaskFile  #: the task with the point's values, resolved
     task_json: str
