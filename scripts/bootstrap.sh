@@ -1,7 +1,7 @@
 #!/usr/bin/env bash
 # Install everything isot needs on a fresh Debian (as root), then run one job:
 #   scripts/bootstrap.sh demo   -> the main job on the bundled defaults
-#   scripts/bootstrap.sh test   -> the whole test suite
+#   scripts/bootstrap.sh test   -> lint (ruff), format check, types (mypy), then the whole test suite
 # Extra arguments are passed on to the job. Safe to re-run: it installs only what is missing.
 set -euo pipefail
 cd "$(dirname "$0")/.."
@@ -42,6 +42,9 @@ case "$job" in
     .venv/bin/isot compare hhc-hrc "$@"
     ;;
   test)
+    .venv/bin/ruff check .
+    .venv/bin/ruff format --check .
+    .venv/bin/mypy
     .venv/bin/python -m pytest "$@"
     ;;
   *)
