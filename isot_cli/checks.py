@@ -2,7 +2,8 @@
 
 A scene (an MJCF file with a ``leader_mount`` site) is checked for the names isot addresses in it
 (:data:`SCENE_NAMES`; docs/experiments.md), then built and compiled as a trial builds it, with the robot and with
-a human follower. A task file's scene is also checked for the names the task and its stacks use. A perception
+a human follower. A task file's scene is also checked for the names the task and its stacks use, and each state's
+stack for what the robot follower needs of it in a state of that kind (the ``ee`` task). A perception
 dataset (``.npz``) is checked for being what ``isot train`` makes from the current models: a stale one is a
 warning (it still loads and works; the models fitted from it lag the simulation).
 """
@@ -17,6 +18,7 @@ from typing import NamedTuple
 import mujoco
 
 from isot_cli import constants as C
+from isot_cli.agents.robot import stack_contract
 from isot_cli.config.experiment import ProtocolSpec, TaskFile
 from isot_cli.config.kinds import validate_any
 from isot_cli.config.references import Resolved, protocol_references, task_references
@@ -268,25 +270,30 @@ def _task_scene_problems(task: TaskFile, spec: mujoco.MjSpec, scene: Path) -> tu
 
 
 def _check_task(task: TaskFile, robot: RobotKinematics) -> Checked:
-    """A task file's scene and stacks resolve; every stack validates and compiles; the scene has what the task and
-    its stacks name, and builds."""
+    """A task file's scene and stacks resolve; every stack validates and compiles and has what the follower needs in
+    the states that run it (:func:`~isot_cli.agents.robot.stack_contract`); the scene has what the task and its
+    stacks name, and builds."""
     references = task_references(task)
     scene = references[0].path
-    problems, warnings, stacks = [], [], []
+    problems, warnings, stacks = [], [], {}
     for path in dict.fromkeys(r.path for r in references[1:]):
         try:
             stack = load(StackSpec, path)
             warnings += compile_stack(stack, robot).warnings
-            stacks.append(stack)
+            stacks[path] = stack
         except InputError as exc:
             problems += exc.problems
+    for reference in references[1:]:  # each state's stack runs what the follower needs in a state of its kind
+        state = reference.key[1]
+        if reference.path in stacks and (message := stack_contract(task.states[state].kind, stacks[reference.path])):
+            problems.append(task.source.problem(reference.key, f"{message} (stack file {reference.path})"))
     try:
         spec = _spec(scene)
         problems += scene_problems(scene, spec)
         task_problems, task_warnings = _task_scene_problems(task, spec, scene)
         problems += task_problems
         warnings += task_warnings
-        for stack in stacks:
+        for stack in stacks.values():
             problems += _stack_scene_problems(stack, spec, scene)
         if not problems:
             check_scene(scene)

@@ -164,3 +164,25 @@ def test_resolve_task_of_a_model_read_from_no_file_uses_the_library():
     task = TaskFile.model_validate(load_yaml(C.TASKS_DIR / "marker_cap.yaml").data)
     resolved = resolve_task(task)
     assert resolved.scene == str((C.SCENES_DIR / "marker_cap.xml").resolve()) and "task" not in resolved.resolved
+
+
+def test_validate_checks_each_states_stack_for_what_the_follower_needs(tmp_path):
+    path = study(tmp_path / "study")
+    stack = tmp_path / "study" / "stacks" / "grasp.yaml"
+    stack.write_text(stack.read_text().replace("{name: ee,", "{name: hand,"))
+    (tmp_path / "study" / "stacks" / "lift.yaml").write_text(
+        "name: lift\nlevels:\n  - tasks: [{name: ee, type: orientation, frame: tcp}]\n"
+    )
+    path.write_text(path.read_text().replace("stack: manipulate,", "stack: lift,"))
+    task = load(TaskFile, path)
+    result = runner.invoke(app, ["validate", str(path)])
+    assert result.exit_code == 2
+    assert result.stderr.strip().splitlines() == [
+        f"{path}:{task.source.line(('states', 'grasp', 'stack'))}: states.grasp.stack: stack 'grasp' has no task "
+        "named 'ee': in a grasp state the follower moves the hand with it, which must be a cartesian or position "
+        f"task (stack file {stack})",
+        f"{path}:{task.source.line(('states', 'manipulate', 'stack'))}: states.manipulate.stack: task 'ee' of "
+        "stack 'lift' has type orientation: in a manipulate state the follower gives it position targets, so it "
+        f"must be a cartesian or position task (stack file {stack.parent / 'lift.yaml'})",
+    ]
+    assert runner.invoke(app, ["validate", str(stack)]).exit_code == 0  # a stack without 'ee' is valid by itself

@@ -18,7 +18,8 @@ from isot_cli.agents.follower import (
     seen_object,
     seen_position,
 )
-from isot_cli.config.experiment import ObjectSpec, StateSpec, TaskFile
+from isot_cli.config.experiment import ObjectSpec, StateKind, StateSpec, TaskFile
+from isot_cli.config.stack import StackSpec
 from isot_cli.control.compiler import CompiledStack
 from isot_cli.control.controller import StackController
 from isot_cli.control.grip import PadForce
@@ -38,6 +39,37 @@ PadForces = Callable[[mujoco.MjData], Sequence[PadForce]]
 #: object's half width plus RESEAT_CLEARANCE for REOPEN_TIME [s], [m].
 SETTLE_TIME = 0.5
 RESEAT_CLEARANCE = 0.004
+#: The task of every stack outside a home state that the follower moves the hand with (its goal in pregrasp,
+#: grasp and manipulate, ``at_target`` in all of them): a task of one of EE_TYPES (a position target) [-].
+EE_TASK = "ee"
+EE_TYPES = ("cartesian", "position")
+
+
+def stack_contract(kind: StateKind, stack: StackSpec) -> str | None:
+    """Why the follower cannot run ``stack`` in a state of ``kind``, or ``None`` when it can: a home state's stack
+    must start with a posture task (``at_target`` is its target reached), every other one must have the
+    :data:`EE_TASK` of a type in :data:`EE_TYPES`. :func:`isot_cli.checks` reports it against the state."""
+    tasks = [task for level in stack.levels for task in level.tasks]
+    if kind == "home":
+        if tasks[0].type == "posture":
+            return None
+        return (
+            f"stack {stack.name!r} starts with {tasks[0].type} task {tasks[0].name!r}: in a home state the "
+            "follower is home when the stack's first task, which must be a posture task, reaches its target"
+        )
+    types = " or ".join(EE_TYPES)
+    ee = next((task for task in tasks if task.name == EE_TASK), None)
+    if ee is None:
+        return (
+            f"stack {stack.name!r} has no task named {EE_TASK!r}: in a {kind} state the follower moves the hand "
+            f"with it, which must be a {types} task"
+        )
+    if ee.type not in EE_TYPES:
+        return (
+            f"task {EE_TASK!r} of stack {stack.name!r} has type {ee.type}: in a {kind} state the follower gives "
+            f"it position targets, so it must be a {types} task"
+        )
+    return None
 
 
 class RobotFollower:
@@ -130,7 +162,7 @@ class RobotFollower:
             return (
                 isinstance(task, PostureTask) and float(np.abs(self.loop.q - task.q_target).max()) < POSTURE_TOLERANCE
             )
-        task = stack.task("ee")
+        task = stack.task(EE_TASK)
         reference_done = t >= task.reference.t0 + task.reference.duration
         config = self.loop.configuration()
         close = float(np.linalg.norm(config.pose(task.frame).position - self.goal)) < POSITION_TOLERANCE
@@ -151,7 +183,7 @@ class RobotFollower:
         stack = self.stacks[spec.stack]
         config = self.loop.configuration()
         self.controller.activate(stack, config, self.data.time)
-        ee = stack.tasks.get("ee")
+        ee = stack.tasks.get(EE_TASK)
         tcp = config.pose(C.TCP_SITE)
         rotation = tcp.rotation
         if spec.kind == "home":
@@ -189,7 +221,7 @@ class RobotFollower:
         pads, re-seat the grasp once if it is outside the friction cone)."""
         if self.spec is None or self.spec.kind != "grasp":
             return
-        t, ee = self.data.time, self.controller.active.task("ee")
+        t, ee = self.data.time, self.controller.active.task(EE_TASK)
         if self.phase == "reopen" and t - self.phase_time > REOPEN_TIME:
             self._grip(self._closed())
             self.phase, self.phase_time = "closing", t
