@@ -270,3 +270,39 @@ def test_failure_taxonomy_counts_by_state_and_cause():
     ]
     assert failure_class("gave up: 4 grasps of the localized object failed") == "gave up: the grasps failed"
     assert failure_class("something new") == "something new"
+
+
+#: The bundled states renamed; a state of kind pregrasp is named "grasp", so a metric going by names would measure
+#: the grasp window in it.
+RENAMED = {"home": "rest", "pregrasp": "grasp", "grasp": "take", "manipulate": "hold", "release": "let_go"}
+
+
+def renamed_trial(meta):
+    """``meta`` of :func:`synthetic_trial` with its states named as in RENAMED."""
+    transitions = [tr | {"from": RENAMED[tr["from"]], "to": RENAMED[tr["to"]]} for tr in meta["transitions"]]
+    return meta | {"transitions": transitions}
+
+
+def test_the_metrics_go_by_the_states_kinds_not_their_names(tmp_path):
+    import json
+
+    from isot_cli.trial.runner import recompute_metrics
+
+    meta, log = synthetic_trial()
+    kinds = {name: kind for kind, name in RENAMED.items()}
+    expected = M.trial_metrics(log, meta["events"], meta["transitions"])
+    assert M.trial_metrics(log, meta["events"], renamed_trial(meta)["transitions"], kinds) == expected
+    assert M.state_visit(renamed_trial(meta)["transitions"], "grasp", 0.0, kinds) == (2.5, 3.6)
+    assert M.state_visit(renamed_trial(meta)["transitions"], "grasp", 0.0) == (1.2, 2.5)  # by name: the pregrasp
+    trials = [synthetic_trial(k, shift=(0.01 * k, 0.0, 0.0)) for k in range(3)]
+    original = run_metrics(trials, "hrc", pipeline=False)
+    assert run_metrics([(renamed_trial(m), lg) for m, lg in trials], "hrc", False, kinds) == original
+    # isot metrics: the kinds from the task the manifest records
+    states = {name: {"kind": kind, "stack": kind} for name, kind in kinds.items()}
+    manifest = {"condition": "hrc", "perception": "ground_truth", "config": {"states": states}}
+    (tmp_path / "manifest.json").write_text(json.dumps(manifest))
+    for m, lg in trials:
+        (tmp_path / f"trial_{m['index']:04d}.json").write_text(json.dumps(renamed_trial(m)))
+        np.savez_compressed(tmp_path / f"trial_{m['index']:04d}.npz", **lg)
+    assert recompute_metrics(tmp_path) == original
+    assert M.state_kinds(manifest["config"]) == kinds and M.state_kinds(None) == {}

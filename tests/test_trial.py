@@ -1,4 +1,4 @@
-"""End-to-end collaborative trials (slow: each simulates ~15 s at 1 kHz)."""
+"""End-to-end collaborative trials (most slow: each HRC trial simulates ~15 s at 1 kHz)."""
 
 import json
 
@@ -207,3 +207,38 @@ def test_failing_trial_is_recorded_and_the_run_completes(tmp_path, monkeypatch):
     assert metrics["summary"]["success_rate"] == 0.0
     assert (tmp_path / "run" / "trial_0000.json").exists() and (tmp_path / "run" / "metrics.json").exists()
     assert not (tmp_path / "run" / "trial_07.json").exists()
+
+
+RENAMED = {"home": "rest", "pregrasp": "grasp", "grasp": "take", "manipulate": "hold", "release": "let_go"}
+
+
+def renamed_task(task, names):
+    """``task`` with its states renamed by ``names`` wherever it names them (kinds unchanged)."""
+    from isot_cli.config.experiment import TaskFile
+
+    data = task.model_dump(mode="json", by_alias=True)
+    data["states"] = {names[name]: state for name, state in data["states"].items()}
+    data["initial"] = names[data["initial"]]
+    for transition in data["transitions"] + (data["human_follower"]["transitions"] or []):
+        transition["from"], transition["to"] = names[transition["from"]], names[transition["to"]]
+    for pipeline in ("tracking", "detection", "tactile"):
+        active = data["perception"][pipeline]["active"]
+        data["perception"][pipeline]["active"] = active if active == "all" else [names[s] for s in active]
+    return TaskFile.model_validate(data)
+
+
+@pytest.mark.parametrize("condition", [pytest.param("hrc", marks=pytest.mark.slow), "hhc"])  # HHC: 3 s
+def test_a_task_with_renamed_states_gets_the_same_events_and_metrics(condition):
+    from isot_cli.trial.runner import metrics_from_results
+
+    task = load_task(C.TASKS_DIR / "bolt_nut.yaml", ["perception.mode=ground_truth"])
+    other = renamed_task(task, RENAMED)
+    assert other.kinds == {name: kind for kind, name in RENAMED.items()}
+    a = run_trial(plan_trial(task, condition), trial_setup(task, 0, 0))
+    b = run_trial(plan_trial(other, condition), trial_setup(other, 0, 0))
+    assert a.success and b.success and a.events == b.events
+    assert [tr | {"from": RENAMED[tr["from"]], "to": RENAMED[tr["to"]]} for tr in a.transitions] == b.transitions
+    pipeline = plan_trial(task, condition).pipeline
+    assert metrics_from_results([a], condition, pipeline, task.kinds) == metrics_from_results(
+        [b], condition, pipeline, other.kinds
+    )

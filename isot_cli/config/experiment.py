@@ -372,6 +372,11 @@ class TaskFile(FileModel):
     timeout: float = Field(40.0, gt=0, description="a trial fails when it has not ended by then [s]")
     log: LogSpec = LogSpec()
 
+    @property
+    def kinds(self) -> dict[str, StateKind]:
+        """Each state's kind by its name: what the followers, the trial's events and the metrics go by."""
+        return {name: state.kind for name, state in self.states.items()}
+
     @model_validator(mode="after")
     def _check_machine(self) -> TaskFile:
         names = list(self.states)

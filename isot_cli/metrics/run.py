@@ -11,7 +11,7 @@ from collections.abc import Mapping, Sequence
 import numpy as np
 
 from isot_cli.metrics.perception import perception_metrics, summarize_perception
-from isot_cli.metrics.table1 import VALUES, summarize, trial_metrics, wrist_path
+from isot_cli.metrics.table1 import VALUES, Kinds, summarize, trial_metrics, wrist_path
 
 #: The base frame of each follower, in which the approach adaptation is taken.
 FRAMES = {"HRC": "Panda base (world origin)", "HHC": "human follower's left shoulder"}
@@ -23,10 +23,13 @@ TABLE_KEYS = ("trials", "failures", "approach_frame") + tuple(
 )
 
 
-def run_metrics(trials: Sequence[tuple[dict, Mapping[str, np.ndarray]]], condition: str, pipeline: bool) -> dict:
+def run_metrics(
+    trials: Sequence[tuple[dict, Mapping[str, np.ndarray]]], condition: str, pipeline: bool, kinds: Kinds | None = None
+) -> dict:
     """``metrics.json``'s content, ``{"summary", "trials"}``, from the trials' ``(trial_KK.json content, time
     series)`` (an empty time series for a trial that raised); the perception errors only for trials that perceived
-    through the pipelines (the oracle's estimates are the truth)."""
+    through the pipelines (the oracle's estimates are the truth). ``kinds``: the task's state kinds by name
+    (:attr:`~isot_cli.config.experiment.TaskFile.kinds`; ``None``: each name is its kind)."""
     rows, paths, logged_origin = [], [], True
     for meta, log in sorted(trials, key=lambda trial: trial[0]["index"]):
         row = {
@@ -38,7 +41,7 @@ def run_metrics(trials: Sequence[tuple[dict, Mapping[str, np.ndarray]]], conditi
         if meta.get("limits") is not None:
             row["limits"] = meta["limits"]
         if log:
-            row |= trial_metrics(log, meta["events"], meta["transitions"])
+            row |= trial_metrics(log, meta["events"], meta["transitions"], kinds)
             row |= perception_metrics(log) if pipeline else {}
             path = wrist_path(log, meta["events"]) if meta["success"] else None
             if path is not None:

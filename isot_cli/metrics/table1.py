@@ -6,7 +6,8 @@ A trial is given as ``(log, events, transitions)``: ``log`` the time series of
 ``signal_*``, ``contact_centroid`` [m] in the grasped object's frame), ``events`` the first time [s] of each named
 event of ``trial_KK.json`` (``left_home``, ``object_localized``, ``at_pregrasp``, ``grasp_established``,
 ``lift_done``, ``released``, ``manipulation_end``, ``follower_home``), ``transitions`` its state transitions
-(``time``, ``from``, ``to``).
+(``time``, ``from``, ``to``, state names). The metrics go by the states' kinds (``kinds``: the task's state name ->
+its ``kind``), not their names, so a task whose states are named otherwise is measured alike.
 """
 
 from __future__ import annotations
@@ -19,8 +20,8 @@ import numpy as np
 
 from isot_cli.metrics.statistics import bootstrap_interval, wilson_interval
 
-#: The latency windows along the trial, in order: (name, the follower's state whose wrist movement is the response;
-#: None: the response is not a movement).
+#: The latency windows along the trial, in order: (name, the kind of the follower's state whose wrist movement is
+#: the response; None: the response is not a movement).
 WINDOWS = (
     ("hold_up -> reach", "pregrasp"),
     ("localized -> grasp", "grasp"),
@@ -55,6 +56,8 @@ VALUES = (
 )
 
 Log = Mapping[str, np.ndarray]
+#: A task's state name -> its kind (``StateSpec.kind``); a name missing from it is its own kind.
+Kinds = Mapping[str, str]
 
 
 class Approach(NamedTuple):
@@ -119,7 +122,7 @@ def first_true(log: Log, values: np.ndarray, after: float | None = 0.0) -> float
 
 
 def contact_start(log: Log, events: Mapping[str, float]) -> float | None:
-    """Start of the two-pad contact that the (first) transition into ``manipulate`` followed: the rising edge of
+    """Start of the two-pad contact that the (first) transition into a manipulate state followed: the rising edge of
     ``signal_grasp_established`` before it; the transition itself in logs without the signal."""
     if "grasp_established" not in events:
         return None
@@ -132,13 +135,27 @@ def contact_start(log: Log, events: Mapping[str, float]) -> float | None:
     return float(log["t"][i])
 
 
-def state_visit(transitions: Sequence[Mapping], state: str, after: float) -> tuple[float, float] | None:
-    """(entry, exit) times [s] of the first visit to ``state`` entered at or after ``after`` (exit: inf if never
-    left); None when there is none."""
-    entry = next((tr["time"] for tr in transitions if tr["to"] == state and tr["time"] >= after - EPS), None)
+def state_kinds(task: Mapping | None) -> dict[str, str]:
+    """:data:`Kinds` of a task as a run records it (``manifest.json``'s ``config``); {} without one (a name is then
+    its own kind, as in the bundled tasks)."""
+    states = (task or {}).get("states") or {}
+    return {name: state["kind"] for name, state in states.items() if "kind" in state}
+
+
+def state_visit(
+    transitions: Sequence[Mapping], kind: str, after: float, kinds: Kinds | None = None
+) -> tuple[float, float] | None:
+    """(entry, exit) times [s] of the first visit to a state of ``kind`` entered at or after ``after`` (exit: inf if
+    never left); None when there is none."""
+    kinds = kinds or {}
+
+    def of(name: str) -> str:
+        return kinds.get(name, name)
+
+    entry = next((tr["time"] for tr in transitions if of(tr["to"]) == kind and tr["time"] >= after - EPS), None)
     if entry is None:
         return None
-    return entry, next((tr["time"] for tr in transitions if tr["from"] == state and tr["time"] > entry), math.inf)
+    return entry, next((tr["time"] for tr in transitions if of(tr["from"]) == kind and tr["time"] > entry), math.inf)
 
 
 def movement_onset(log: Log, start: float, end: float) -> float:
@@ -155,11 +172,13 @@ def movement_onset(log: Log, start: float, end: float) -> float:
     return max(float(t[i0 + k]), start)
 
 
-def latency(log: Log, events: Mapping[str, float], transitions: Sequence[Mapping]) -> Latency:
+def latency(
+    log: Log, events: Mapping[str, float], transitions: Sequence[Mapping], kinds: Kinds | None = None
+) -> Latency:
     """Response lags and motion durations over consecutive, disjoint windows [cue, onset, completion]; a cue that
     comes before the previous window's completion counts from that completion. The onset is sought in the first
-    visit to the response's state after the cue. A window whose cue or completion never happened is None, and so
-    are the sums."""
+    visit to a state of the response's kind after the cue. A window whose cue or completion never happened is None,
+    and so are the sums."""
     palm = first_true(log, gesture(log, "open_palm"), events.get("grasp_established"))
     contact = contact_start(log, events)
     windows = (
@@ -171,19 +190,19 @@ def latency(log: Log, events: Mapping[str, float], transitions: Sequence[Mapping
     )
     lags, motions = {}, {}
     cursor = -math.inf
-    for (name, state), (cue, done) in zip(WINDOWS, windows):
+    for (name, kind), (cue, done) in zip(WINDOWS, windows):
         lag = motion = None
         if cue is not None and done is not None and done >= max(cue, cursor):
             cue = max(cue, cursor)
             onset = done
-            if state is not None:
-                visit = state_visit(transitions, state, cue) or (cue, done)
+            if kind is not None:
+                visit = state_visit(transitions, kind, cue, kinds) or (cue, done)
                 onset = min(movement_onset(log, max(cue, visit[0]), min(done, visit[1])), done)
             lag, motion = onset - cue, done - onset
         if done is not None:
             cursor = max(cursor, done)
         lags[name] = lag
-        if state is not None:
+        if kind is not None:
             motions[name] = motion
     return Latency(_total(lags.values()), _total(motions.values()), lags, motions)
 
@@ -280,9 +299,11 @@ def repeatability(paths: Sequence[np.ndarray]) -> float | None:
     return pair_mean(consistency_matrix(paths), list(range(len(paths))))
 
 
-def trial_metrics(log: Log, events: Mapping[str, float], transitions: Sequence[Mapping]) -> dict:
+def trial_metrics(
+    log: Log, events: Mapping[str, float], transitions: Sequence[Mapping], kinds: Kinds | None = None
+) -> dict:
     approach = approach_adaptation(log, events)
-    lat = latency(log, events, transitions)
+    lat = latency(log, events, transitions, kinds)
     return {
         "approach_dr_m": None if approach is None else approach.dr_m,
         "approach_dtheta_rad": None if approach is None else approach.dtheta_rad,
@@ -344,7 +365,7 @@ def summarize(trials: Sequence[dict], paths: Sequence[np.ndarray]) -> dict:
         )
     for key, names in (
         ("latency_cues_s", [name for name, _ in WINDOWS]),
-        ("motion_cues_s", [name for name, state in WINDOWS if state is not None]),
+        ("motion_cues_s", [name for name, kind in WINDOWS if kind is not None]),
     ):
         out[key] = {name: _mean([t[key][name] for t in ok if t.get(key, {}).get(name) is not None]) for name in names}
     return out

@@ -28,6 +28,7 @@ from matplotlib.patches import Patch  # noqa: E402
 from isot_cli import constants as C  # noqa: E402
 from isot_cli.config.experiment import TaskFile  # noqa: E402
 from isot_cli.errors import InputError  # noqa: E402
+from isot_cli.metrics.table1 import state_kinds  # noqa: E402
 from isot_cli.trial.replay import Replay, load_replay, pose, qpos_at, situation_at  # noqa: E402
 
 #: The paper's per-task snapshot figure (Figs. 9-10: "Task 1: Human-robot collaborating on screwing a bolt into a
@@ -189,14 +190,16 @@ def snapshots(directory: Path, key: tuple[str, str], replay: Replay, colours: di
 
 
 def _pregrasp_instants(replay: Replay) -> list[float]:
-    """The first pregrasp visit that found the object (pregrasp -> grasp), from its end (one log step before the
-    transition) back to its start every :data:`DETECTION_SCAN` s [s]; empty without one."""
+    """The first visit to a pregrasp state that found the object (pregrasp -> grasp, by the states' kinds), from its
+    end (one log step before the transition) back to its start every :data:`DETECTION_SCAN` s [s]; empty without
+    one."""
     transitions = replay.trial["transitions"]
+    kinds = state_kinds(replay.manifest.get("config"))
     starts = [0.0] + [tr["time"] for tr in transitions]
     found = [
         (start, end["time"])
         for start, end in zip(starts, transitions)
-        if end["from"] == "pregrasp" and end["to"] == "grasp"
+        if kinds.get(end["from"], end["from"]) == "pregrasp" and kinds.get(end["to"], end["to"]) == "grasp"
     ]
     if not found:
         return []

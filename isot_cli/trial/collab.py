@@ -15,7 +15,7 @@ from isot_cli.agents.follower import Follower
 from isot_cli.agents.human_follower import HumanFollower
 from isot_cli.agents.leader import Leader, draw_leader
 from isot_cli.agents.robot import RobotFollower, friction_threshold
-from isot_cli.config.experiment import ObjectSpec, TaskFile
+from isot_cli.config.experiment import ObjectSpec, StateKind, TaskFile
 from isot_cli.control.monitor import report_json
 from isot_cli.errors import InfeasibleError
 from isot_cli.fsm import StateMachine
@@ -173,7 +173,7 @@ def run_trial(plan: TrialPlan, setup: TrialSetup) -> TrialResult:
             signals = perception.signals(data, machine.state)
             signals["at_target"] = float(follower.at_target())
             signals["grasp_failed"] = float(follower.grasp_failed())
-            _note_events(events, machine.state, signals, data.time)
+            _note_events(events, task.states[machine.state].kind, signals, data.time)
             if leader.phase == "done" and released_once and machine.state == task.initial and signals["at_target"]:
                 events.setdefault("follower_home", data.time)
                 recorder.record(data, machine.state, signals, follower)
@@ -181,9 +181,10 @@ def run_trial(plan: TrialPlan, setup: TrialSetup) -> TrialResult:
             event = machine.update(data.time, signals)
             if event is not None:
                 transitions.append({"time": event.time, "from": event.source, "to": event.target, "cause": event.cause})
-                _note_transition(events, event)
+                source, target = task.states[event.source].kind, task.states[event.target].kind
+                _note_transition(events, source, target, event.time)
                 follower.enter(event.target, signals)
-                released_once = released_once or event.target == "release"
+                released_once = released_once or target == "release"
                 if follower.aborted:
                     failure = f"{follower.aborted} (in state {event.target!r})"
                     break
@@ -224,29 +225,31 @@ def run_trial(plan: TrialPlan, setup: TrialSetup) -> TrialResult:
     )
 
 
-def _note_events(events: dict[str, float], state: str, signals: dict[str, float], t: float) -> None:
-    """First times of the cues and responses of the latency metric, seen at the signal rate."""
+def _note_events(events: dict[str, float], kind: StateKind, signals: dict[str, float], t: float) -> None:
+    """First times of the cues and responses of the latency metric, seen at the signal rate in a state of
+    ``kind``."""
 
     def first(name: str, condition: bool) -> None:
         if condition and name not in events:
             events[name] = t
 
     first("leader_holds_up", signals["leader_holding_up"] > 0.5)
-    first("at_pregrasp", state == "pregrasp" and signals["at_target"] > 0.5)
-    first("object_localized", state == "pregrasp" and signals["object_visible"] > 0.5)
-    first("lift_done", state == "manipulate" and signals["at_target"] > 0.5)
+    first("at_pregrasp", kind == "pregrasp" and signals["at_target"] > 0.5)
+    first("object_localized", kind == "pregrasp" and signals["object_visible"] > 0.5)
+    first("lift_done", kind == "manipulate" and signals["at_target"] > 0.5)
     first("leader_open_palm", signals["leader_open_palm"] > 0.5 and "grasp_established" in events)
-    first("released", state == "release" and signals["contact_left"] < 0.5 and signals["contact_right"] < 0.5)
+    first("released", kind == "release" and signals["contact_left"] < 0.5 and signals["contact_right"] < 0.5)
     first("leader_at_home", signals["leader_at_home"] > 0.5 and "leader_open_palm" in events)
 
 
-def _note_transition(events: dict[str, float], event) -> None:
-    if event.source == "home" and "left_home" not in events:
-        events["left_home"] = event.time
-    if event.target == "manipulate" and "grasp_established" not in events:
-        events["grasp_established"] = event.time
-    if event.source == "manipulate" and event.target != "grasp":
-        events["manipulation_end"] = event.time
+def _note_transition(events: dict[str, float], source: StateKind, target: StateKind, t: float) -> None:
+    """The events of a transition at ``t`` from a state of kind ``source`` to one of kind ``target``."""
+    if source == "home" and "left_home" not in events:
+        events["left_home"] = t
+    if target == "manipulate" and "grasp_established" not in events:
+        events["grasp_established"] = t
+    if source == "manipulate" and target != "grasp":
+        events["manipulation_end"] = t
 
 
 class Recorder:

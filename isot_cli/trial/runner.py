@@ -26,6 +26,7 @@ from isot_cli.config.overrides import validate_overridden
 from isot_cli.config.references import resolve_task, sha256, task_references
 from isot_cli.config.source import load_yaml
 from isot_cli.metrics.run import run_metrics
+from isot_cli.metrics.table1 import Kinds, state_kinds
 from isot_cli.trial.engine import Finished, TrialJob, run_jobs
 from isot_cli.trial.plan import TrialPlan, load_stacks
 from isot_cli.trial.replay import manifest_entry
@@ -145,7 +146,7 @@ def run_all(runs: list[RunSpec], jobs: int | None = None, progress: Callable[[in
     for run in runs:
         key = str(run.out)
         done = sorted(results[key], key=lambda r: r.index)
-        metrics = metrics_from_results(done, run.plan.condition, pipeline=run.plan.pipeline)
+        metrics = metrics_from_results(done, run.plan.condition, pipeline=run.plan.pipeline, kinds=run.plan.task.kinds)
         (run.out / "metrics.json").write_text(metrics_text(metrics))
         timing = {
             "wall_time_s": time.perf_counter() - started,
@@ -200,10 +201,11 @@ def _write_trial(out: Path, result) -> None:
     stem.with_suffix(".json").write_text(json.dumps(_trial_record(result), indent=2) + "\n")
 
 
-def metrics_from_results(results, condition: str, pipeline: bool = True) -> dict:
+def metrics_from_results(results, condition: str, pipeline: bool = True, kinds: Kinds | None = None) -> dict:
     """``metrics.json``'s content from the trials as they were written (events rounded as in trial_KK.json), so
-    that :func:`recompute_metrics` gives the same bytes."""
-    return run_metrics([(_trial_record(r), r.log) for r in results], condition, pipeline)
+    that :func:`recompute_metrics` gives the same bytes (``kinds``: the task's state kinds, which the manifest's
+    ``config`` records)."""
+    return run_metrics([(_trial_record(r), r.log) for r in results], condition, pipeline, kinds)
 
 
 def metrics_text(metrics: dict) -> str:
@@ -225,7 +227,12 @@ def load_trials(directory: Path) -> list[tuple[dict, dict]]:
 def recompute_metrics(directory: Path) -> dict:
     """``metrics.json``'s content recomputed from a run directory's saved trials, without simulating."""
     manifest = json.loads((directory / "manifest.json").read_text())
-    return run_metrics(load_trials(directory), manifest["condition"], pipeline=manifest["perception"] == "pipeline")
+    return run_metrics(
+        load_trials(directory),
+        manifest["condition"],
+        pipeline=manifest["perception"] == "pipeline",
+        kinds=state_kinds(manifest.get("config")),
+    )
 
 
 def load_timing(directory: Path) -> dict:
