@@ -15,7 +15,7 @@ perception:                # the paper's three pipelines; mode: ground_truth is 
     cutoff: 2.0            # [Hz]
     bone_tolerance: 0.3
     hold_rise: 0.15        # [m]
-    palm_below_shoulder: -0.15  # [m]
+    palm_above_shoulder: -0.15  # [m]: open palm with the wrist at most 0.15 m below the shoulder
     home_radius: 0.04      # [m]
     active: all
   detection:               # eye-in-hand object detection (paper III-C)

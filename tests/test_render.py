@@ -121,3 +121,22 @@ def test_playback_pauses_and_steps():
     playback.key(Playback.SPACE)
     playback.advance(5.0)
     assert playback.t == pytest.approx(0.9)  # stops at the last sample
+
+
+def test_an_older_runs_task_is_read_with_its_keys_renamed(tmp_path):
+    from isot_cli.config.experiment import TaskFile
+    from isot_cli.config.validation import load
+    from isot_cli.errors import InputError
+    from isot_cli.trial.replay import recorded_task
+    from isot_cli.trial.runner import load_task
+
+    task = load_task(C.TASKS_DIR / "bolt_nut.yaml")
+    config = task.model_dump(mode="json", by_alias=True)
+    tracking = config["perception"]["tracking"]
+    tracking["palm_below_shoulder"] = tracking.pop("palm_above_shoulder")  # as manifests before issue 12 have it
+    assert recorded_task(config) == TaskFile.model_validate(task.model_dump(mode="json", by_alias=True))
+    assert "palm_below_shoulder" in tracking  # the manifest's own dict is left as it is
+    old = tmp_path / "bolt_nut.yaml"  # a task file must use the current name
+    old.write_text((C.TASKS_DIR / "bolt_nut.yaml").read_text().replace("palm_above_shoulder", "palm_below_shoulder"))
+    with pytest.raises(InputError, match="did you mean 'palm_above_shoulder'"):
+        load(TaskFile, old)

@@ -253,7 +253,9 @@ class TrackingSpec(StrictModel):
         "calibrated length by more than this share is occluded [-]",
     )
     hold_rise: float = Field(0.15, gt=0, description="holding up: wrist raised this much above its home [m]")
-    palm_below_shoulder: float = Field(-0.15, description="open palm: wrist higher than the shoulder plus this [m]")
+    palm_above_shoulder: float = Field(
+        -0.15, description="open palm: wrist higher than this above the shoulder (negative: below it) [m]"
+    )
     home_radius: float = Field(0.04, gt=0, description="at home: wrist within this of its calibrated home [m]")
     active: ActiveStates = Field("all", description="states that run the pipeline ('all' or a list)")
 

@@ -194,10 +194,11 @@ class Gestures(NamedTuple):
 
 def gestures(spec: TrackingSpec, wrist: np.ndarray, shoulder: np.ndarray, wrist_home: np.ndarray) -> Gestures:
     """Holding the object up: the wrist raised ``hold_rise`` above its home but below the open-palm height. Open
-    palm: the wrist above the shoulder plus ``palm_below_shoulder``. At home: the wrist within ``home_radius``."""
+    palm: the wrist higher than ``palm_above_shoulder`` above the shoulder. At home: the wrist within
+    ``home_radius``."""
     if np.isnan(wrist).any() or np.isnan(wrist_home).any():
         return Gestures(False, False, False)
-    palm = bool(wrist[2] > shoulder[2] + spec.palm_below_shoulder) if not np.isnan(shoulder).any() else False
+    palm = bool(wrist[2] > shoulder[2] + spec.palm_above_shoulder) if not np.isnan(shoulder).any() else False
     raised = bool(wrist[2] > wrist_home[2] + spec.hold_rise)
     home = bool(np.linalg.norm(wrist - wrist_home) < spec.home_radius)
     return Gestures(raised and not palm, palm, home)

@@ -26,10 +26,9 @@ import numpy as np  # noqa: E402
 from matplotlib.patches import Patch  # noqa: E402
 
 from isot_cli import constants as C  # noqa: E402
-from isot_cli.config.experiment import TaskFile  # noqa: E402
 from isot_cli.errors import InputError  # noqa: E402
 from isot_cli.metrics.table1 import state_kinds  # noqa: E402
-from isot_cli.trial.replay import Replay, load_replay, pose, qpos_at, situation_at  # noqa: E402
+from isot_cli.trial.replay import Replay, load_replay, pose, qpos_at, recorded_task, situation_at  # noqa: E402
 
 #: The paper's per-task snapshot figure (Figs. 9-10: "Task 1: Human-robot collaborating on screwing a bolt into a
 #: nut", "Task 2: ... detaching a marker from a cap").
@@ -252,7 +251,7 @@ def detection_figure(directory: Path, key: tuple[str, str], replay: Replay) -> F
     )
     from isot_cli.perception.pipeline import detector_settings
 
-    task = TaskFile.model_validate(replay.manifest["config"])
+    task = recorded_task(replay.manifest["config"])
     spec = task.perception.detection
     instants = _pregrasp_instants(replay)
     if (
@@ -390,7 +389,7 @@ def tracking_figure(directory: Path, key: tuple[str, str], replay: Replay) -> Fi
     from isot_cli.perception.tracking import PARENT, SkeletonTracker
     from isot_cli.trial.plan import sensor_timing
 
-    task = TaskFile.model_validate(replay.manifest["config"])
+    task = recorded_task(replay.manifest["config"])
     spec = task.perception.tracking
     model = load_scene(task.scene, timing=sensor_timing(task.perception)).model  # the keypoint sensors it reads
     data = mujoco.MjData(model)

@@ -19,12 +19,29 @@ from typing import NamedTuple
 import mujoco
 import numpy as np
 
+from isot_cli.config.experiment import TaskFile
 from isot_cli.errors import InputError, Problem
 from isot_cli.models.scene import SensorTiming
 from isot_cli.trial.plan import SceneArgs, TrialPlan
 
 #: The trial log's replay keys.
 REPLAY_KEYS = ("replay_t", "replay_qpos")
+#: Task-file keys renamed since older run directories recorded their task: (where, old name, new name); the value
+#: keeps its meaning (issue 12: ``palm_below_shoulder`` was always added to the shoulder height).
+RENAMED_KEYS = ((("perception", "tracking"), "palm_below_shoulder", "palm_above_shoulder"),)
+
+
+def recorded_task(config: dict) -> TaskFile:
+    """The task a run's ``manifest.json`` recorded (its ``config``), with the keys of :data:`RENAMED_KEYS` under
+    their current names (a task file must use those)."""
+    data = copy.deepcopy(config)
+    for where, old, new in RENAMED_KEYS:
+        node = data
+        for part in where:
+            node = node.get(part) if isinstance(node, dict) else None
+        if isinstance(node, dict) and old in node and new not in node:
+            node[new] = node.pop(old)
+    return TaskFile.model_validate(data)
 
 
 class ReplayRecorder:
