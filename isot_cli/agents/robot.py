@@ -39,6 +39,8 @@ PadForces = Callable[[mujoco.MjData], Sequence[PadForce]]
 #: object's half width plus RESEAT_CLEARANCE for REOPEN_TIME [s], [m].
 SETTLE_TIME = 0.5
 RESEAT_CLEARANCE = 0.004
+#: The grasp's descent from the approach point onto the grasp point takes this share of the state's move_time [-].
+DESCENT_SHARE = 0.8
 #: The task of every stack outside a home state that the follower moves the hand with (its goal in pregrasp,
 #: grasp and manipulate, ``at_target`` in all of them): a task of one of EE_TYPES (a position target) [-].
 EE_TASK = "ee"
@@ -227,7 +229,7 @@ class RobotFollower:
             self.phase, self.phase_time = "closing", t
         elif self.phase == "approach" and self._arrived(ee):
             self.goal = self.grasp_point.copy()
-            self._move(ee, self.goal, None, 0.8 * self.spec.move_time)
+            self._move(ee, self.goal, None, DESCENT_SHARE * self.spec.move_time)
             self.phase, self.phase_time = "descend", t
         elif self.phase == "descend" and self._arrived(ee):
             self._grip(self._closed())

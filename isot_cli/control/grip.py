@@ -31,7 +31,7 @@ class PadForce(Protocol):
 class GripCommand(NamedTuple):
     opening: float  #: new opening command per finger [m]
     desired: float  #: f_d [N]
-    normal: float  #: f_n of the worst pad [N]
+    normal: float  #: f_n of the weaker pad, the smaller normal force (the one driven to f_d) [N]
 
 
 class GripForceTask:
