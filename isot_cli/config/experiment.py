@@ -256,7 +256,9 @@ class TrackingSpec(StrictModel):
         "calibrated length by more than this share is occluded [-]",
     )
     hold_rise: float = Field(0.15, gt=0, description="holding up: wrist raised this much above its home [m]")
-    palm_below_shoulder: float = Field(-0.15, description="open palm: wrist higher than the shoulder plus this [m]")
+    palm_above_shoulder: float = Field(
+        -0.15, description="open palm: wrist higher than this above the shoulder (negative: below it) [m]"
+    )
     home_radius: float = Field(0.04, gt=0, description="at home: wrist within this of its calibrated home [m]")
     active: ActiveStates = Field("all", description="states that run the pipeline ('all' or a list)")
 
@@ -374,6 +376,11 @@ class TaskFile(FileModel):
     transitions: list[TransitionSpec] = Field(min_length=1)
     timeout: float = Field(40.0, gt=0, description="a trial fails when it has not ended by then [s]")
     log: LogSpec = LogSpec()
+
+    @property
+    def kinds(self) -> dict[str, StateKind]:
+        """Each state's kind by its name: what the followers, the trial's events and the metrics go by."""
+        return {name: state.kind for name, state in self.states.items()}
 
     @model_validator(mode="after")
     def _check_machine(self) -> TaskFile:

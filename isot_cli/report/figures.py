@@ -27,9 +27,9 @@ from matplotlib.patches import Patch  # noqa: E402
 from matplotlib.typing import ColorType  # noqa: E402
 
 from isot_cli import constants as C  # noqa: E402
-from isot_cli.config.experiment import TaskFile  # noqa: E402
 from isot_cli.errors import InputError  # noqa: E402
-from isot_cli.trial.replay import Replay, load_replay, pose, qpos_at, situation_at  # noqa: E402
+from isot_cli.metrics.table1 import state_kinds  # noqa: E402
+from isot_cli.trial.replay import Replay, load_replay, pose, qpos_at, recorded_task, situation_at  # noqa: E402
 
 #: The paper's per-task snapshot figure (Figs. 9-10: "Task 1: Human-robot collaborating on screwing a bolt into a
 #: nut", "Task 2: ... detaching a marker from a cap").
@@ -190,14 +190,16 @@ def snapshots(directory: Path, key: tuple[str, str], replay: Replay, colours: di
 
 
 def _pregrasp_instants(replay: Replay) -> list[float]:
-    """The first pregrasp visit that found the object (pregrasp -> grasp), from its end (one log step before the
-    transition) back to its start every :data:`DETECTION_SCAN` s [s]; empty without one."""
+    """The first visit to a pregrasp state that found the object (pregrasp -> grasp, by the states' kinds), from its
+    end (one log step before the transition) back to its start every :data:`DETECTION_SCAN` s [s]; empty without
+    one."""
     transitions = replay.trial["transitions"]
+    kinds = state_kinds(replay.manifest.get("config"))
     starts = [0.0] + [tr["time"] for tr in transitions]
     found = [
         (start, end["time"])
         for start, end in zip(starts, transitions)
-        if end["from"] == "pregrasp" and end["to"] == "grasp"
+        if kinds.get(end["from"], end["from"]) == "pregrasp" and kinds.get(end["to"], end["to"]) == "grasp"
     ]
     if not found:
         return []
@@ -250,7 +252,7 @@ def detection_figure(directory: Path, key: tuple[str, str], replay: Replay) -> F
     )
     from isot_cli.perception.pipeline import detector_settings
 
-    task = TaskFile.model_validate(replay.manifest["config"])
+    task = recorded_task(replay.manifest["config"])
     spec = task.perception.detection
     instants = _pregrasp_instants(replay)
     if (
@@ -388,7 +390,7 @@ def tracking_figure(directory: Path, key: tuple[str, str], replay: Replay) -> Fi
     from isot_cli.perception.tracking import PARENT, SkeletonTracker
     from isot_cli.trial.plan import sensor_timing
 
-    task = TaskFile.model_validate(replay.manifest["config"])
+    task = recorded_task(replay.manifest["config"])
     spec = task.perception.tracking
     model = load_scene(task.scene, timing=sensor_timing(task.perception)).model  # the keypoint sensors it reads
     data = mujoco.MjData(model)
