@@ -18,7 +18,7 @@ from typing import NamedTuple
 import mujoco
 
 from isot_cli import constants as C
-from isot_cli.agents.robot import stack_contract
+from isot_cli.agents.follower import contract_problems
 from isot_cli.config.experiment import ProtocolSpec, TaskFile
 from isot_cli.config.kinds import validate_any
 from isot_cli.config.references import Resolved, protocol_references, task_references
@@ -271,7 +271,7 @@ def _task_scene_problems(task: TaskFile, spec: mujoco.MjSpec, scene: Path) -> tu
 
 def _check_task(task: TaskFile, robot: RobotKinematics) -> Checked:
     """A task file's scene and stacks resolve; every stack validates and compiles and has what the follower needs in
-    the states that run it (:func:`~isot_cli.agents.robot.stack_contract`); the scene has what the task and its
+    the states that run it (:func:`~isot_cli.agents.follower.stack_contract`); the scene has what the task and its
     stacks name, and builds."""
     references = task_references(task)
     scene = references[0].path
@@ -283,10 +283,7 @@ def _check_task(task: TaskFile, robot: RobotKinematics) -> Checked:
             stacks[path] = stack
         except InputError as exc:
             problems += exc.problems
-    for reference in references[1:]:  # each state's stack runs what the follower needs in a state of its kind
-        state = str(reference.key[1])  # ("states", name, "stack")
-        if reference.path in stacks and (message := stack_contract(task.states[state].kind, stacks[reference.path])):
-            problems.append(task.source.problem(reference.key, f"{message} (stack file {reference.path})"))
+    problems += contract_problems(task, stacks)  # each state's stack runs what the follower needs there
     try:
         spec = _spec(scene)
         problems += scene_problems(scene, spec)

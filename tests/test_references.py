@@ -186,3 +186,6 @@ def test_validate_checks_each_states_stack_for_what_the_follower_needs(tmp_path)
         f"must be a cartesian or position task (stack file {stack.parent / 'lift.yaml'})",
     ]
     assert runner.invoke(app, ["validate", str(stack)]).exit_code == 0  # a stack without 'ee' is valid by itself
+    ran = runner.invoke(app, ["run", str(path), "--trials", "1", "--out", str(tmp_path / "run")])
+    assert ran.exit_code == 2 and ran.stderr.strip().splitlines() == result.stderr.strip().splitlines()
+    assert not (tmp_path / "run").exists()  # refused before anything ran

@@ -10,11 +10,15 @@ approach, and when a closing grasp has failed. How each moves, grips and recover
 from __future__ import annotations
 
 from collections.abc import Mapping
+from pathlib import Path
 from typing import TYPE_CHECKING, NamedTuple, Protocol, runtime_checkable
 
 import numpy as np
 
-from isot_cli.config.experiment import StateSpec
+from isot_cli.config.experiment import StateKind, StateSpec, TaskFile
+from isot_cli.config.references import task_references
+from isot_cli.config.stack import StackSpec
+from isot_cli.errors import Problem
 
 if TYPE_CHECKING:
     from isot_cli.control.kinematics import JointLimits
@@ -157,3 +161,49 @@ def closed_on_nothing(opening: float, width: float) -> bool:
     """Fingers at ``opening`` [m] have closed EMPTY_CLOSURE inside the half width of an object ``width`` wide
     [m]: nothing is between them."""
     return opening < 0.5 * width - EMPTY_CLOSURE
+
+
+#: The task of every stack outside a home state that the follower moves the hand with (its goal in pregrasp,
+#: grasp and manipulate, ``at_target`` in all of them): a task of one of EE_TYPES (a position target) [-].
+EE_TASK = "ee"
+EE_TYPES = ("cartesian", "position")
+
+
+def stack_contract(kind: StateKind, stack: StackSpec) -> str | None:
+    """Why the follower cannot run ``stack`` in a state of ``kind``, or ``None`` when it can: a home state's stack
+    must start with a posture task (``at_target`` is its target reached), every other one must have the
+    :data:`EE_TASK` of a type in :data:`EE_TYPES`. :func:`contract_problems` reports it against the state."""
+    tasks = [task for level in stack.levels for task in level.tasks]
+    if kind == "home":
+        if tasks[0].type == "posture":
+            return None
+        return (
+            f"stack {stack.name!r} starts with {tasks[0].type} task {tasks[0].name!r}: in a home state the "
+            "follower is home when the stack's first task, which must be a posture task, reaches its target"
+        )
+    types = " or ".join(EE_TYPES)
+    ee = next((task for task in tasks if task.name == EE_TASK), None)
+    if ee is None:
+        return (
+            f"stack {stack.name!r} has no task named {EE_TASK!r}: in a {kind} state the follower moves the hand "
+            f"with it, which must be a {types} task"
+        )
+    if ee.type not in EE_TYPES:
+        return (
+            f"task {EE_TASK!r} of stack {stack.name!r} has type {ee.type}: in a {kind} state the follower gives "
+            f"it position targets, so it must be a {types} task"
+        )
+    return None
+
+
+def contract_problems(task: TaskFile, stacks: Mapping[Path, StackSpec]) -> list[Problem]:
+    """One problem per state whose stack (validated, by its file in ``stacks``) the follower cannot run in a
+    state of that kind (:func:`stack_contract`), at the task file's ``states.<name>.stack``."""
+    problems = []
+    for reference in task_references(task):
+        if reference.key[-1] != "stack" or reference.path not in stacks:
+            continue
+        state = str(reference.key[1])  # ("states", name, "stack")
+        if message := stack_contract(task.states[state].kind, stacks[reference.path]):
+            problems.append(task.source.problem(reference.key, f"{message} (stack file {reference.path})"))
+    return problems

@@ -9,6 +9,7 @@ import numpy as np
 
 from isot_cli import constants as C
 from isot_cli.agents.follower import (
+    EE_TASK,
     REOPEN_TIME,
     approach_opening,
     closed_on_nothing,
@@ -18,8 +19,7 @@ from isot_cli.agents.follower import (
     seen_object,
     seen_position,
 )
-from isot_cli.config.experiment import ObjectSpec, StateKind, StateSpec, TaskFile
-from isot_cli.config.stack import StackSpec
+from isot_cli.config.experiment import ObjectSpec, StateSpec, TaskFile
 from isot_cli.control.compiler import CompiledStack
 from isot_cli.control.controller import StackController
 from isot_cli.control.grip import PadForce
@@ -42,37 +42,6 @@ SETTLE_TIME = 0.5
 RESEAT_CLEARANCE = 0.004
 #: The grasp's descent from the approach point onto the grasp point takes this share of the state's move_time [-].
 DESCENT_SHARE = 0.8
-#: The task of every stack outside a home state that the follower moves the hand with (its goal in pregrasp,
-#: grasp and manipulate, ``at_target`` in all of them): a task of one of EE_TYPES (a position target) [-].
-EE_TASK = "ee"
-EE_TYPES = ("cartesian", "position")
-
-
-def stack_contract(kind: StateKind, stack: StackSpec) -> str | None:
-    """Why the follower cannot run ``stack`` in a state of ``kind``, or ``None`` when it can: a home state's stack
-    must start with a posture task (``at_target`` is its target reached), every other one must have the
-    :data:`EE_TASK` of a type in :data:`EE_TYPES`. :func:`isot_cli.checks` reports it against the state."""
-    tasks = [task for level in stack.levels for task in level.tasks]
-    if kind == "home":
-        if tasks[0].type == "posture":
-            return None
-        return (
-            f"stack {stack.name!r} starts with {tasks[0].type} task {tasks[0].name!r}: in a home state the "
-            "follower is home when the stack's first task, which must be a posture task, reaches its target"
-        )
-    types = " or ".join(EE_TYPES)
-    ee = next((task for task in tasks if task.name == EE_TASK), None)
-    if ee is None:
-        return (
-            f"stack {stack.name!r} has no task named {EE_TASK!r}: in a {kind} state the follower moves the hand "
-            f"with it, which must be a {types} task"
-        )
-    if ee.type not in EE_TYPES:
-        return (
-            f"task {EE_TASK!r} of stack {stack.name!r} has type {ee.type}: in a {kind} state the follower gives "
-            f"it position targets, so it must be a {types} task"
-        )
-    return None
 
 
 class RobotFollower:

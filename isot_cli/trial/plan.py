@@ -14,6 +14,7 @@ from collections.abc import Mapping, Sequence
 from pathlib import Path
 from typing import TYPE_CHECKING, NamedTuple
 
+from isot_cli.agents.follower import contract_problems
 from isot_cli.config.experiment import PerceptionSpec, TaskFile, TransitionSpec
 from isot_cli.config.references import task_references
 from isot_cli.config.source import did_you_mean
@@ -39,13 +40,16 @@ def stack_files(task: TaskFile) -> dict[str, Path]:
 
 def load_stacks(task: TaskFile) -> dict[str, StackSpec]:
     """The validated stack file of every state's stack, by stack reference; a problem in a stack file is reported
-    against that file."""
+    against that file, a stack the follower cannot run in its state (:func:`~isot_cli.agents.follower.stack_contract`)
+    against the task file."""
     stacks, problems = {}, []
-    for name, path in stack_files(task).items():
+    files = stack_files(task)
+    for name, path in files.items():
         try:
             stacks[name] = load(StackSpec, path)
         except InputError as exc:
             problems += exc.problems
+    problems += contract_problems(task, {files[name]: stack for name, stack in stacks.items()})
     if problems:
         raise InputError(problems)
     return stacks
