@@ -18,10 +18,9 @@ from isot_cli.config.validation import load
 from isot_cli.errors import InputError
 from isot_cli.fsm import StateMachine
 from isot_cli.models.scene import load_scene, reset_home
-from isot_cli.perception.ground_truth import GroundTruthPerception
 from isot_cli.perception.human import HumanPerception
 from isot_cli.signals import HUMAN_SIGNALS, SIGNALS
-from isot_cli.trial.collab import run_trial, trial_setup
+from isot_cli.trial.collab import ground_truth_instrument, run_trial, trial_setup
 from isot_cli.trial.plan import plan_trial
 from isot_cli.trial.runner import load_task
 
@@ -66,16 +65,7 @@ def _scene(task):
     data = mujoco.MjData(model)
     reset_home(model, data)
     leader = Leader(model, data, task.leader, task.object, draw_leader(task.leader, np.random.default_rng(0)))
-    truth = GroundTruthPerception(
-        model,
-        data,
-        leader,
-        task.object.grasp_body,
-        task.object.grasp_site,
-        pad_bodies=C.FOLLOWER_PAD_BODIES,
-        camera=None,
-        eye_site=C.HUMAN_FOLLOWER + "r_eye",
-    )
+    truth = ground_truth_instrument(model, data, leader, task.object, human=True)
     return model, data, leader, truth
 
 

@@ -13,10 +13,9 @@ import pytest
 from isot_cli import constants as C
 from isot_cli.agents.leader import Leader, draw_leader
 from isot_cli.models.scene import load_scene, reset_home
-from isot_cli.perception.ground_truth import GroundTruthPerception
 from isot_cli.perception.human import HumanPerception
 from isot_cli.signals import HUMAN_SIGNALS, SIGNALS
-from isot_cli.trial.collab import place_objects, trial_setup
+from isot_cli.trial.collab import ground_truth_instrument, place_objects, trial_setup
 from isot_cli.trial.plan import sensor_timing
 from isot_cli.trial.runner import load_task
 
@@ -36,16 +35,7 @@ def perception_of(task, mode: str):
     reset_home(model, data)
     place_objects(model, data, task.object, trial_setup(task, 0, 0).object_offset)
     leader = Leader(model, data, task.leader, task.object, draw_leader(task.leader, np.random.default_rng(1)))
-    view = dict(camera=None, eye_site=C.HUMAN_FOLLOWER + "r_eye") if human else dict(camera=C.DETECTION_CAMERA)
-    truth = GroundTruthPerception(
-        model,
-        data,
-        leader,
-        task.object.grasp_body,
-        task.object.grasp_site,
-        pad_bodies=C.FOLLOWER_PAD_BODIES if human else C.FINGER_BODIES,
-        **view,
-    )
+    truth = ground_truth_instrument(model, data, leader, task.object, human)
     if pipeline:
         from isot_cli.perception.pipeline import PipelinePerception
 

@@ -95,6 +95,17 @@ def place_objects(model: mujoco.MjModel, data: mujoco.MjData, obj: ObjectSpec, o
     mujoco.mj_forward(model, data)
 
 
+def ground_truth_instrument(
+    model: mujoco.MjModel, data: mujoco.MjData, leader: Leader, obj: ObjectSpec, human: bool
+) -> GroundTruthPerception:
+    """The trial's ground-truth instrument of the object ``obj``, seen from the follower's view - a person's right
+    eye (``human``) or the Panda's eye-in-hand camera - and felt through its pads (a person's digits or the Panda's
+    fingers)."""
+    view = dict(camera=None, eye_site=C.HUMAN_FOLLOWER + "r_eye") if human else dict(camera=C.DETECTION_CAMERA)
+    pads = C.FOLLOWER_PAD_BODIES if human else C.FINGER_BODIES
+    return GroundTruthPerception(model, data, leader, obj.grasp_body, obj.grasp_site, pad_bodies=pads, **view)
+
+
 def run_trial(plan: TrialPlan, setup: TrialSetup) -> TrialResult:
     """One trial of ``plan``: the follower - the Panda under the plan's stacks ("hrc", compiled first if they are
     not yet) or a second person ("hhc") - follows the leader through the task's state machine. Trial k sees the
@@ -113,16 +124,7 @@ def run_trial(plan: TrialPlan, setup: TrialSetup) -> TrialResult:
         return np.random.default_rng(list(setup.seed) + [number])
 
     leader = Leader(model, data, task.leader, task.object, draw_leader(task.leader, stream(LEADER_STREAM)))
-    view = dict(camera=None, eye_site=C.HUMAN_FOLLOWER + "r_eye") if human else dict(camera=C.DETECTION_CAMERA)
-    truth = GroundTruthPerception(
-        model,
-        data,
-        leader,
-        task.object.grasp_body,
-        task.object.grasp_site,
-        pad_bodies=C.FOLLOWER_PAD_BODIES if human else C.FINGER_BODIES,
-        **view,
-    )
+    truth = ground_truth_instrument(model, data, leader, task.object, human)
     perception: Perception
     pad_forces = truth.contacts.measure  # what the robot's grip-force task reads
     if pipeline:
