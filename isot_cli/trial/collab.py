@@ -177,9 +177,12 @@ def run_trial(plan: TrialPlan, setup: TrialSetup) -> TrialResult:
             signals["at_target"] = float(follower.at_target())
             signals["grasp_failed"] = float(follower.grasp_failed())
             _note_events(events, task.states[machine.state].kind, signals, data.time)
-            if leader.phase == "done" and released_once and machine.state == task.initial and signals["at_target"]:
-                events.setdefault("follower_home", data.time)
+            if leader.phase == "done" and machine.state == task.initial and signals["at_target"]:
                 recorder.record(data, machine.state, signals, follower)
+                if not released_once:  # nothing is left to happen: the leader presents nothing more
+                    failure = "object lost: the leader finished while the follower, back home, never released it"
+                    break
+                events.setdefault("follower_home", data.time)
                 break
             event = machine.update(data.time, signals)
             if event is not None:
