@@ -120,7 +120,7 @@ def _write_run(directory, condition, trials, ablation=False):
         TrialResult(meta["index"], meta["success"], meta["failure"], meta["events"], meta["transitions"], log, 1.0)
         for meta, log in trials
     ]
-    results.append(TrialResult(len(results), False, "error: injected", {}, [], {}, 0.0))  # no .npz
+    results.append(TrialResult(len(results), False, "error: injected", {}, [], {}, 0.0))  # an empty .npz
     (directory / "manifest.json").write_text(
         json.dumps(
             {"task": "bolt_nut", "condition": condition.upper(), "perception": "ground_truth", "ablation": ablation}
@@ -176,6 +176,15 @@ def test_metrics_command_reproduces_run_and_compare_directories_byte_for_byte(tm
     report = (compare / "report.md").read_text()
     assert "## Findings" in report and "| HRC latency above HHC | Task 1 |" in report
     assert "human follower's left shoulder" in report and "Panda base" in report
+
+    for log in run.glob("trial_*.npz"):  # as in a committed report: the JSON without the time series
+        log.unlink()
+    for command in ("metrics", "report"):
+        result = runner.invoke(app, [command, str(compare)])
+        assert result.exit_code == 2 and result.stderr.strip() == (
+            f"{run}: 4 of 4 trial logs missing (trial_0000.npz, trial_0001.npz, trial_0003.npz, ...): metrics and "
+            "figures are computed from them; a committed report keeps only the JSON - run it again to recompute"
+        )
 
 
 def test_metrics_command_rejects_a_directory_without_runs(tmp_path):

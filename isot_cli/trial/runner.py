@@ -25,6 +25,7 @@ from isot_cli.config.experiment import TaskFile
 from isot_cli.config.overrides import validate_overridden
 from isot_cli.config.references import resolve_task, sha256, task_references
 from isot_cli.config.source import load_yaml
+from isot_cli.errors import InputError, Problem
 from isot_cli.metrics.run import run_metrics
 from isot_cli.metrics.table1 import Kinds, state_kinds
 from isot_cli.trial.engine import Finished, TrialJob, run_jobs
@@ -196,8 +197,7 @@ def _trial_record(result) -> dict:
 
 def _write_trial(out: Path, result) -> None:
     stem = out / f"trial_{result.index:04d}"
-    if result.log:
-        np.savez_compressed(stem.with_suffix(".npz"), **result.log)
+    np.savez_compressed(stem.with_suffix(".npz"), **result.log)  # empty for a trial that raised before logging
     stem.with_suffix(".json").write_text(json.dumps(_trial_record(result), indent=2) + "\n")
 
 
@@ -214,13 +214,25 @@ def metrics_text(metrics: dict) -> str:
 
 
 def load_trials(directory: Path) -> list[tuple[dict, dict]]:
-    """[(trial json, time series)] of a run directory in trial order (``trial_*.json``, any index width; an empty
-    time series for a trial without ``.npz``)."""
-    trials = []
-    for meta_path in directory.glob("trial_*.json"):
-        arrays = meta_path.with_suffix(".npz")
-        log = dict(np.load(arrays)) if arrays.exists() else {}
-        trials.append((json.loads(meta_path.read_text()), log))
+    """[(trial json, time series)] of a run directory in trial order (``trial_*.json``, any index width). The
+    metrics and the figures are computed from the time series: a trial without its ``.npz`` (a committed report
+    keeps only the JSON) is an :class:`~isot_cli.errors.InputError` naming the directory."""
+    paths = sorted(directory.glob("trial_*.json"))
+    missing = [p.with_suffix(".npz").name for p in paths if not p.with_suffix(".npz").is_file()]
+    if missing:
+        raise InputError(
+            [
+                Problem(
+                    str(directory),
+                    None,
+                    "",
+                    f"{len(missing)} of {len(paths)} trial logs missing ({', '.join(missing[:3])}"
+                    f"{', ...' if len(missing) > 3 else ''}): metrics and figures are computed from them; a "
+                    "committed report keeps only the JSON - run it again to recompute",
+                )
+            ]
+        )
+    trials = [(json.loads(p.read_text()), dict(np.load(p.with_suffix(".npz")))) for p in paths]
     return sorted(trials, key=lambda trial: trial[0]["index"])
 
 
