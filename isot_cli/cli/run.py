@@ -33,7 +33,7 @@ def run(
         typer.Option("--set", help="override: dotted.key=value (value as YAML; list items as levels[0].tasks[1].gain)"),
     ] = None,
 ) -> None:
-    """Run the trials; write manifest.json, trial_KK.npz/json, metrics.json and report.md. The task's scene and
+    """Run the trials; write manifest.json, trial_NNNN.npz/json, metrics.json and report.md. The task's scene and
     stacks resolve from the task file (a path, or a name looked up next to it, in the sibling stacks/ and scenes/,
     then in the bundled library)."""
     with error_edge():

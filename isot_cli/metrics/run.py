@@ -26,7 +26,7 @@ TABLE_KEYS = ("trials", "failures", "approach_frame") + tuple(
 def run_metrics(
     trials: Sequence[tuple[dict, Mapping[str, np.ndarray]]], condition: str, pipeline: bool, kinds: Kinds | None = None
 ) -> dict:
-    """``metrics.json``'s content, ``{"summary", "trials"}``, from the trials' ``(trial_KK.json content, time
+    """``metrics.json``'s content, ``{"summary", "trials"}``, from the trials' ``(trial_NNNN.json content, time
     series)`` (an empty time series for a trial that raised); the perception errors only for trials that perceived
     through the pipelines (the oracle's estimates are the truth). ``kinds``: the task's state kinds by name
     (:attr:`~isot_cli.config.experiment.TaskFile.kinds`; ``None``: each name is its kind)."""

@@ -4,7 +4,7 @@ log keys: ``docs/logs.md``.
 A trial is given as ``(log, events, transitions)``: ``log`` the time series of
 :class:`isot_cli.trial.collab.Recorder` (``t`` [s], ``wrist`` [m], ``follower_origin`` [m], ``leader_gestures``,
 ``signal_*``, ``contact_centroid`` [m] in the grasped object's frame), ``events`` the first time [s] of each named
-event of ``trial_KK.json`` (``left_home``, ``object_localized``, ``at_pregrasp``, ``grasp_established``,
+event of ``trial_NNNN.json`` (``left_home``, ``object_localized``, ``at_pregrasp``, ``grasp_established``,
 ``lift_done``, ``released``, ``manipulation_end``, ``follower_home``), ``transitions`` its state transitions
 (``time``, ``from``, ``to``, state names). The metrics go by the states' kinds (``kinds``: the task's state name ->
 its ``kind``), not their names, so a task whose states are named otherwise is measured alike.
@@ -33,7 +33,7 @@ WINDOWS = (
 GESTURES = ("holding_up", "open_palm", "at_home")
 #: Wrist speed at which a response movement has started [m/s].
 ONSET_SPEED = 0.005
-#: Tolerance of event times against sample times: trial_KK.json rounds them to 1 ns [s].
+#: Tolerance of event times against sample times: trial_NNNN.json rounds them to 1 ns [s].
 EPS = 1e-9
 #: Samples of the normalized-time resampling of the wrist paths.
 RESAMPLE = 200

@@ -202,7 +202,7 @@ def _write_trial(out: Path, result) -> None:
 
 
 def metrics_from_results(results, condition: str, pipeline: bool = True, kinds: Kinds | None = None) -> dict:
-    """``metrics.json``'s content from the trials as they were written (events rounded as in trial_KK.json), so
+    """``metrics.json``'s content from the trials as they were written (events rounded as in trial_NNNN.json), so
     that :func:`recompute_metrics` gives the same bytes (``kinds``: the task's state kinds, which the manifest's
     ``config`` records)."""
     return run_metrics([(_trial_record(r), r.log) for r in results], condition, pipeline, kinds)
