@@ -91,6 +91,22 @@ def classifier():
     return load_classifier()
 
 
+def test_the_fit_is_cached_on_disk_bit_for_bit(tmp_path, monkeypatch):
+    """A new process reads the SVM's numpy evaluation instead of fitting again; an unreadable cache is fitted
+    again."""
+    monkeypatch.setenv("ISOT_CACHE_DIR", str(tmp_path))
+    fitted = load_classifier.__wrapped__()
+    (cache,) = tmp_path.glob("detector-*.npz")
+    cached = load_classifier.__wrapped__()
+    assert fitted.pipeline is not None and cached.pipeline is None
+    with np.load(models.DEFAULT_DIR / models.DETECTOR_DATASET) as data:
+        features = data["features"][~data["train_mask"]][:300]
+    np.testing.assert_array_equal(cached.probabilities(features), fitted.probabilities(features))
+    assert (cached.class_names, cached.feature_params) == (fitted.class_names, fitted.feature_params)
+    cache.write_bytes(b"torn")
+    assert load_classifier.__wrapped__().pipeline is not None
+
+
 def test_classifier_beats_the_goal_on_held_out_views():
     with np.load(models.DEFAULT_DIR / models.DETECTOR_DATASET) as data:
         features, labels, train = data["features"], data["labels"], data["train_mask"]

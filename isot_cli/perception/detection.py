@@ -51,12 +51,14 @@ from __future__ import annotations
 
 import functools
 import time
+from collections.abc import Mapping
 from pathlib import Path
 from typing import NamedTuple
 
 import numpy as np
 import numpy.typing as npt
 import open3d as o3d
+import sklearn
 from scipy.spatial.distance import pdist
 from sklearn.calibration import CalibratedClassifierCV
 from sklearn.pipeline import Pipeline, make_pipeline
@@ -164,6 +166,35 @@ class SVMProbabilities:
         self.a = np.array([c.a_ for c in member.calibrators])
         self.b = np.array([c.b_ for c in member.calibrators])
 
+    #: Everything :meth:`__call__` reads: what the fitted-model cache (:func:`load_classifier`) stores.
+    ARRAYS = (
+        "classes",
+        "mean",
+        "scale",
+        "support",
+        "support_norms",
+        "gamma",
+        "weights",
+        "intercept",
+        "first",
+        "second",
+        "signed",
+        "a",
+        "b",
+    )
+
+    def arrays(self) -> dict[str, np.ndarray]:
+        return {name: np.asarray(getattr(self, name)) for name in self.ARRAYS}
+
+    @classmethod
+    def from_arrays(cls, arrays: Mapping[str, np.ndarray]) -> SVMProbabilities:
+        """The evaluation :meth:`arrays` stored (the same numbers, bit for bit)."""
+        self = cls.__new__(cls)
+        for name in cls.ARRAYS:
+            setattr(self, name, arrays[name])
+        self.gamma = float(arrays["gamma"])
+        return self
+
     def __call__(self, features: np.ndarray) -> np.ndarray:
         """Class probabilities (N, classes) of feature rows (N, F)."""
         x = (np.atleast_2d(features) - self.mean) / self.scale
@@ -183,7 +214,7 @@ class SVMProbabilities:
 class DetectorModel(NamedTuple):
     """The fitted SVM, the class names of its labels and the feature parameters of its dataset."""
 
-    pipeline: Pipeline
+    pipeline: Pipeline | None  #: None when the evaluation came from the fitted-model cache
     class_names: tuple[str, ...]
     feature_params: dict
     probabilities: SVMProbabilities | None = None  #: the pipeline's predict_proba in numpy
@@ -213,7 +244,9 @@ def fit_classifier(features: np.ndarray, labels: np.ndarray, seed: int) -> Pipel
 
 @functools.lru_cache(maxsize=4)
 def load_classifier(path: Path | None = None) -> DetectorModel:
-    """Fit the SVM on the training split of the dataset at ``path`` (default: the shipped one), cached."""
+    """The SVM fitted on the training split of the dataset at ``path`` (default: the shipped one), cached for the
+    process and, as its numpy evaluation, on disk (:func:`~isot_cli.perception.models.fitted_cache`, keyed by the
+    dataset's bytes and the scikit-learn version): a new process reads the fit instead of repeating it (4 s)."""
     path = Path(path) if path is not None else models.DEFAULT_DIR / models.DETECTOR_DATASET
     if not path.is_file():
         raise DetectorError(f"no detector dataset at {path}: run `isot train detector`")
@@ -223,11 +256,17 @@ def load_classifier(path: Path | None = None) -> DetectorModel:
                 f"the detector dataset at {path} has {data['features'].shape[1]} features, this "
                 f"version computes {N_FEATURES}: run `isot train detector`"
             )
-        train = data["train_mask"]
-        pipeline = fit_classifier(data["features"][train], data["labels"][train], int(data["seed"]))
         names = tuple(str(n) for n in data["class_names"])
         feature_params = dict(zip((str(k) for k in data["param_names"]), data["param_values"].tolist()))
-    return DetectorModel(pipeline, names, feature_params, SVMProbabilities(pipeline))
+        cache = models.fitted_cache("detector", path, sklearn.__version__)
+        cached = models.read_cache(cache)
+        if cached is not None:
+            return DetectorModel(None, names, feature_params, SVMProbabilities.from_arrays(cached))
+        train = data["train_mask"]
+        pipeline = fit_classifier(data["features"][train], data["labels"][train], int(data["seed"]))
+    probabilities = SVMProbabilities(pipeline)
+    models.write_cache(cache, probabilities.arrays())
+    return DetectorModel(pipeline, names, feature_params, probabilities)
 
 
 def principal_axes(points: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:

@@ -17,6 +17,7 @@ from __future__ import annotations
 
 import hashlib
 import json
+import os
 import zipfile
 from collections.abc import Callable
 from pathlib import Path
@@ -39,6 +40,40 @@ DETECTOR_CONFUSION = "detector_confusion.png"
 DATASETS = {DETECTOR_DATASET: "isot train detector", TACTILE_DATASET: "isot train tactile"}
 #: The npz entry (JSON text) and the summary key holding what a dataset was made from.
 PROVENANCE = "provenance"
+
+
+def cache_dir() -> Path:
+    """Where fitted models are cached: ``$ISOT_CACHE_DIR``, else ``$XDG_CACHE_HOME/isot``, else ``~/.cache/isot``."""
+    if os.environ.get("ISOT_CACHE_DIR"):
+        return Path(os.environ["ISOT_CACHE_DIR"])
+    return Path(os.environ.get("XDG_CACHE_HOME") or Path.home() / ".cache") / "isot"
+
+
+def fitted_cache(kind: str, dataset: Path, fitter_version: str) -> Path:
+    """The cache file of the model of ``kind`` fitted on ``dataset`` by the fitter at ``fitter_version``."""
+    key = sha256(f"{sha256(Path(dataset).read_bytes())} {fitter_version}")[:20]
+    return cache_dir() / f"{kind}-{key}.npz"
+
+
+def read_cache(path: Path) -> dict[str, np.ndarray] | None:
+    """The arrays of a cache file, or None without one (or with an unreadable one: it is fitted again)."""
+    try:
+        with np.load(path, allow_pickle=False) as arrays:
+            return dict(arrays)
+    except (OSError, ValueError, zipfile.BadZipFile):
+        return None
+
+
+def write_cache(path: Path, arrays: dict[str, Any]) -> None:
+    """Write a cache file atomically (a concurrent reader sees the whole file or none); a cache that cannot be
+    written (a read-only home) is skipped."""
+    try:
+        path.parent.mkdir(parents=True, exist_ok=True)
+        partial = path.with_name(f"{path.stem}.{os.getpid()}.partial.npz")
+        np.savez(partial, **arrays)
+        os.replace(partial, path)
+    except OSError:
+        pass
 
 
 class TrainingResult(NamedTuple):
