@@ -3,6 +3,7 @@ data), applied to a copy in order, and validated with its problems reported agai
 
 import pytest
 from conftest import write
+from test_config import GOOD  # the valid stack the config tests start from
 
 from isot_cli import constants as C
 from isot_cli.config.experiment import TaskFile
@@ -11,19 +12,6 @@ from isot_cli.config.source import load_yaml
 from isot_cli.config.stack import StackSpec
 from isot_cli.errors import InputError
 
-GOOD = """\
-name: s
-resolution: lexicographic
-levels:
-  - tasks:
-      - {name: ee, type: cartesian, frame: tcp, orientation_mask: [1, 1, 0]}
-  - tasks:
-      - name: m
-        type: manipulability
-        form: paper_eq7
-constraints:
-  - {type: velocity_limits, scale: 0.8}
-"""
 NO_CONSTRAINTS = GOOD[: GOOD.index("constraints:")]
 
 

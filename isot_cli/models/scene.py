@@ -95,14 +95,7 @@ def add_tactile_pads(
             group=4,
             rgba=[0.9, 0.2, 0.2, 0.6],
         )
-        spec.add_sensor(
-            name=sensor,
-            type=mujoco.mjtSensor.mjSENS_TACTILE,
-            objtype=mujoco.mjtObj.mjOBJ_MESH,
-            objname=C.TACTILE_MESH,
-            reftype=mujoco.mjtObj.mjOBJ_GEOM,
-            refname=surface,
-        )
+        _add_tactile(spec, sensor, surface)
 
 
 #: Marker sphere radius [m] and its penetration below the marker plate at rest [m]: every marker taxel touches the
@@ -228,17 +221,22 @@ def add_compliant_skin(spec: mujoco.MjSpec, tactile_delay: float = 0.0) -> None:
         )
         spec.add_pair(geomname1=probe, geomname2=marker, margin=0.0, gap=_MARKER_PAIR_GAP, condim=1)
         spec.add_exclude(bodyname1=C.HAND_BODY, bodyname2=finger)
-        s = spec.add_sensor(
-            name=sensor,
-            type=mujoco.mjtSensor.mjSENS_TACTILE,
-            objtype=mujoco.mjtObj.mjOBJ_MESH,
-            objname=C.TACTILE_MESH,
-            reftype=mujoco.mjtObj.mjOBJ_GEOM,
-            refname=plate,
-        )
+        s = _add_tactile(spec, sensor, plate)
         if tactile_delay > 0:
             s.delay = tactile_delay
             s.nsample = _history(tactile_delay, dt)
+
+
+def _add_tactile(spec: mujoco.MjSpec, name: str, geom: str) -> mujoco.MjsSensor:
+    """A MuJoCo ``tactile`` sensor of the builtin taxel mesh on the geom ``geom``."""
+    return spec.add_sensor(
+        name=name,
+        type=mujoco.mjtSensor.mjSENS_TACTILE,
+        objtype=mujoco.mjtObj.mjOBJ_MESH,
+        objname=C.TACTILE_MESH,
+        reftype=mujoco.mjtObj.mjOBJ_GEOM,
+        refname=geom,
+    )
 
 
 def strip_pinch(spec: mujoco.MjSpec, sides: tuple[str, ...] = ("r", "l")) -> None:
