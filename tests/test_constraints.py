@@ -27,6 +27,44 @@ def test_joint_limit_rows_keep_the_next_position_inside(robot):
     np.testing.assert_allclose(rows.upper, np.minimum(5.0 * (robot.limits.upper - 0.01 - C.HOME_Q), braking))
 
 
+def test_box_ceilings_are_the_bounds_of_each_limit_written_out(robot):
+    """Every box constraint's ceiling [u; -l] is the pair of bounds its docstring states, on random states."""
+    from isot_cli.config.stack import AccelerationLimitsSpec, JerkLimitsSpec, VelocityLimitsSpec
+    from isot_cli.control.constraints import (
+        AccelerationLimitsConstraint,
+        JerkLimitsConstraint,
+        VelocityLimitsConstraint,
+    )
+
+    limits, dt = robot.limits, 0.001
+    joint = JointLimitsConstraint(JointLimitsSpec(type="joint_limits", margin=0.02, gain=5.0), robot)
+    velocity = VelocityLimitsConstraint(VelocityLimitsSpec(type="velocity_limits", scale=0.8), robot)
+    acceleration = AccelerationLimitsConstraint(AccelerationLimitsSpec(type="acceleration_limits"), robot)
+    jerk = JerkLimitsConstraint(JerkLimitsSpec(type="jerk_limits"), robot)
+    rng = np.random.default_rng(3)
+    for _ in range(50):
+        q = rng.uniform(limits.lower - 0.05, limits.upper + 0.05)
+        history = CommandHistory(rng.normal(0.0, 1.0, 7), rng.normal(0.0, 5.0, 7))
+        config = robot.configuration(q)
+        a = limits.acceleration
+        braking = [
+            -a * dt + np.sqrt((a * dt) ** 2 + 2 * a * np.maximum(room, 0.0))
+            for room in (limits.upper - 0.02 - joint.ramp - q, q - limits.lower - 0.02 - joint.ramp)
+        ]
+        upper = np.minimum(np.maximum(5.0 * (limits.upper - 0.02 - q), 0.0), braking[0])
+        lower = -np.minimum(np.maximum(5.0 * (q - limits.lower - 0.02), 0.0), braking[1])
+        np.testing.assert_allclose(joint.bounds(config, dt, history), (lower, upper), rtol=1e-12, atol=1e-15)
+        v, j = history.velocity, limits.jerk * dt * dt
+        room = np.maximum([0.8 * limits.velocity - v, 0.8 * limits.velocity + v], 0.0)
+        step = -j + np.sqrt(j * j + 2 * j * room)
+        expected = (np.maximum(-0.8 * limits.velocity, v - step[1]), np.minimum(0.8 * limits.velocity, v + step[0]))
+        np.testing.assert_allclose(velocity.bounds(config, dt, history), expected, rtol=1e-12, atol=1e-15)
+        change = limits.acceleration * dt
+        np.testing.assert_allclose(acceleration.bounds(config, dt, history), (v - change, v + change), rtol=1e-12)
+        centre, change = v + history.acceleration * dt, limits.jerk * dt * dt
+        np.testing.assert_allclose(jerk.bounds(config, dt, history), (centre - change, centre + change), rtol=1e-12)
+
+
 REACH_INTO_HUMAN = """\
 name: into_human
 levels:

@@ -125,11 +125,13 @@ class CompiledStack:
         the hardest braking the limits allow, so the box is never empty and the QP stays feasible."""
         if not self._boxes:
             return None
-        lower, upper = _intersect(self._static, config, dt, history)
+        state = _intersect(self._static, config, dt, history)
+        lower, upper = -state[1], state[0]
         if not self._dynamic:
             return np.minimum(lower, upper), upper
-        low, high = _intersect(self._dynamic, config, dt, history)
-        low, high = np.minimum(low, high), high
+        dynamic = _intersect(self._dynamic, config, dt, history)
+        high = dynamic[0]
+        low = np.minimum(-dynamic[1], high)
         braking = np.where(upper < low, low, high)
         lower, upper = np.maximum(lower, low), np.minimum(upper, high)
         empty = lower > upper
@@ -315,14 +317,12 @@ def _inside(qdot: np.ndarray, box: tuple[np.ndarray, np.ndarray] | None) -> np.n
     return qdot if box is None else np.clip(qdot, box[0], box[1])
 
 
-def _intersect(
-    boxes: list[BoxConstraint], config: Configuration, dt: float, history: CommandHistory
-) -> tuple[np.ndarray, np.ndarray]:
-    lower, upper = boxes[0].bounds(config, dt, history)
+def _intersect(boxes: list[BoxConstraint], config: Configuration, dt: float, history: CommandHistory) -> np.ndarray:
+    """The ceiling [u; -l] of the intersection of ``boxes``."""
+    ceiling = boxes[0].ceiling(config, dt, history)
     for box in boxes[1:]:
-        box_lower, box_upper = box.bounds(config, dt, history)
-        lower, upper = np.maximum(lower, box_lower), np.minimum(upper, box_upper)
-    return lower, upper
+        ceiling = np.minimum(ceiling, box.ceiling(config, dt, history))
+    return ceiling
 
 
 #: The robot's limits hold in every stack: a stack that does not declare one of these constraints gets it at

@@ -62,7 +62,10 @@ class Constraint(abc.ABC):
 class BoxConstraint(Constraint):
     r"""A constraint on :math:`\dot q` itself, :math:`l \le \dot q \le u`; the stack intersects all of them.
     ``dynamic`` bounds follow from the last command (acceleration, jerk), the others from the state (position,
-    velocity)."""
+    velocity).
+
+    Each computes its *ceiling* :math:`c = [u; -l]` (2 x n): with both sides in one array every operation is one
+    numpy call instead of two, and the intersection of boxes is the element-wise minimum of their ceilings."""
 
     dynamic = False
 
@@ -70,30 +73,34 @@ class BoxConstraint(Constraint):
         self.eye = np.eye(robot.n)
 
     @abc.abstractmethod
+    def ceiling(self, config: Configuration, dt: float, history: CommandHistory) -> np.ndarray:
+        """:math:`[u; -l]` (2 x n) [rad/s]."""
+
     def bounds(self, config: Configuration, dt: float, history: CommandHistory) -> tuple[np.ndarray, np.ndarray]:
         """(l, u) [rad/s]."""
+        ceiling = self.ceiling(config, dt, history)
+        return -ceiling[1], ceiling[0]
 
     def rows(self, config: Configuration, dt: float, history: CommandHistory) -> InequalityRows:
         lower, upper = self.bounds(config, dt, history)
         return InequalityRows(self.eye, lower, upper, box=True)
 
 
-def braking_speed(room: np.ndarray, deceleration: np.ndarray, dt: float) -> np.ndarray:
-    r"""The largest speed [rad/s] the next command may take towards a limit ``room`` [rad] away (>= 0) so that the
-    joint can still stop before it at ``deceleration`` [rad/s^2] (discrete-time viability, Del Prete 2018): the
-    command moves the joint by :math:`\dot q\,\Delta t` this tick and braking takes :math:`\dot q^2/(2A)` more,
-    :math:`\dot q\,\Delta t + \dot q^2/(2A) \le r \iff \dot q \le -A\Delta t + \sqrt{A^2\Delta t^2 + 2Ar}`."""
-    a_dt = deceleration * dt
-    return -a_dt + np.sqrt(a_dt * a_dt + 2.0 * deceleration * np.maximum(room, 0.0))
+#: The sign of each row of a ceiling, [u; -l]: a quantity x enters the upper row as x and the lower one as -x.
+_SIGN = np.array([[1.0], [-1.0]])
 
 
 class JointLimitsConstraint(BoxConstraint):
     r"""Joint position limits with braking distance. The command keeps the joint able to stop inside
-    :math:`[q_L + m, q_U - m]` at the stack's acceleration limit :math:`A` (:func:`braking_speed`), after
+    :math:`[q_L + m, q_U - m]` at the stack's acceleration limit :math:`A` after
     :math:`d_r = (\dot q_{max} + A^2/2J)\,2A/J`, the travel while the jerk limit :math:`J` ramps the
     deceleration up; and it approaches a limit at most exponentially,
     :math:`\gamma (q_L + m - q) \le \dot q \le \gamma (q_U - m - q)` at rate :math:`\gamma` [1/s]. Beyond the
-    margin both bounds are 0: no motion further out, coming back allowed."""
+    margin both bounds are 0: no motion further out, coming back allowed.
+
+    Braking (discrete-time viability, Del Prete 2018): the command moves the joint by :math:`\dot q\,\Delta t`
+    this tick and braking takes :math:`\dot q^2/(2A)` more, so towards a limit ``room`` :math:`r \ge 0` [rad] away
+    :math:`\dot q\,\Delta t + \dot q^2/(2A) \le r \iff \dot q \le -A\Delta t + \sqrt{A^2\Delta t^2 + 2Ar}`."""
 
     name = "joint_limits"
 
@@ -111,21 +118,24 @@ class JointLimitsConstraint(BoxConstraint):
         self.deceleration = limits.acceleration if acceleration is None else acceleration
         jerk = limits.jerk if jerk is None else jerk
         self.ramp = (limits.velocity + self.deceleration**2 / (2 * jerk)) * 2 * self.deceleration / jerk  #: [rad]
-        self._lower_stop = limits.lower + spec.margin + self.ramp
-        self._upper_stop = limits.upper - spec.margin - self.ramp
-        self._lower = spec.gain * (limits.lower + spec.margin)
-        self._upper = spec.gain * (limits.upper - spec.margin)
-        self._decelerations = np.stack([self.deceleration, self.deceleration])
-
-    def bounds(self, config: Configuration, dt: float, history: CommandHistory) -> tuple[np.ndarray, np.ndarray]:
-        q = config.q
-        room = np.stack([self._upper_stop - q, q - self._lower_stop])  # to where braking must have stopped it
-        braking = braking_speed(room, self._decelerations, dt)
-        approach = np.stack(
-            [np.maximum(self._upper - self.gain * q, 0.0), np.maximum(self.gain * q - self._lower, 0.0)]
+        # [upper; -lower] of where braking must have stopped the joint, and of the exponential approach (x gain)
+        self._stops = np.stack([limits.upper - spec.margin - self.ramp, -(limits.lower + spec.margin + self.ramp)])
+        self._approach = np.stack(
+            [spec.gain * (limits.upper - spec.margin), -(spec.gain * (limits.lower + spec.margin))]
         )
-        upper, lower = np.minimum(approach, braking)
-        return -lower, upper
+        self._signed_gain = spec.gain * _SIGN
+        self._twice_deceleration = 2.0 * np.stack([self.deceleration, self.deceleration])
+        self._dt, self._a_dt, self._a_dt_squared = 0.0, np.zeros((2, robot.n)), np.zeros((2, robot.n))
+
+    def ceiling(self, config: Configuration, dt: float, history: CommandHistory) -> np.ndarray:
+        if dt != self._dt:
+            self._dt, self._a_dt = dt, 0.5 * self._twice_deceleration * dt
+            self._a_dt_squared = self._a_dt * self._a_dt
+        q = config.q
+        room = np.maximum(self._stops - _SIGN * q, 0.0)  # to where braking must have stopped it
+        braking = np.sqrt(self._a_dt_squared + self._twice_deceleration * room) - self._a_dt
+        approach = np.maximum(self._approach - self._signed_gain * q, 0.0)
+        return np.minimum(approach, braking)
 
 
 class VelocityLimitsConstraint(BoxConstraint):
@@ -140,15 +150,18 @@ class VelocityLimitsConstraint(BoxConstraint):
         super().__init__(robot)
         self.bound = spec.scale * robot.limits.velocity
         self.jerk = robot.limits.jerk if jerk is None else jerk
+        self._bounds = np.stack([self.bound, self.bound])
         self._dt, self._j_dt2 = 0.0, np.zeros((2, robot.n))
+        self._j_dt2_squared, self._twice_j_dt2 = self._j_dt2, self._j_dt2
 
-    def bounds(self, config: Configuration, dt: float, history: CommandHistory) -> tuple[np.ndarray, np.ndarray]:
+    def ceiling(self, config: Configuration, dt: float, history: CommandHistory) -> np.ndarray:
         if dt != self._dt:
             self._dt, self._j_dt2 = dt, np.stack([self.jerk, self.jerk]) * dt * dt
-        v = history.velocity
-        room = np.maximum(np.stack([self.bound - v, self.bound + v]), 0.0)
-        step = -self._j_dt2 + np.sqrt(self._j_dt2 * self._j_dt2 + 2.0 * self._j_dt2 * room)  # largest x >= 0
-        return np.maximum(-self.bound, v - step[1]), np.minimum(self.bound, v + step[0])
+            self._j_dt2_squared, self._twice_j_dt2 = self._j_dt2 * self._j_dt2, 2.0 * self._j_dt2
+        signed = _SIGN * history.velocity
+        room = np.maximum(self._bounds - signed, 0.0)
+        step = np.sqrt(self._j_dt2_squared + self._twice_j_dt2 * room) - self._j_dt2  # largest x >= 0
+        return np.minimum(self._bounds, step + signed)
 
 
 class AccelerationLimitsConstraint(BoxConstraint):
@@ -162,9 +175,8 @@ class AccelerationLimitsConstraint(BoxConstraint):
         super().__init__(robot)
         self.limit = spec.scale * robot.limits.acceleration
 
-    def bounds(self, config: Configuration, dt: float, history: CommandHistory) -> tuple[np.ndarray, np.ndarray]:
-        change = self.limit * dt
-        return history.velocity - change, history.velocity + change
+    def ceiling(self, config: Configuration, dt: float, history: CommandHistory) -> np.ndarray:
+        return self.limit * dt + _SIGN * history.velocity
 
 
 class JerkLimitsConstraint(BoxConstraint):
@@ -179,10 +191,9 @@ class JerkLimitsConstraint(BoxConstraint):
         super().__init__(robot)
         self.limit = spec.scale * robot.limits.jerk
 
-    def bounds(self, config: Configuration, dt: float, history: CommandHistory) -> tuple[np.ndarray, np.ndarray]:
+    def ceiling(self, config: Configuration, dt: float, history: CommandHistory) -> np.ndarray:
         centre = history.velocity + history.acceleration * dt
-        change = self.limit * dt * dt
-        return centre - change, centre + change
+        return self.limit * dt * dt + _SIGN * centre
 
 
 def _damper_bound(distance, margin: float, gain: float):
@@ -193,9 +204,9 @@ def _damper_bound(distance, margin: float, gain: float):
     return np.minimum(-gain * (np.asarray(distance) - margin), 0.0)
 
 
-#: The human-distance constraint re-evaluates its geometry (closest points, normals, rows) this often [control
-#: ticks] and whenever the human's capsules are refreshed (at the same 100 Hz); in between, each pair's distance
-#: follows its first-order model. The self-collision constraint re-evaluates every tick.
+#: The distance constraints re-evaluate their geometry (closest points, normals, rows) this often [control ticks],
+#: the human distance also whenever the human's capsules are refreshed (at the same 100 Hz); in between, each
+#: pair's distance follows its first-order model.
 GEOMETRY_PERIOD = 10
 #: Pairs up to this much beyond ``activation`` are tracked between geometry updates, so that none can enter the
 #: activation zone unseen: more than the Panda's links travel in GEOMETRY_PERIOD ms (< 2.5 m/s x 10 ms) [m].
@@ -241,22 +252,24 @@ class DistanceModel:
 class SelfCollisionConstraint(Constraint):
     r"""Keeps every enabled pair of robot collision geoms at least ``margin`` apart (PlaCo/coal distances):
     :math:`\dot d = n^T (J_b - J_a)\dot q \ge \min(-\gamma (d - m), 0)`, :math:`n` from a's witness point to b's
-    (reversed when the geoms penetrate, where coal's witness points swap sides), evaluated every tick."""
+    (reversed when the geoms penetrate, where coal's witness points swap sides). Coal's distances (about 60 us for
+    the enabled pairs) are evaluated every :data:`GEOMETRY_PERIOD` ticks for the pairs within ``activation`` +
+    :data:`TRACKING_MARGIN`, and followed by :class:`DistanceModel` in between, as the human distance is."""
 
     name = "self_collision"
 
     def __init__(self, spec: SelfCollisionSpec, robot: RobotKinematics):
         self.margin, self.activation, self.gain = spec.margin, spec.activation, spec.gain
         self.robot = robot
-        self.model = DistanceModel(period=1)
+        self.model = DistanceModel(period=GEOMETRY_PERIOD)
 
     def reset(self) -> None:
         self.model.invalidate()
 
     def geometry(self, config: Configuration) -> tuple[np.ndarray, np.ndarray]:
-        """Rows (k, n) and distances (k,) [m] of the pairs within ``activation``, exact."""
+        """Rows (k, n) and distances (k,) [m] of the pairs within ``activation`` + TRACKING_MARGIN, exact."""
         rows, distances = [], []
-        track = self.activation
+        track = self.activation + TRACKING_MARGIN
         for d in config.distances():
             distance = d.min_distance
             if distance > track:
