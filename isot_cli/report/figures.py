@@ -29,6 +29,7 @@ from matplotlib.typing import ColorType  # noqa: E402
 from isot_cli import constants as C  # noqa: E402
 from isot_cli.errors import InputError  # noqa: E402
 from isot_cli.metrics.table1 import state_kinds  # noqa: E402
+from isot_cli.report.pool import Job  # noqa: E402
 from isot_cli.trial.replay import Replay, load_replay, pose, qpos_at, recorded_task, situation_at  # noqa: E402
 
 #: The paper's per-task snapshot figure (Figs. 9-10: "Task 1: Human-robot collaborating on screwing a bolt into a
@@ -579,24 +580,51 @@ def grasp_force(directory: Path, runs: dict, colours: dict) -> Figure:
     )
 
 
-def write_figures(directory: Path, runs: dict[tuple[str, str], RunData]) -> list[Figure]:
-    """Every figure of the report of ``runs`` ((condition, task) -> run), written to ``directory``: per run the
-    snapshots, per robot run the detection and tracking figures (from the shown trial's replay), then the
+#: Rough render cost of each figure [s], to hand the longest to the workers first.
+FIGURE_COST = {"detection": 2.0, "snapshots": 0.6, "tracking": 0.5, "summary": 0.4}
+
+
+def run_figure(kind: str, directory: Path, key: tuple[str, str], run: Path, index: int, colours: dict) -> Figure | None:
+    """One per-run figure (``kind``: snapshots, detection, tracking) of trial ``index`` of ``run``, from its
+    replay; None when the run has no replay log or the figure does not apply."""
+    replay = _replay(RunData(run, {}, []), {"index": index})
+    if replay is None:
+        return None
+    if kind == "snapshots":
+        return snapshots(directory, key, replay, colours)
+    if kind == "detection":
+        return detection_figure(directory, key, replay)
+    return tracking_figure(directory, key, replay)
+
+
+def _shown_only(run: RunData) -> RunData:
+    """``run`` with the log of its shown trial only (what the summary plots read), its state names resolved."""
+    meta, log = shown_trial(run.trials)
+    config = {**run.manifest.get("config", {}), "states": list(_states(run))}
+    return RunData(
+        run.directory, {**run.manifest, "config": config}, [] if meta is None or log is None else [(meta, log)]
+    )
+
+
+def figure_jobs(directory: Path, runs: dict[tuple[str, str], RunData]) -> list[Job]:
+    """The jobs of every figure of the report of ``runs`` ((condition, task) -> run), in the report's order: per
+    run the snapshots, per robot run the detection and tracking figures (from the shown trial's replay), then the
     trajectories, manipulability and grasp-force plots."""
     directory.mkdir(parents=True, exist_ok=True)
     colours = state_colours(runs)
-    out: list[Figure | None] = []
+    jobs: list[Job] = []
     for key, run in runs.items():
         meta, _ = shown_trial(run.trials)
-        replay = _replay(run, meta) if meta is not None else None
-        if replay is None:
+        if meta is None:
             continue
-        out.append(snapshots(directory, key, replay, colours))
-        if key[0] == "HRC":
-            out += [detection_figure(directory, key, replay), tracking_figure(directory, key, replay)]
-    out += [
-        trajectories(directory, runs, colours),
-        manipulability(directory, runs, colours),
-        grasp_force(directory, runs, colours),
+        kinds = ("snapshots", "detection", "tracking") if key[0] == "HRC" else ("snapshots",)
+        jobs += [
+            Job(run_figure, (kind, directory, key, run.directory, meta["index"], colours), FIGURE_COST[kind])
+            for kind in kinds
+        ]
+    shown = {key: _shown_only(run) for key, run in runs.items()}
+    jobs += [
+        Job(plot, (directory, shown, colours), FIGURE_COST["summary"])
+        for plot in (trajectories, manipulability, grasp_force)
     ]
-    return [figure for figure in out if figure is not None]
+    return jobs

@@ -9,9 +9,13 @@ from pathlib import Path
 from isot_cli.metrics.findings import CLAIMS, SIMILAR_MARGIN, verdict
 from isot_cli.metrics.table1 import WINDOWS
 from isot_cli.perception import models as trained
-from isot_cli.report.figures import RunData, shown_trial, write_figures
+from isot_cli.report.figures import RunData, figure_jobs, shown_trial
+from isot_cli.report.pool import Job, run_jobs
 from isot_cli.report.video import REPORT_GIF_BYTES, report_gif
 from isot_cli.trial.runner import load_run, load_timing
+
+#: Rough render cost of a report GIF [s] (see figures.FIGURE_COST).
+GIF_COST = 1.0
 
 #: Table I of the paper: (condition, task) -> values.
 PAPER = {
@@ -192,21 +196,28 @@ def _perception_section(directory: Path, runs: dict, oracle: dict) -> list[str]:
     return lines + [""]
 
 
-def _videos(directory: Path, runs: dict) -> list[str]:
+def _video_jobs(directory: Path, runs: dict) -> dict[tuple[str, str], Job]:
     """One short GIF per condition and task (the trial the figures show, the whole trial sped up, overview
-    camera), written to ``DIR/videos/``."""
-    lines = []
+    camera), written to ``DIR/videos/``: the jobs, per (condition, task)."""
+    jobs = {}
     for (condition, task), (run, manifest, _, trials) in runs.items():
         meta, log = shown_trial(trials)
         if (
             meta is None or log is None or "replay" not in manifest or "replay_qpos" not in log
         ):  # recorded before replay logs
             continue
-        gif = report_gif(run, meta["index"], directory / "videos" / f"{condition}_{task}.gif")
+        path = directory / "videos" / f"{condition}_{task}.gif"
+        jobs[(condition, task)] = Job(report_gif, (run, meta["index"], path), GIF_COST)
+    return jobs
+
+
+def _videos(gifs: dict[tuple[str, str], tuple[int, Path | None]]) -> list[str]:
+    """The report's section on the GIFs: (condition, task) -> (trial index, GIF or None)."""
+    lines = []
+    for (condition, task), (index, gif) in gifs.items():
         if gif is not None:
             lines += [
-                f"- {condition} {TASK_LABELS.get(task, task)}, trial {meta['index']}: "
-                f"[videos/{gif.name}](videos/{gif.name})",
+                f"- {condition} {TASK_LABELS.get(task, task)}, trial {index}: [videos/{gif.name}](videos/{gif.name})",
                 "",
                 f"  ![{condition} {task}](videos/{gif.name})",
                 "",
@@ -263,7 +274,11 @@ def render(directory: Path) -> str:
             oracle[manifest["task"]] = entry
         else:
             runs[(manifest["condition"], manifest["task"])] = entry
-    figures = write_figures(directory / "figures", {k: RunData(v[0], v[1], v[3]) for k, v in runs.items()})
+    figure_list = figure_jobs(directory / "figures", {k: RunData(v[0], v[1], v[3]) for k, v in runs.items()})
+    video_list = _video_jobs(directory, runs)
+    rendered = run_jobs([*figure_list, *video_list.values()])
+    figures = [f for f in rendered[: len(figure_list)] if f is not None]
+    gifs = {key: (job.args[1], gif) for (key, job), gif in zip(video_list.items(), rendered[len(figure_list) :])}
     lines = [
         "# isot report",
         "",
@@ -355,7 +370,7 @@ def render(directory: Path) -> str:
     ]
     for caption, path in figures:
         lines += [f"![{caption}](figures/{path.name})", "", f"*{caption}*", ""]
-    lines += _videos(directory, runs)
+    lines += _videos(gifs)
     lines += [
         "## Timing",
         "",

@@ -1,0 +1,41 @@
+"""The report's independent renders (the per-run snapshot, detection and tracking figures, the summary plots and the
+GIFs) on worker processes, one per core.
+
+Each job is a module-level function and picklable arguments; the workers start with ``forkserver``, as the trial
+workers do (a forked OpenGL context can deadlock a child), with one BLAS/OpenMP thread each. A worker's output is
+the same file it would write in this process (the renders do not depend on the process), so the report is the
+same with one worker or several.
+"""
+
+from __future__ import annotations
+
+import multiprocessing
+import os
+import sys
+from collections.abc import Callable, Sequence
+from concurrent.futures import ProcessPoolExecutor
+from typing import Any, NamedTuple
+
+from isot_cli.trial.engine import limit_threads
+
+
+class Job(NamedTuple):
+    function: Callable[..., Any]  #: module-level, so that a worker can import it
+    args: tuple  #: picklable
+    cost: float = 1.0  #: rough duration [s]: the longest jobs are handed out first
+
+
+def run_jobs(jobs: Sequence[Job], workers: int | None = None) -> list[Any]:
+    """Every job's result, in the order given. With one worker (or one job) they run in this process, in that
+    order; otherwise on ``workers`` processes (default: one per core), the costliest first."""
+    workers = min(len(jobs), workers or os.cpu_count() or 1)
+    if workers <= 1:
+        return [job.function(*job.args) for job in jobs]
+    limit_threads()
+    context = multiprocessing.get_context("spawn" if sys.platform == "darwin" else "forkserver")
+    with ProcessPoolExecutor(workers, mp_context=context) as pool:
+        futures = {
+            i: pool.submit(jobs[i].function, *jobs[i].args)
+            for i in sorted(range(len(jobs)), key=lambda i: -jobs[i].cost)
+        }
+        return [futures[i].result() for i in range(len(jobs))]
