@@ -314,7 +314,7 @@ def _check_rank(spec: StackSpec, stack: CompiledStack, config: Configuration) ->
 def _inside(qdot: np.ndarray, box: tuple[np.ndarray, np.ndarray] | None) -> np.ndarray:
     """The command on the box exactly: eiquadprog (and the lower levels' relaxation by FEASIBILITY_TOLERANCE) may
     leave it up to ~1e-6 rad/s outside, which a real robot's limits would count."""
-    return qdot if box is None else np.clip(qdot, box[0], box[1])
+    return qdot if box is None else np.minimum(np.maximum(qdot, box[0]), box[1])  # np.clip's wrapper costs more
 
 
 def _intersect(boxes: list[BoxConstraint], config: Configuration, dt: float, history: CommandHistory) -> np.ndarray:

@@ -27,6 +27,13 @@ def cross(a: np.ndarray, b: np.ndarray) -> np.ndarray:
     return a[..., _NEXT] * b[..., _AFTER] - a[..., _AFTER] * b[..., _NEXT]
 
 
+def contiguous(index: np.ndarray) -> np.ndarray | slice:
+    """``index`` as a slice when it is a run of consecutive addresses (a view instead of a gathered copy)."""
+    if len(index) and np.array_equal(index, np.arange(index[0], index[0] + len(index))):
+        return slice(int(index[0]), int(index[0]) + len(index))
+    return index
+
+
 class Pose(NamedTuple):
     position: np.ndarray  #: [m], base frame
     rotation: np.ndarray  #: 3x3 rotation matrix, base frame
@@ -188,7 +195,7 @@ class RobotKinematics:
             self._load_collision_pairs()
         self.joints = C.ARM_JOINTS
         self.n = len(self.joints)
-        self.q_index = np.array([self.wrapper.get_joint_offset(j) for j in self.joints])
+        self.q_index = contiguous(np.array([self.wrapper.get_joint_offset(j) for j in self.joints]))
         self.v_index = np.array([self.wrapper.get_joint_v_offset(j) for j in self.joints])
         self.limits = joint_limits(self.path)
         self.frames = tuple(str(f) for f in self.wrapper.frame_names())

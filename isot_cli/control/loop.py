@@ -10,7 +10,7 @@ import numpy as np
 from isot_cli import constants as C
 from isot_cli.control.compiler import CompiledStack, StackSolution
 from isot_cli.control.controller import StackController
-from isot_cli.control.kinematics import Configuration
+from isot_cli.control.kinematics import Configuration, contiguous
 from isot_cli.control.monitor import LimitsMonitor
 from isot_cli.geometry import Capsules
 
@@ -20,13 +20,13 @@ OBSTACLE_RATE = 100.0
 
 
 class ArmIO:
-    """Addresses of the arm's joints and actuators in a compiled scene."""
+    """Addresses of the arm's joints and actuators in a compiled scene (slices when consecutive)."""
 
     def __init__(self, model: mujoco.MjModel):
         joints = [model.joint(j).id for j in C.ARM_JOINTS]
-        self.qpos = np.array([model.jnt_qposadr[j] for j in joints])
-        self.qvel = np.array([model.jnt_dofadr[j] for j in joints])
-        self.ctrl = np.array([model.actuator(a).id for a in C.ARM_ACTUATORS])
+        self.qpos = contiguous(np.array([model.jnt_qposadr[j] for j in joints]))
+        self.qvel = contiguous(np.array([model.jnt_dofadr[j] for j in joints]))
+        self.ctrl = contiguous(np.array([model.actuator(a).id for a in C.ARM_ACTUATORS]))
         self.gripper = model.actuator(C.GRIPPER_ACTUATOR).id
 
 
@@ -57,15 +57,17 @@ class ControlLoop:
 
     @property
     def q(self) -> np.ndarray:
-        return self.data.qpos[self.io.qpos]
+        """The arm's joint positions now [rad] (a copy)."""
+        return self.data.qpos[self.io.qpos].copy()
 
     @property
     def qdot(self) -> np.ndarray:
-        return self.data.qvel[self.io.qvel]
+        """The arm's joint velocities now [rad/s] (a copy)."""
+        return self.data.qvel[self.io.qvel].copy()
 
     def configuration(self) -> Configuration:
         """The arm's configuration snapshot now (one per simulation step)."""
-        q = self.q
+        q = self.data.qpos[self.io.qpos]
         if self._config is None or not np.array_equal(self._config.q, q):
             self._config = self.controller.robot.configuration(q)
         return self._config
@@ -84,7 +86,7 @@ class ControlLoop:
         self._ticks += 1
         solution = self.controller.command(self.configuration(), self.data.time)
         self.qdot_command = solution.qdot
-        self.data.ctrl[self.io.ctrl] = self.q + solution.qdot * self.lead
+        self.data.ctrl[self.io.ctrl] = self.data.qpos[self.io.qpos] + solution.qdot * self.lead
         mujoco.mj_step(self.model, self.data)
         if self.monitor is not None:
             self.monitor.record(solution.qdot, self.data.qvel[self.io.qvel])

@@ -18,6 +18,7 @@ every inequality it *is* the QP's solution, and the QP solver is not needed. Oth
 
 from __future__ import annotations
 
+import functools
 from collections.abc import Sequence
 from typing import NamedTuple, TypeGuard
 
@@ -241,7 +242,7 @@ def _feasible(x: np.ndarray | None, block: InequalityBlock | None, tolerance: fl
         return False
     if block is None:
         return bool(np.isfinite(x).all())
-    return bool((block.matrix @ x <= block.bound + tolerance).all())
+    return bool((block.matrix @ x <= (block.bound + tolerance if tolerance else block.bound)).all())
 
 
 def solve(qp: QP, workspace: Workspace | None = None) -> np.ndarray:
@@ -328,6 +329,14 @@ def null_space(matrix: np.ndarray, tolerance: float = 1e-9) -> np.ndarray:
     return vt[rank:].T
 
 
+@functools.lru_cache(maxsize=4)
+def _identity(n: int) -> np.ndarray:
+    """The n x n identity, read-only (the first level's null-space basis)."""
+    eye = np.eye(n)
+    eye.flags.writeable = False
+    return eye
+
+
 def solve_lexicographic(
     n: int,
     levels: Sequence[Sequence[Equality]],
@@ -347,7 +356,7 @@ def solve_lexicographic(
         else inequality_block(inequalities)
     )
     qdot = np.zeros(n)
-    basis = np.eye(n)
+    basis = _identity(n)
     freedom = []
     last = len(levels) - 1
     for depth, level in enumerate(levels):

@@ -14,6 +14,9 @@ class PadContact(NamedTuple):
     centroid: np.ndarray | None  #: force-weighted contact point, base frame [m]
 
 
+_AXES = np.arange(3)
+
+
 class GraspContacts:
     """Per pad: the contacts between its geoms and the geoms of ``body``."""
 
@@ -25,27 +28,36 @@ class GraspContacts:
         for index, pad in enumerate(self.pads):
             self._pad_of[list(pad)] = index
         self._on_body = model.geom_bodyid == self.body
-        self._force = np.zeros(6)
+        self._elliptic = model.opt.cone == mujoco.mjtCone.mjCONE_ELLIPTIC
+
+    def _forces(self, data: mujoco.MjData, selected: np.ndarray) -> np.ndarray:
+        """(normal, tangent 1, tangent 2) force [N] of each ``selected`` contact in its contact frame, as
+        ``mj_contactForce`` gives them: with elliptic cones its copy of the contact's constraint forces, read here
+        for all contacts at once (zero for a contact without constraint rows and beyond its ``dim``)."""
+        if not self._elliptic:
+            forces = np.empty((len(selected), 6))
+            for row, i in zip(forces, selected):
+                mujoco.mj_contactForce(self.model, data, int(i), row)
+            return forces[:, :3]
+        address, dim = data.contact.efc_address[selected], data.contact.dim[selected]
+        taken = (address[:, None] >= 0) & (_AXES < dim[:, None])
+        return np.where(taken, data.efc_force[np.where(taken, address[:, None] + _AXES, 0)], 0.0)
 
     def measure(self, data: mujoco.MjData) -> list[PadContact]:
         pads = len(self.pads)
-        selected: np.ndarray | tuple[()]
-        if data.ncon:
-            geom = data.contact.geom
-            pad1, pad2 = self._pad_of[geom[:, 0]], self._pad_of[geom[:, 1]]
-            pad = np.where(
-                (pad1 >= 0) & self._on_body[geom[:, 1]],
-                pad1,
-                np.where((pad2 >= 0) & self._on_body[geom[:, 0]], pad2, -1),
-            )
-            selected = np.flatnonzero(pad >= 0)
-        else:
-            selected = ()
+        if not data.ncon:
+            return [PadContact(0.0, np.zeros(3), None) for _ in range(pads)]
+        geom = data.contact.geom
+        pad1, pad2 = self._pad_of[geom[:, 0]], self._pad_of[geom[:, 1]]
+        pad = np.where(
+            (pad1 >= 0) & self._on_body[geom[:, 1]],
+            pad1,
+            np.where((pad2 >= 0) & self._on_body[geom[:, 0]], pad2, -1),
+        )
+        selected = np.flatnonzero(pad >= 0)
         if len(selected) == 0:
             return [PadContact(0.0, np.zeros(3), None) for _ in range(pads)]
-        forces = np.empty((len(selected), 6))
-        for row, i in zip(forces, selected):
-            mujoco.mj_contactForce(self.model, data, int(i), row)
+        forces = self._forces(data, selected)
         frame = data.contact.frame[selected]  # rows: normal, tangent 1, tangent 2
         tangential = forces[:, 1:2] * frame[:, 3:6] + forces[:, 2:3] * frame[:, 6:9]
         weighted = forces[:, :1] * data.contact.pos[selected]
