@@ -54,7 +54,7 @@ class HumanArm:
         return data.qpos[self.qpos].copy()
 
     def command(self, data: mujoco.MjData, q: np.ndarray) -> None:
-        data.ctrl[self.actuators] = np.clip(q, self.lower, self.upper)
+        data.ctrl[self.actuators] = np.minimum(np.maximum(q, self.lower), self.upper)  # np.clip's wrapper costs more
 
     def set_stiffness(self, scale: float) -> None:
         """Scale the arm's servo stiffness and damping (1 = the model's; a yielding arm uses ~0.05)."""

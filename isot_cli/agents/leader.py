@@ -55,9 +55,10 @@ def _thread_spin_qpos(model: mujoco.MjModel) -> int:
 class _Move:
     def __init__(self, start: np.ndarray, goal: np.ndarray, t0: float, duration: float):
         self.start, self.goal, self.t0, self.duration = start, goal, t0, duration
+        self._travel = goal - start
 
     def at(self, t: float) -> np.ndarray:
-        return self.start + minimum_jerk((t - self.t0) / self.duration) * (self.goal - self.start)
+        return self.start + minimum_jerk((t - self.t0) / self.duration) * self._travel
 
     def done(self, t: float) -> bool:
         return t >= self.t0 + self.duration

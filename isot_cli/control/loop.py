@@ -53,6 +53,7 @@ class ControlLoop:
         self.lead = self.dt + float(model.actuator_delay[self.io.ctrl].max())  #: Delta t + tau [s]
         self.qdot_command = np.zeros(len(C.ARM_JOINTS))
         self._config: Configuration | None = None
+        self._config_key = b""  # the bytes of the q it was made at
         self.monitor: LimitsMonitor | None = None  #: records every tick's command and measured motion, if set
 
     @property
@@ -68,8 +69,9 @@ class ControlLoop:
     def configuration(self) -> Configuration:
         """The arm's configuration snapshot now (one per simulation step)."""
         q = self.data.qpos[self.io.qpos]
-        if self._config is None or not np.array_equal(self._config.q, q):
-            self._config = self.controller.robot.configuration(q)
+        key = q.tobytes()  # cheaper than np.array_equal at n = 7
+        if self._config is None or key != self._config_key:
+            self._config, self._config_key = self.controller.robot.configuration(q), key
         return self._config
 
     def tick(self) -> StackSolution:

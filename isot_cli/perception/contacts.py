@@ -24,22 +24,29 @@ class GraspContacts:
         self.model = model
         self.pads = [set(np.flatnonzero(model.geom_bodyid == model.body(b).id)) for b in pad_bodies]
         self.body = model.body(body).id
-        self._pad_of = np.full(model.ngeom, -1)  # geom -> pad index, -1 for other geoms
+        pad_of = np.full(model.ngeom, -1)  # geom -> pad index, -1 for other geoms
         for index, pad in enumerate(self.pads):
-            self._pad_of[list(pad)] = index
-        self._on_body = model.geom_bodyid == self.body
+            pad_of[list(pad)] = index
+        on_body = model.geom_bodyid == self.body
+        # (geom 1, geom 2) of a contact -> the pad it presses on the body, -1 for any other pair
+        self._pair_pad = np.where(
+            (pad_of[:, None] >= 0) & on_body[None, :],
+            pad_of[:, None],
+            np.where((pad_of[None, :] >= 0) & on_body[:, None], pad_of[None, :], -1),
+        )
         self._elliptic = model.opt.cone == mujoco.mjtCone.mjCONE_ELLIPTIC
 
-    def _forces(self, data: mujoco.MjData, selected: np.ndarray) -> np.ndarray:
+    def _forces(self, data: mujoco.MjData, contact, selected: np.ndarray) -> np.ndarray:
         """(normal, tangent 1, tangent 2) force [N] of each ``selected`` contact in its contact frame, as
         ``mj_contactForce`` gives them: with elliptic cones its copy of the contact's constraint forces, read here
-        for all contacts at once (zero for a contact without constraint rows and beyond its ``dim``)."""
+        for all contacts at once (zero for a contact without constraint rows and beyond its ``dim``). ``contact``:
+        ``data.contact``, read once by the caller."""
         if not self._elliptic:
             forces = np.empty((len(selected), 6))
             for row, i in zip(forces, selected):
                 mujoco.mj_contactForce(self.model, data, int(i), row)
             return forces[:, :3]
-        address, dim = data.contact.efc_address[selected], data.contact.dim[selected]
+        address, dim = contact.efc_address[selected], contact.dim[selected]
         taken = (address[:, None] >= 0) & (_AXES < dim[:, None])
         return np.where(taken, data.efc_force[np.where(taken, address[:, None] + _AXES, 0)], 0.0)
 
@@ -47,23 +54,20 @@ class GraspContacts:
         pads = len(self.pads)
         if not data.ncon:
             return [PadContact(0.0, np.zeros(3), None) for _ in range(pads)]
-        geom = data.contact.geom
-        pad1, pad2 = self._pad_of[geom[:, 0]], self._pad_of[geom[:, 1]]
-        pad = np.where(
-            (pad1 >= 0) & self._on_body[geom[:, 1]],
-            pad1,
-            np.where((pad2 >= 0) & self._on_body[geom[:, 0]], pad2, -1),
-        )
+        contact = data.contact  # a new view object at each access
+        geom = contact.geom
+        pad = self._pair_pad[geom[:, 0], geom[:, 1]]
         selected = np.flatnonzero(pad >= 0)
         if len(selected) == 0:
             return [PadContact(0.0, np.zeros(3), None) for _ in range(pads)]
-        forces = self._forces(data, selected)
-        frame = data.contact.frame[selected]  # rows: normal, tangent 1, tangent 2
+        forces = self._forces(data, contact, selected)
+        frame = contact.frame[selected]  # rows: normal, tangent 1, tangent 2
         tangential = forces[:, 1:2] * frame[:, 3:6] + forces[:, 2:3] * frame[:, 6:9]
-        weighted = forces[:, :1] * data.contact.pos[selected]
+        weighted = forces[:, :1] * contact.pos[selected]
+        pad = pad[selected]
         out = []
         for k in range(pads):
-            mine = pad[selected] == k
+            mine = pad == k
             normal = float(forces[mine, 0].sum())
             out.append(
                 PadContact(
