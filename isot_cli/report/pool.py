@@ -1,22 +1,21 @@
 """The report's independent renders (the per-run snapshot, detection and tracking figures, the summary plots and the
 GIFs) on worker processes, one per core.
 
-Each job is a module-level function and picklable arguments; the workers start with ``forkserver``, as the trial
-workers do (a forked OpenGL context can deadlock a child), with one BLAS/OpenMP thread each. A worker's output is
+Each job is a module-level function and picklable arguments; the workers come from the trial workers' forkserver
+(:func:`~isot_cli.trial.engine.worker_context`: no forked OpenGL context, the heavy modules already imported, one
+BLAS/OpenMP thread each). A worker's output is
 the same file it would write in this process (the renders do not depend on the process), so the report is the
 same with one worker or several.
 """
 
 from __future__ import annotations
 
-import multiprocessing
 import os
-import sys
 from collections.abc import Callable, Sequence
 from concurrent.futures import ProcessPoolExecutor
 from typing import Any, NamedTuple
 
-from isot_cli.trial.engine import limit_threads
+from isot_cli.trial.engine import worker_context
 
 
 class Job(NamedTuple):
@@ -31,9 +30,7 @@ def run_jobs(jobs: Sequence[Job], workers: int | None = None) -> list[Any]:
     workers = min(len(jobs), workers or os.cpu_count() or 1)
     if workers <= 1:
         return [job.function(*job.args) for job in jobs]
-    limit_threads()
-    context = multiprocessing.get_context("spawn" if sys.platform == "darwin" else "forkserver")
-    with ProcessPoolExecutor(workers, mp_context=context) as pool:
+    with ProcessPoolExecutor(workers, mp_context=worker_context()) as pool:
         futures = {
             i: pool.submit(jobs[i].function, *jobs[i].args)
             for i in sorted(range(len(jobs)), key=lambda i: -jobs[i].cost)

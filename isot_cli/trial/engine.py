@@ -7,7 +7,8 @@ the order. Backends share one small interface, :class:`Backend` (``submit`` and 
 does not know which one runs:
 
 * ``inline``: in this process, one trial after another (``--jobs 1`` of ``isot run`` and ``isot compare``);
-* ``local``: ``jobs`` worker processes started with ``forkserver`` (a forked OpenGL context can deadlock a child),
+* ``local``: ``jobs`` worker processes forked by a ``forkserver`` that has imported the heavy modules once
+  (:func:`worker_context`; a forked OpenGL context can deadlock a child, a forked import-only process cannot),
   each fed one trial at a time through its own pipe, so the parent knows which trial each worker holds. A worker
   that dies (a segfault, ``kill -9``, the OOM killer) is replaced; its trial is run again (same job, same seeds:
   it reproduces) and a trial whose worker dies twice is recorded as failed with cause ``worker died``. The other
@@ -143,6 +144,23 @@ def worker_died(job: TrialJob):
     return _finished(job, TrialResult(job.index, False, WORKER_DIED, {}, [], {}, 0.0))
 
 
+#: What the forkserver imports once, before it forks any worker: the trial workers' and the report workers'
+#: heavy modules (importing them takes 1-2 s per process; a forked worker starts with them loaded). Importing
+#: creates no OpenGL context (MuJoCo opens its EGL display on the first render).
+WORKER_PRELOAD = ("isot_cli.trial.collab", "isot_cli.perception.pipeline", "isot_cli.report.figures")
+
+
+def worker_context():
+    """The multiprocessing context of the worker processes: ``forkserver`` (a forked OpenGL context can deadlock a
+    child) preloading :data:`WORKER_PRELOAD`; ``spawn`` on macOS. One BLAS/OpenMP thread per worker."""
+    limit_threads()
+    if sys.platform == "darwin":
+        return multiprocessing.get_context("spawn")
+    context = multiprocessing.get_context("forkserver")
+    context.set_forkserver_preload(list(WORKER_PRELOAD))
+    return context
+
+
 def limit_threads() -> None:
     """One thread per BLAS / OpenMP pool, unless the user chose otherwise (before the libraries start)."""
     for name in SINGLE_THREAD:
@@ -194,9 +212,8 @@ class LocalBackend:
     """``jobs`` worker processes, one job each at a time; a dead worker is replaced and its job run again."""
 
     def __init__(self, jobs: int):
-        limit_threads()
         self.jobs = max(1, jobs)
-        self.context = multiprocessing.get_context("spawn" if sys.platform == "darwin" else "forkserver")
+        self.context = worker_context()
         self.pending: collections.deque[TrialJob] = collections.deque()
         self.attempts: dict[tuple[str, int], int] = {}
         self.workers: list[_Worker] = []
