@@ -201,13 +201,23 @@ def build_level(
     J, v = _stack(workspace, "level", level, weighted=True)
     if depth == 0:
         return QP(basis.shape[1], J, v, block, regularization, names)
-    if block is not None:
-        G = block.matrix @ basis
-        active = np.abs(G).max(axis=1) > FEASIBILITY_TOLERANCE if G.shape[1] else np.zeros(len(G), bool)
-        h = block.bound - block.matrix @ base + depth * FEASIBILITY_TOLERANCE
-        soft = None if block.soft is None else block.soft[active]
-        block = InequalityBlock(G[active], h[active], soft) if active.any() else None
-    return QP(basis.shape[1], J @ basis, v - J @ base, block, regularization, names)
+    return QP(
+        basis.shape[1], J @ basis, v - J @ base, level_inequalities(block, base, basis, depth), regularization, names
+    )
+
+
+def level_inequalities(
+    block: InequalityBlock | None, base: np.ndarray, basis: np.ndarray, depth: int
+) -> InequalityBlock | None:
+    r"""``block`` in the reduced variable z of the ``depth``-th level (:func:`build_level`): :math:`G Z z \le
+    h - G\dot q_{base}` + ``depth`` x :data:`FEASIBILITY_TOLERANCE`, without the rows the levels above decided."""
+    if block is None:
+        return None
+    G = block.matrix @ basis
+    active = np.abs(G).max(axis=1) > FEASIBILITY_TOLERANCE if G.shape[1] else np.zeros(len(G), bool)
+    h = block.bound - block.matrix @ base + depth * FEASIBILITY_TOLERANCE
+    soft = None if block.soft is None else block.soft[active]
+    return InequalityBlock(G[active], h[active], soft) if active.any() else None
 
 
 def _least_squares(qp: QP) -> np.ndarray | None:
@@ -367,12 +377,12 @@ def solve_lexicographic(
             J, v = _stack(workspace, "level", level, weighted=True)
             qdot = solve(QP(n, J, v, block, regularization, ()), workspace)
         else:
-            J, v = _stack(workspace, "level", level, weighted=True)
-            reduced = QP(basis.shape[1], J @ basis, v - J @ qdot, None, regularization, ())
+            reduced = build_level(qdot, basis, level, None, regularization, workspace, depth)
             z = _least_squares(reduced)
             candidate = None if z is None else qdot + basis @ z
             if not _feasible(candidate, block, depth * FEASIBILITY_TOLERANCE):
-                z = _solve_placo(build_level(qdot, basis, level, block, regularization, workspace, depth), workspace)
+                inequalities_z = level_inequalities(block, qdot, basis, depth)
+                z = _solve_placo(reduced._replace(inequalities=inequalities_z), workspace)
                 candidate = qdot + basis @ z
             qdot = candidate
         if depth < last:  # the next level lives in the null space of this one
