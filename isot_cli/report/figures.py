@@ -120,10 +120,10 @@ def _legend_below(fig, handles: list) -> None:
     fig.tight_layout(rect=(0, 0.08, 1, 1))
 
 
-def _replay(run: RunData, meta: dict) -> Replay | None:
+def _replay(run: Path, index: int) -> Replay | None:
     """The trial's replay, or None (a run recorded before replay logs has no scene figures)."""
     try:
-        return load_replay(run.directory, meta["index"])
+        return load_replay(run, index)
     except InputError:
         return None
 
@@ -587,7 +587,7 @@ FIGURE_COST = {"detection": 2.0, "snapshots": 0.6, "tracking": 0.5, "summary": 0
 def run_figure(kind: str, directory: Path, key: tuple[str, str], run: Path, index: int, colours: dict) -> Figure | None:
     """One per-run figure (``kind``: snapshots, detection, tracking) of trial ``index`` of ``run``, from its
     replay; None when the run has no replay log or the figure does not apply."""
-    replay = _replay(RunData(run, {}, []), {"index": index})
+    replay = _replay(run, index)
     if replay is None:
         return None
     if kind == "snapshots":
