@@ -433,6 +433,13 @@ class ObjectDetector:
     def segment(self, depth: np.ndarray, k: Intrinsics, pose: CameraPose, focus: np.ndarray | None = None) -> Cloud:
         """Stages ``cloud`` to ``cluster``: the processed base-frame cloud and its DBSCAN labels. With ``focus``
         (3,) [m] only points within ``focus_radius`` of it are kept."""
+        return self.separate(self.filtered(depth, k, pose, focus))
+
+    def filtered(
+        self, depth: np.ndarray, k: Intrinsics, pose: CameraPose, focus: np.ndarray | None = None
+    ) -> o3d.geometry.PointCloud:
+        """Stages ``cloud`` and ``filter``: the base-frame cloud in the workspace crop (and the focus ball), on the
+        voxel grid, without its statistical outliers."""
         p = self.params
         self.frames += 1
         start = time.perf_counter()
@@ -445,7 +452,14 @@ class ObjectDetector:
         cloud = cloud.voxel_down_sample(p.voxel_size)
         if len(cloud.points) > p.outlier_neighbors:
             cloud, _ = cloud.remove_statistical_outlier(p.outlier_neighbors, p.outlier_std_ratio)
-        start = self._lap("filter", start)
+        self._lap("filter", start)
+        return cloud
+
+    def separate(self, cloud: o3d.geometry.PointCloud) -> Cloud:
+        """Stages ``ransac`` and ``cluster`` on a :meth:`filtered` cloud: the table plane removed (when it is one)
+        and the DBSCAN labels of what is left."""
+        p = self.params
+        start = time.perf_counter()
         points = np.asarray(cloud.points)
         if len(points) >= max(p.ransac_n, 10):
             inliers = ransac_plane(points, p.plane_distance, p.ransac_n, p.ransac_iterations, p.seed)

@@ -56,6 +56,18 @@ class ObjectSighting(NamedTuple):
     axis: np.ndarray | None  #: unit, base frame, z >= 0; None when too few normals gave one
 
 
+def object_sighting(
+    found: Detection, detections: list[Detection], camera: np.ndarray, spec: DetectionSpec
+) -> ObjectSighting:
+    """The axis of the object's parts from their surface normals, and the class's grasp point along it (the
+    detection's own, along the principal axis, when no axis came out); ``camera``: its position [m]."""
+    axis = object_axis(detections, found, spec.axis_prior, spec.axis_face_angle)
+    if axis is None:
+        return ObjectSighting(np.asarray(found.grasp, dtype=float), None)
+    shape = Shape(found.centroid, axis, found.extent, axis_top(found.points, axis))
+    return ObjectSighting(grasp_point(found.label, shape, camera), axis)
+
+
 class SmoothedSighting(NamedTuple):
     """What the stage publishes: the median grasp point of the last ``window`` sightings, and the mean of their
     axes (the prior when none gave one). The object is held still while the follower looks (pregrasp), so the
@@ -123,7 +135,7 @@ class DetectionStage:
             self.seconds["detection"] += time.perf_counter() - middle
             camera = self.camera.pose(data).translation
             self.queue.append(
-                (t + self.spec.delay, None if found is None else self._sighting(found, detections, camera))
+                (t + self.spec.delay, None if found is None else object_sighting(found, detections, camera, self.spec))
             )
         while self.queue and self.queue[0][0] <= t + 0.5 * self.timestep:
             _, sighting = self.queue.popleft()
@@ -133,15 +145,6 @@ class DetectionStage:
             elif self.current is not None and t - self.last_seen > self.spec.hold:
                 self.current = None
                 self.recent.clear()
-
-    def _sighting(self, found: Detection, detections: list[Detection], camera: np.ndarray) -> ObjectSighting:
-        """The axis of the object's parts from their surface normals, and the class's grasp point along it (the
-        detection's own, along the principal axis, when no axis came out)."""
-        axis = object_axis(detections, found, self.spec.axis_prior, self.spec.axis_face_angle)
-        if axis is None:
-            return ObjectSighting(np.asarray(found.grasp, dtype=float), None)
-        shape = Shape(found.centroid, axis, found.extent, axis_top(found.points, axis))
-        return ObjectSighting(grasp_point(found.label, shape, camera), axis)
 
 
 class PipelinePerception:

@@ -239,19 +239,9 @@ def _cloud_panel(fig, position, title: str, points: np.ndarray, colour, view, bo
 def detection_figure(directory: Path, key: tuple[str, str], replay: Replay) -> Figure | None:
     """The eye-in-hand detection camera re-rendered at the end of the first successful pregrasp, and the
     ObjectDetector's stages on that frame (the counterpart of the paper's Fig. 5)."""
-    import open3d as o3d
-
     from isot_cli.perception.camera import DepthCamera, depth_image_points, to_base
-    from isot_cli.perception.detection import (
-        ObjectDetector,
-        Shape,
-        axis_top,
-        grasp_point,
-        load_classifier,
-        locate,
-        object_axis,
-    )
-    from isot_cli.perception.pipeline import detector_settings
+    from isot_cli.perception.detection import ObjectDetector, load_classifier, locate
+    from isot_cli.perception.pipeline import detector_settings, object_sighting
 
     task = recorded_task(replay.manifest["config"])
     spec = task.perception.detection
@@ -286,15 +276,9 @@ def detection_figure(directory: Path, key: tuple[str, str], replay: Replay) -> F
     finally:
         camera.close()
     raw = to_base(view, depth_image_points(k, depth, RAW_MAX_DEPTH))
-    kept = to_base(view, depth_image_points(k, depth, settings.max_depth))  # stages cloud and filter, as segment()
-    box = np.all((kept >= settings.crop_min) & (kept <= settings.crop_max), axis=1)
-    if focus is not None:
-        box &= ((kept - focus) ** 2).sum(axis=1) <= settings.focus_radius**2
-    cloud = o3d.geometry.PointCloud(o3d.utility.Vector3dVector(kept[box])).voxel_down_sample(settings.voxel_size)
-    if len(cloud.points) > settings.outlier_neighbors:
-        cloud, _ = cloud.remove_statistical_outlier(settings.outlier_neighbors, settings.outlier_std_ratio)
+    cloud = detector.filtered(depth, k, view, focus)
     filtered = np.asarray(cloud.points)
-    segmented = detector.segment(depth, k, view, focus)
+    segmented = detector.separate(cloud)
     clusters = detector.clusters(segmented)
     azim = math.degrees(math.atan2(-focus[1], -focus[0])) if focus is not None else -60.0
     bounds = (filtered.min(axis=0), filtered.max(axis=0)) if len(filtered) else None
@@ -341,13 +325,8 @@ def detection_figure(directory: Path, key: tuple[str, str], replay: Replay) -> F
     ax.scatter(*truth, marker="x", s=40, color="k", label="true grasp site", depthshade=False)
     summary = "no detection of the task's class"
     if found is not None:
-        axis = object_axis(detections, found, spec.axis_prior, spec.axis_face_angle)  # as DetectionStage._sighting
-        if axis is None:
-            axis, grasp = found.axis, np.asarray(found.grasp, dtype=float)
-        else:
-            grasp = grasp_point(
-                found.label, Shape(found.centroid, axis, found.extent, axis_top(found.points, axis)), view.translation
-            )
+        grasp, axis = object_sighting(found, detections, view.translation, spec)  # what the detection stage publishes
+        axis = found.axis if axis is None else axis
         ax.scatter(
             *found.points[:: max(1, len(found.points) // PLOT_POINTS)].T, s=0.8, color="tab:blue", depthshade=False
         )
