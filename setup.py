@@ -1,4 +1,5 @@
-"""Build hook (the project's metadata is in pyproject.toml): ship the bundled library inside the wheel.
+"""Build hook (the project's metadata is in pyproject.toml): ship the bundled library inside the wheel, and compile
+the control tick's QP solver (``isot_cli/control/_qp.c``, plain C against Python's headers, no other library).
 
 The library - ``robots/``, ``scenes/``, ``stacks/``, ``tasks/`` and ``sweeps/`` - stays at the repository's top
 level for editing; building a wheel copies it into the package as ``isot_cli/library/``, where
@@ -8,7 +9,7 @@ level for editing; building a wheel copies it into the package as ``isot_cli/lib
 import shutil
 from pathlib import Path
 
-from setuptools import setup
+from setuptools import Extension, setup
 from setuptools.command.build_py import build_py
 
 ROOT = Path(__file__).resolve().parent
@@ -33,4 +34,7 @@ class BuildWithLibrary(build_py):
                 self.copy_file(str(path), str(destination))
 
 
-setup(cmdclass={"build_py": BuildWithLibrary})
+setup(
+    cmdclass={"build_py": BuildWithLibrary},
+    ext_modules=[Extension("isot_cli.control._qp", ["isot_cli/control/_qp.c"], extra_compile_args=["-O2"])],
+)

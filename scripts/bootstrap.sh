@@ -16,6 +16,10 @@ for pkg in "${packages[@]}"; do
   dpkg -s "$pkg" >/dev/null 2>&1 || missing+=("$pkg")
 done
 python3 -c "import ensurepip, venv" >/dev/null 2>&1 || missing+=(python3-venv)
+# The package compiles one C module (the control tick's QP solver): a C compiler and Python's headers.
+command -v cc >/dev/null 2>&1 || missing+=(gcc libc6-dev)
+python3 -c 'import os, sys, sysconfig; sys.exit(not os.path.isfile(os.path.join(sysconfig.get_paths()["include"], "Python.h")))' ||
+  missing+=(python3-dev)
 if ((${#missing[@]})); then
   echo "bootstrap: apt-get install ${missing[*]}" >&2
   export DEBIAN_FRONTEND=noninteractive
@@ -25,8 +29,9 @@ fi
 
 python3 -c 'import sys; sys.exit(sys.version_info < (3, 11))' || { echo "bootstrap: Python >= 3.11 needed" >&2; exit 1; }
 
-# Virtual environment with the package (editable: the bundled robots/, scenes/, stacks/ are read in place).
-stamp=".venv/.isot-installed-$(sha256sum pyproject.toml | cut -c1-16)"
+# Virtual environment with the package (editable: the bundled robots/, scenes/, stacks/ are read in place; the C
+# module is built in place, and rebuilt when its source changes).
+stamp=".venv/.isot-installed-$(cat pyproject.toml setup.py isot_cli/control/_qp.c | sha256sum | cut -c1-16)"
 if [ ! -f "$stamp" ]; then
   [ -x .venv/bin/python ] || python3 -m venv .venv
   .venv/bin/python -m pip install --quiet --upgrade pip

@@ -1,10 +1,12 @@
 import numpy as np
 import pytest
 
+from isot_cli.control import _qp
 from isot_cli.control.constraints import InequalityRows
 from isot_cli.control.qp import (
     Equality,
     Inequality,
+    InequalityBlock,
     build_weighted,
     diagnose,
     inequality_block,
@@ -113,3 +115,67 @@ def test_null_space_basis(rng):
     assert Z.shape == (N, 4)
     np.testing.assert_allclose(A @ Z, 0, atol=1e-12)
     np.testing.assert_allclose(Z.T @ Z, np.eye(4), atol=1e-12)
+
+
+def eiquadprog(A, b, rho, G, h):
+    """The reference: the same QP by PlaCo's eiquadprog."""
+    import placo
+
+    problem = placo.Problem()
+    x = problem.add_variable(A.shape[1])
+    cost, rows = placo.Expression(), placo.Expression()
+    cost.A, cost.b, rows.A, rows.b = A, -b, G, -h
+    problem.add_constraint(cost == 0).configure("soft", 1.0)
+    problem.add_constraint(rows <= 0)
+    problem.regularization = rho
+    problem.solve()
+    return np.array(x.value)
+
+
+def test_compiled_solver_matches_eiquadprog(rng):
+    # Feasible by construction (x0 satisfies every row), with and without a box, more and fewer cost rows than
+    # variables (the primal and the dual least squares), and many rows active at the solution.
+    active = 0
+    for _ in range(500):
+        n, m, p = int(rng.integers(1, 8)), int(rng.integers(1, 9)), int(rng.integers(1, 25))
+        A, b = rng.normal(size=(m, n)), 10.0 * rng.normal(size=m)
+        G = rng.normal(size=(p, n))
+        if rng.random() < 0.5:
+            G = np.vstack([G, np.eye(n), -np.eye(n)])
+        x0 = 0.1 * rng.normal(size=n)
+        h = G @ x0 + rng.exponential(0.05, size=len(G))
+        x = np.empty(n)
+        assert _qp.solve(A, b, 1e-6, G, h, x) == _qp.SOLVED
+        np.testing.assert_allclose(x, eiquadprog(A, b, 1e-6, G, h), atol=1e-7)
+        assert (G @ x <= h + 1e-9).all()
+        active += int((G @ x > h - 1e-9).sum())
+    assert active > 500  # the active-set path, not only the closed form, was exercised
+
+
+def test_compiled_solver_without_constraints_is_the_least_squares(rng):
+    for m in (3, 7, 9):
+        A, b = rng.normal(size=(m, N)), rng.normal(size=m)
+        x = np.empty(N)
+        assert _qp.solve(A, b, 1e-3, None, None, x) == _qp.SOLVED
+        np.testing.assert_allclose(x, np.linalg.solve(A.T @ A + 1e-3 * np.eye(N), A.T @ b), rtol=1e-10)
+
+
+def test_compiled_solver_reports_infeasible_and_solve_raises():
+    G, h = np.array([[1.0], [-1.0]]), np.array([-1.0, -1.0])  # x <= -1 and x >= 1
+    x = np.empty(1)
+    assert _qp.solve(np.ones((1, 1)), np.zeros(1), 1e-6, G, h, x) == _qp.INFEASIBLE
+    with pytest.raises(InfeasibleError):
+        solve(build_weighted(1, [], [Equality("t", np.ones((1, 1)), np.zeros(1), 1.0)], InequalityBlock(G, h), 1e-6))
+    assert _qp.solve(np.zeros((1, 2)), np.zeros(1), 0.0, np.ones((1, 2)), -np.ones(1), np.empty(2)) == _qp.NOT_CONVEX
+
+
+def test_compiled_solver_rejects_arrays_it_cannot_read(rng):
+    A, b, x = rng.normal(size=(3, 8)), rng.normal(size=3), np.empty(4)
+    with pytest.raises(ValueError, match="C-contiguous"):
+        _qp.solve(A[:, ::2], b, 1e-6, None, None, x)  # strided
+    with pytest.raises(ValueError, match="b must have A's rows"):
+        _qp.solve(np.ascontiguousarray(A[:, :4]), b[:2], 1e-6, None, None, x)
+    with pytest.raises(ValueError, match="x: 1 to"):
+        _qp.solve(None, None, 1e-6, None, None, np.empty(_qp.MAX_N + 1))
+    with pytest.raises(ValueError, match="x: expected"):
+        _qp.solve(None, None, 1e-6, None, None, np.empty(4, np.float32))

@@ -10,10 +10,11 @@ Building (:func:`build_weighted`, :func:`build_level`) assembles a :class:`QP` o
   the null space of the stacked Jacobians above; the task residual is the slack. Every inequality constraint is
   hard at every level, so the higher levels' optimal task rates are preserved exactly.
 
-Every QP here is strictly convex (the regularization), so its solution is unique. :func:`solve` first takes the
-minimizer of the equality-constrained least squares in closed form (one small linear system); when it satisfies
-every inequality it *is* the QP's solution, and the QP solver is not needed. Otherwise PlaCo's ``Problem``
-(eiquadprog) solves it. Most control ticks have no active inequality, so most ticks skip the solver.
+Every QP here is strictly convex (the regularization), so its solution is unique. :func:`solve` hands it to the
+compiled solver (``_qp.c``): the minimizer of the least squares in closed form first (one small linear system),
+which *is* the QP's solution when it satisfies every inequality; otherwise the dual active-set method of Goldfarb
+and Idnani, eiquadprog's algorithm, in one C call. When that finds no solution (an infeasible QP, or a soft
+inequality that must be relaxed by its slack) PlaCo's ``Problem`` (eiquadprog) solves it or reports why not.
 """
 
 from __future__ import annotations
@@ -26,6 +27,7 @@ import numpy as np
 import placo
 from scipy.linalg import lapack
 
+from isot_cli.control import _qp
 from isot_cli.control.constraints import InequalityRows
 from isot_cli.errors import InfeasibleError
 
@@ -222,21 +224,17 @@ def level_inequalities(
 
 def _least_squares(qp: QP) -> np.ndarray | None:
     r"""The minimizer of the cost without the inequalities, or None when its system is singular:
-    :math:`x = (A^T A + \rho I)^{-1} A^T b`, by the smaller of the primal and dual systems (Cholesky; LAPACK is
-    called directly: numpy's wrappers cost more than the solves at these sizes)."""
-    n, A, b, rho = qp.size, qp.cost_matrix, qp.cost_target, qp.regularization
-    if A is None:
-        return np.zeros(n)
-    assert b is not None, "A and b come together"
-    if len(b) < n:  # A^T (A A^T + rho I)^-1 b
-        gram = A @ A.T
-        gram.flat[:: len(b) + 1] += rho
-        _, x, info = lapack.dposv(gram, b)
-        return A.T @ x if info == 0 else None
-    gram = A.T @ A
-    gram.flat[:: n + 1] += rho
-    _, x, info = lapack.dposv(gram, A.T @ b)
-    return x if info == 0 else None
+    :math:`x = (A^T A + \rho I)^{-1} A^T b`, by the smaller of the primal and dual systems (Cholesky)."""
+    return _compiled(qp._replace(inequalities=None))
+
+
+def _compiled(qp: QP) -> np.ndarray | None:
+    """The QP by the compiled solver, or None when it finds no solution."""
+    x = np.empty(qp.size)
+    A, block = qp.cost_matrix, qp.inequalities
+    A = None if A is None else np.ascontiguousarray(A)
+    G, h = (None, None) if block is None else (np.ascontiguousarray(block.matrix), block.bound)
+    return x if _qp.solve(A, qp.cost_target, qp.regularization, G, h, x) == _qp.SOLVED else None
 
 
 def _expression(matrix: np.ndarray, offset: np.ndarray) -> placo.Expression:
@@ -258,10 +256,8 @@ def _feasible(x: np.ndarray | None, block: InequalityBlock | None, tolerance: fl
 def solve(qp: QP, workspace: Workspace | None = None) -> np.ndarray:
     """Solve a built QP; raises :class:`InfeasibleError` when it has no solution (the solver's exception is the
     cause)."""
-    x = _least_squares(qp)
-    if _feasible(x, qp.inequalities):
-        return x
-    return _solve_placo(qp, workspace or Workspace())
+    x = _compiled(qp)
+    return x if x is not None else _solve_placo(qp, workspace or Workspace())
 
 
 def _solve_placo(qp: QP, workspace: Workspace) -> np.ndarray:
@@ -381,8 +377,7 @@ def solve_lexicographic(
             z = _least_squares(reduced)
             candidate = None if z is None else qdot + basis @ z
             if not _feasible(candidate, block, depth * FEASIBILITY_TOLERANCE):
-                inequalities_z = level_inequalities(block, qdot, basis, depth)
-                z = _solve_placo(reduced._replace(inequalities=inequalities_z), workspace)
+                z = solve(reduced._replace(inequalities=level_inequalities(block, qdot, basis, depth)), workspace)
                 candidate = qdot + basis @ z
             qdot = candidate
         if depth < last:  # the next level lives in the null space of this one

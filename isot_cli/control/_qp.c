@@ -1,0 +1,390 @@
+/* The control tick's dense QP in one call (isot_cli.control._qp).
+
+   solve(A, b, rho, G, h, x) -> status: the minimizer x of ||A x - b||^2 + rho ||x||^2 subject to G x <= h, by the
+   dual active-set method of Goldfarb and Idnani (1983), the algorithm of eiquadprog (PlaCo's solver): the
+   unconstrained minimizer first, then the most violated constraint is added, and active constraints whose
+   multiplier would turn negative are dropped, until every constraint holds. The Cholesky factor of the Hessian
+   H = A^T A + rho I and the QR factors of the active constraints' normals are updated by Givens rotations.
+
+   A (m x n) and G (p x n) are C-contiguous float64 or None; x (n) receives the solution. Status:
+   SOLVED 0; INFEASIBLE 1 (no x satisfies G x <= h, or an added constraint is linearly dependent on the active
+   ones); NOT_CONVEX 2 (H is not positive definite). The caller falls back to eiquadprog on any status but 0.
+
+   Sizes are those of one control tick (n <= MAX_N joints, p <= MAX_P rows); no allocation, no LAPACK. */
+
+#define PY_SSIZE_T_CLEAN
+#include <Python.h>
+#include <float.h>
+#include <math.h>
+#include <string.h>
+
+#define MAX_N 16
+#define MAX_P 256
+#define MAX_ITERATIONS 1000
+
+enum { SOLVED = 0, INFEASIBLE = 1, NOT_CONVEX = 2 };
+
+typedef struct {
+    int n, p;
+    const double *G, *h;      /* constraints G x <= h, i.e. n_i^T x >= b_i with n_i = -G_i, b_i = -h_i */
+    double J[MAX_N][MAX_N];   /* L^-T rotated: its first iq columns span the active normals */
+    double R[MAX_N][MAX_N];   /* upper triangular: the active normals in J's basis */
+    double d[MAX_N];          /* J^T n_p */
+    double z[MAX_N];          /* primal step direction */
+    double r[MAX_N];          /* dual step direction */
+    double u[MAX_N + 1];      /* multipliers of the active constraints (u[iq]: the one being added) */
+    int active[MAX_N + 1];    /* indices of the active constraints */
+    int iq;                   /* number of active constraints */
+    double R_norm;
+} Solver;
+
+/* s_i = n_i^T x - b_i = h_i - G_i x (>= 0 when constraint i holds) */
+static double slack(const Solver *s, const double *x, int i) {
+    const double *g = s->G + (size_t)i * s->n;
+    double v = s->h[i];
+    for (int k = 0; k < s->n; k++) v -= g[k] * x[k];
+    return v;
+}
+
+/* The round-off below which constraint i counts as met [its units]: the solution of an active constraint sits
+   within a few ulps of it, and adding it again would make the active set dependent. */
+static double violation(const Solver *s, int i) { return 1e-12 * (1.0 + fabs(s->h[i])); }
+
+/* d = J^T n_i with n_i = -G_i */
+static void compute_d(Solver *s, int i) {
+    const double *g = s->G + (size_t)i * s->n;
+    for (int j = 0; j < s->n; j++) {
+        double v = 0.0;
+        for (int k = 0; k < s->n; k++) v -= s->J[k][j] * g[k];
+        s->d[j] = v;
+    }
+}
+
+/* z = J2 d2 (the step in the null space of the active normals), r = R^-1 d1 (the multipliers' step) */
+static void step_directions(Solver *s) {
+    int n = s->n, iq = s->iq;
+    for (int i = 0; i < n; i++) {
+        double v = 0.0;
+        for (int j = iq; j < n; j++) v += s->J[i][j] * s->d[j];
+        s->z[i] = v;
+    }
+    for (int i = iq - 1; i >= 0; i--) {
+        double v = s->d[i];
+        for (int j = i + 1; j < iq; j++) v -= s->R[i][j] * s->r[j];
+        s->r[i] = v / s->R[i][i];
+    }
+}
+
+/* Givens rotation of (a, b) onto (h, 0): returns cos, sin and writes h; the J update in eiquadprog's form. */
+static int givens(double *a, double *b, double *c, double *sn) {
+    double h = hypot(*a, *b);
+    if (h == 0.0) return 0;
+    *c = *a / h;
+    *sn = *b / h;
+    *b = 0.0;
+    if (*c < 0.0) {
+        *a = -h;
+        *c = -*c;
+        *sn = -*sn;
+    } else {
+        *a = h;
+    }
+    return 1;
+}
+
+/* Append constraint (d = J^T n already computed) to the active set; 0 when it is linearly dependent. */
+static int add_constraint(Solver *s) {
+    int n = s->n;
+    for (int j = n - 1; j >= s->iq + 1; j--) {
+        double c, sn;
+        if (!givens(&s->d[j - 1], &s->d[j], &c, &sn)) continue;
+        double xny = sn / (1.0 + c);
+        for (int k = 0; k < n; k++) {
+            double t1 = s->J[k][j - 1], t2 = s->J[k][j];
+            s->J[k][j - 1] = t1 * c + t2 * sn;
+            s->J[k][j] = xny * (t1 + s->J[k][j - 1]) - t2;
+        }
+    }
+    s->iq++;
+    for (int i = 0; i < s->iq; i++) s->R[i][s->iq - 1] = s->d[i];
+    double pivot = fabs(s->d[s->iq - 1]);
+    if (pivot <= DBL_EPSILON * s->R_norm) return 0;
+    if (pivot > s->R_norm) s->R_norm = pivot;
+    return 1;
+}
+
+/* Remove the active constraint at position l (the one being added, at position iq, moves down with the rest). */
+static void delete_constraint(Solver *s, int l) {
+    int n = s->n;
+    for (int i = l; i < s->iq - 1; i++) {
+        s->active[i] = s->active[i + 1];
+        s->u[i] = s->u[i + 1];
+        for (int j = 0; j < n; j++) s->R[j][i] = s->R[j][i + 1];
+    }
+    s->active[s->iq - 1] = s->active[s->iq];
+    s->u[s->iq - 1] = s->u[s->iq];
+    s->u[s->iq] = 0.0;
+    for (int j = 0; j < s->iq; j++) s->R[j][s->iq - 1] = 0.0;
+    s->iq--;
+    for (int j = l; j < s->iq; j++) {
+        double c, sn;
+        if (!givens(&s->R[j][j], &s->R[j + 1][j], &c, &sn)) continue;
+        double xny = sn / (1.0 + c);
+        for (int k = j + 1; k < s->iq; k++) {
+            double t1 = s->R[j][k], t2 = s->R[j + 1][k];
+            s->R[j][k] = t1 * c + t2 * sn;
+            s->R[j + 1][k] = xny * (t1 + s->R[j][k]) - t2;
+        }
+        for (int k = 0; k < n; k++) {
+            double t1 = s->J[k][j], t2 = s->J[k][j + 1];
+            s->J[k][j] = t1 * c + t2 * sn;
+            s->J[k][j + 1] = xny * (s->J[k][j] + t1) - t2;
+        }
+    }
+}
+
+/* M = L L^T (k x k, lower triangular L); 0 when M is not positive definite */
+static int cholesky(int k, double M[MAX_N][MAX_N], double L[MAX_N][MAX_N]) {
+    for (int j = 0; j < k; j++) {
+        double v = M[j][j];
+        for (int i = 0; i < j; i++) v -= L[j][i] * L[j][i];
+        if (!(v > 0.0)) return 0;
+        L[j][j] = sqrt(v);
+        for (int i = j + 1; i < k; i++) {
+            double w = M[i][j];
+            for (int q = 0; q < j; q++) w -= L[i][q] * L[j][q];
+            L[i][j] = w / L[j][j];
+        }
+    }
+    return 1;
+}
+
+/* y = (L L^T)^-1 c */
+static void cholesky_solve(int k, double L[MAX_N][MAX_N], const double *c, double *y) {
+    double w[MAX_N];
+    for (int i = 0; i < k; i++) {
+        double v = c[i];
+        for (int q = 0; q < i; q++) v -= L[i][q] * w[q];
+        w[i] = v / L[i][i];
+    }
+    for (int i = k - 1; i >= 0; i--) {
+        double v = w[i];
+        for (int q = i + 1; q < k; q++) v -= L[q][i] * y[q];
+        y[i] = v / L[i][i];
+    }
+}
+
+/* The Hessian H = A^T A + rho I (the cost is 1/2 x^T H x - (A^T b)^T x, halved) and its factor L */
+static int hessian(int n, int m, const double *A, double rho, double L[MAX_N][MAX_N]) {
+    double H[MAX_N][MAX_N];
+    for (int i = 0; i < n; i++) {
+        for (int j = 0; j <= i; j++) {
+            double v = 0.0;
+            for (int k = 0; k < m; k++) v += A[(size_t)k * n + i] * A[(size_t)k * n + j];
+            H[i][j] = H[j][i] = v;
+        }
+        H[i][i] += rho;
+    }
+    return cholesky(n, H, L);
+}
+
+/* The unconstrained minimizer x = (A^T A + rho I)^-1 A^T b, by the smaller of the primal system and the dual one,
+   x = A^T (A A^T + rho I)^-1 b (m < n rows); 0 when that system is singular. */
+static int least_squares(int n, int m, const double *A, const double *b, double rho, double *x) {
+    double M[MAX_N][MAX_N], L[MAX_N][MAX_N];
+    if (m < n) {
+        double w[MAX_N];
+        for (int i = 0; i < m; i++) {
+            for (int j = 0; j <= i; j++) {
+                double v = 0.0;
+                for (int k = 0; k < n; k++) v += A[(size_t)i * n + k] * A[(size_t)j * n + k];
+                M[i][j] = M[j][i] = v;
+            }
+            M[i][i] += rho;
+        }
+        if (!cholesky(m, M, L)) return 0;
+        cholesky_solve(m, L, b, w);
+        for (int k = 0; k < n; k++) {
+            double v = 0.0;
+            for (int i = 0; i < m; i++) v += A[(size_t)i * n + k] * w[i];
+            x[k] = v;
+        }
+        return 1;
+    }
+    double c[MAX_N];
+    for (int i = 0; i < n; i++) {
+        double v = 0.0;
+        for (int k = 0; k < m; k++) v += A[(size_t)k * n + i] * b[k];
+        c[i] = v;
+    }
+    if (!hessian(n, m, A, rho, L)) return 0;
+    cholesky_solve(n, L, c, x);
+    return 1;
+}
+
+static int solve_qp(int n, int m, const double *A, const double *b, double rho, int p, const double *G,
+                    const double *h, double *x) {
+    Solver s;
+    double L[MAX_N][MAX_N];
+    s.n = n;
+    s.p = p;
+    s.G = G;
+    s.h = h;
+    if (!least_squares(n, m, A, b, rho, x)) return NOT_CONVEX;
+    if (p == 0) return SOLVED;
+    int violated = 0;
+    for (int i = 0; i < p && !violated; i++) violated = slack(&s, x, i) < -violation(&s, i);
+    if (!violated) return SOLVED; /* the least squares satisfies every constraint: it is the QP's solution */
+    if (!hessian(n, m, A, rho, L)) return NOT_CONVEX;
+    /* J = L^-T (upper triangular): solve L^T J = I column by column */
+    memset(s.J, 0, sizeof s.J);
+    memset(s.R, 0, sizeof s.R);
+    for (int col = 0; col < n; col++) {
+        for (int i = n - 1; i >= 0; i--) {
+            double v = (i == col) ? 1.0 : 0.0;
+            for (int k = i + 1; k < n; k++) v -= L[k][i] * s.J[k][col];
+            s.J[i][col] = v / L[i][i];
+        }
+    }
+    s.iq = 0;
+    s.R_norm = 1.0;
+    for (int iteration = 0; iteration < MAX_ITERATIONS; iteration++) {
+        /* step 1: the most violated constraint, if any */
+        int ip = -1;
+        double worst = 0.0;
+        for (int i = 0; i < p; i++) {
+            double v = slack(&s, x, i);
+            if (v < worst && v < -violation(&s, i)) {
+                worst = v;
+                ip = i;
+            }
+        }
+        if (ip < 0) return SOLVED;
+        s.active[s.iq] = ip;
+        s.u[s.iq] = 0.0;
+        double sp = worst;
+        /* step 2: move until ip is active, dropping the active constraints that block */
+        for (;;) {
+            if (++iteration > MAX_ITERATIONS) return INFEASIBLE;
+            compute_d(&s, ip);
+            step_directions(&s);
+            double t1 = INFINITY, t2 = INFINITY, zn = 0.0;
+            int l = -1;
+            for (int k = 0; k < s.iq; k++) {
+                if (s.r[k] > 0.0 && s.u[k] / s.r[k] < t1) {
+                    t1 = s.u[k] / s.r[k];
+                    l = k;
+                }
+            }
+            double znorm = 0.0;
+            for (int k = 0; k < n; k++) znorm += s.z[k] * s.z[k];
+            if (znorm > DBL_EPSILON * DBL_EPSILON) {
+                const double *g = G + (size_t)ip * n;
+                for (int k = 0; k < n; k++) zn -= s.z[k] * g[k];
+                t2 = -sp / zn;
+            }
+            double t = t1 < t2 ? t1 : t2;
+            if (!isfinite(t)) return INFEASIBLE; /* no step: no x satisfies the active set and ip */
+            if (!isfinite(t2)) {                 /* step in the multipliers only */
+                for (int k = 0; k < s.iq; k++) s.u[k] -= t * s.r[k];
+                s.u[s.iq] += t;
+                delete_constraint(&s, l);
+                continue;
+            }
+            for (int k = 0; k < n; k++) x[k] += t * s.z[k];
+            for (int k = 0; k < s.iq; k++) s.u[k] -= t * s.r[k];
+            s.u[s.iq] += t;
+            if (t == t2) { /* full step: ip becomes active */
+                double u_new = s.u[s.iq];
+                if (!add_constraint(&s)) return INFEASIBLE;
+                s.u[s.iq - 1] = u_new;
+                break;
+            }
+            delete_constraint(&s, l); /* partial step: l leaves the active set */
+            sp = slack(&s, x, ip);
+        }
+    }
+    return INFEASIBLE;
+}
+
+/* A float64 C-contiguous buffer of `rows` x `cols` (rows == -1: any number, returned in *rows_out), or None. */
+static int get_matrix(PyObject *obj, Py_buffer *view, int writable, int ndim, Py_ssize_t cols, const char *name) {
+    if (obj == Py_None) {
+        view->obj = NULL;
+        view->buf = NULL;
+        view->len = 0;
+        return 1;
+    }
+    int flags = PyBUF_C_CONTIGUOUS | PyBUF_FORMAT | (writable ? PyBUF_WRITABLE : 0);
+    if (PyObject_GetBuffer(obj, view, flags) < 0) return 0;
+    int ok = view->itemsize == 8 && view->format && strcmp(view->format, "d") == 0 && view->ndim == ndim &&
+             (ndim == 1 || view->shape[1] == cols);
+    if (!ok) {
+        PyBuffer_Release(view);
+        view->obj = NULL;
+        PyErr_Format(PyExc_ValueError, "%s: expected a C-contiguous float64 array of %d dimension(s)%s", name, ndim,
+                     ndim == 2 ? " with one column per variable" : "");
+        return 0;
+    }
+    return 1;
+}
+
+static PyObject *py_solve(PyObject *self, PyObject *const *args, Py_ssize_t nargs) {
+    (void)self;
+    if (nargs != 6) {
+        PyErr_SetString(PyExc_TypeError, "solve(A, b, rho, G, h, x) takes 6 arguments");
+        return NULL;
+    }
+    Py_buffer vA = {0}, vb = {0}, vG = {0}, vh = {0}, vx = {0};
+    PyObject *result = NULL;
+    double rho = PyFloat_AsDouble(args[2]);
+    if (rho == -1.0 && PyErr_Occurred()) return NULL;
+    if (!get_matrix(args[5], &vx, 1, 1, 0, "x")) return NULL;
+    Py_ssize_t n = vx.obj ? vx.shape[0] : 0;
+    if (!vx.obj || n < 1 || n > MAX_N) {
+        PyErr_Format(PyExc_ValueError, "x: 1 to %d variables", MAX_N);
+        goto done;
+    }
+    if (!get_matrix(args[0], &vA, 0, 2, n, "A") || !get_matrix(args[1], &vb, 0, 1, 0, "b") ||
+        !get_matrix(args[3], &vG, 0, 2, n, "G") || !get_matrix(args[4], &vh, 0, 1, 0, "h"))
+        goto done;
+    Py_ssize_t m = vA.obj ? vA.shape[0] : 0, p = vG.obj ? vG.shape[0] : 0;
+    if ((vb.obj ? vb.shape[0] : 0) != m || (vh.obj ? vh.shape[0] : 0) != p) {
+        PyErr_SetString(PyExc_ValueError, "b must have A's rows and h G's rows");
+        goto done;
+    }
+    if (p > MAX_P) {
+        PyErr_Format(PyExc_ValueError, "G: at most %d rows", MAX_P);
+        goto done;
+    }
+    int status = solve_qp((int)n, (int)m, vA.buf, vb.buf, rho, (int)p, vG.buf, vh.buf, vx.buf);
+    result = PyLong_FromLong(status);
+done:
+    if (vA.obj) PyBuffer_Release(&vA);
+    if (vb.obj) PyBuffer_Release(&vb);
+    if (vG.obj) PyBuffer_Release(&vG);
+    if (vh.obj) PyBuffer_Release(&vh);
+    if (vx.obj) PyBuffer_Release(&vx);
+    return result;
+}
+
+static PyMethodDef methods[] = {
+    {"solve", (PyCFunction)(void (*)(void))py_solve, METH_FASTCALL,
+     "solve(A, b, rho, G, h, x) -> status: min ||A x - b||^2 + rho ||x||^2 s.t. G x <= h, into x.\n"
+     "A, G: C-contiguous float64 (rows x n) or None; status 0 solved, 1 infeasible, 2 not convex."},
+    {NULL, NULL, 0, NULL},
+};
+
+static struct PyModuleDef module = {PyModuleDef_HEAD_INIT, "_qp", "The control tick's dense QP (Goldfarb-Idnani).",
+                                    -1, methods};
+
+PyMODINIT_FUNC PyInit__qp(void) {
+    PyObject *mod = PyModule_Create(&module);
+    if (mod == NULL) return NULL;
+    if (PyModule_AddIntConstant(mod, "SOLVED", SOLVED) < 0 || PyModule_AddIntConstant(mod, "INFEASIBLE", INFEASIBLE) < 0 ||
+        PyModule_AddIntConstant(mod, "NOT_CONVEX", NOT_CONVEX) < 0 || PyModule_AddIntConstant(mod, "MAX_N", MAX_N) < 0) {
+        Py_DECREF(mod);
+        return NULL;
+    }
+    return mod;
+}

@@ -1,0 +1,12 @@
+"""The control tick's dense QP, compiled (``_qp.c``)."""
+
+import numpy as np
+
+SOLVED: int
+INFEASIBLE: int
+NOT_CONVEX: int
+MAX_N: int
+
+def solve(
+    A: np.ndarray | None, b: np.ndarray | None, rho: float, G: np.ndarray | None, h: np.ndarray | None, x: np.ndarray
+) -> int: ...
