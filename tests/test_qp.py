@@ -117,6 +117,18 @@ def test_null_space_basis(rng):
     np.testing.assert_allclose(Z.T @ Z, np.eye(4), atol=1e-12)
 
 
+@pytest.mark.parametrize("rows, rank", [(5, 5), (5, 3), (9, 7), (9, 4), (2, 0), (1, 1)])
+def test_null_space_spans_the_svds_null_space(rng, rows, rank):
+    # Rank-deficient and tall matrices: the same subspace as the SVD's right singular vectors past the rank.
+    A = rng.normal(size=(rows, rank)) @ rng.normal(size=(rank, N)) if rank else np.zeros((rows, N))
+    Z = null_space(A)
+    _, _, vt = np.linalg.svd(A)
+    reference = vt[rank:].T
+    assert Z.shape == (N, N - rank)
+    np.testing.assert_allclose(Z.T @ Z, np.eye(N - rank), atol=1e-12)
+    np.testing.assert_allclose(Z @ Z.T, reference @ reference.T, atol=1e-10)  # the same projector
+
+
 def eiquadprog(A, b, rho, G, h):
     """The reference: the same QP by PlaCo's eiquadprog."""
     import placo

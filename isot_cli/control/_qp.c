@@ -10,6 +10,10 @@
    SOLVED 0; INFEASIBLE 1 (no x satisfies G x <= h, or an added constraint is linearly dependent on the active
    ones); NOT_CONVEX 2 (H is not positive definite). The caller falls back to eiquadprog on any status but 0.
 
+   null_space(M, tolerance, out) -> k: an orthonormal basis of the null space of M (m x n), by Householder QR with
+   column pivoting of M^T = Q R P^T: the rank r counts |R_ii| > tolerance x max(1, |R_00|), and the basis is the
+   last n - r columns of Q, written to out[:n*k] as n x k (row-major), k = n - r.
+
    Sizes are those of one control tick (n <= MAX_N joints, p <= MAX_P rows); no allocation, no LAPACK. */
 
 #define PY_SSIZE_T_CLEAN
@@ -307,7 +311,73 @@ static int solve_qp(int n, int m, const double *A, const double *b, double rho, 
     return INFEASIBLE;
 }
 
-/* A float64 C-contiguous buffer of `rows` x `cols` (rows == -1: any number, returned in *rows_out), or None. */
+/* Householder QR with column pivoting of T = M^T (n x m), then Q's last n - r columns into out (n x k) */
+static int null_space(int m, int n, const double *M, double tolerance, double *out) {
+    double T[MAX_N][MAX_P], norms[MAX_P], tau[MAX_N];
+    int steps = m < n ? m : n, rank = 0;
+    for (int j = 0; j < m; j++) {
+        double v = 0.0;
+        for (int i = 0; i < n; i++) {
+            T[i][j] = M[(size_t)j * n + i];
+            v += T[i][j] * T[i][j];
+        }
+        norms[j] = v;
+    }
+    double first = 0.0;
+    for (int k = 0; k < steps; k++) {
+        int pivot = k; /* the remaining column of largest norm (recomputed: the sizes are tiny, no downdating) */
+        double best = -1.0;
+        for (int j = k; j < m; j++) {
+            double v = 0.0;
+            for (int i = k; i < n; i++) v += T[i][j] * T[i][j];
+            norms[j] = v;
+            if (v > best) {
+                best = v;
+                pivot = j;
+            }
+        }
+        if (pivot != k)
+            for (int i = 0; i < n; i++) {
+                double t = T[i][k];
+                T[i][k] = T[i][pivot];
+                T[i][pivot] = t;
+            }
+        double alpha = sqrt(best);
+        if (k == 0) first = alpha;
+        if (!(alpha > tolerance * (first > 1.0 ? first : 1.0))) break;
+        rank++;
+        /* reflector v = x - beta e_k, stored in T[k:, k] with v_k = 1 implied by tau */
+        double beta = T[k][k] > 0.0 ? -alpha : alpha;
+        double v0 = T[k][k] - beta;
+        for (int i = k + 1; i < n; i++) T[i][k] /= v0;
+        tau[k] = (beta - T[k][k]) / beta;
+        T[k][k] = beta;
+        for (int j = k + 1; j < m; j++) { /* apply (I - tau v v^T) to the remaining columns */
+            double w = T[k][j];
+            for (int i = k + 1; i < n; i++) w += T[i][k] * T[i][j];
+            w *= tau[k];
+            T[k][j] -= w;
+            for (int i = k + 1; i < n; i++) T[i][j] -= w * T[i][k];
+        }
+    }
+    int nullity = n - rank;
+    /* Q e_c for c = rank..n-1: apply H_{rank-1} ... H_0 in reverse order to the unit vectors */
+    for (int c = 0; c < nullity; c++) {
+        double q[MAX_N] = {0.0};
+        q[rank + c] = 1.0;
+        for (int k = rank - 1; k >= 0; k--) {
+            double w = q[k];
+            for (int i = k + 1; i < n; i++) w += T[i][k] * q[i];
+            w *= tau[k];
+            q[k] -= w;
+            for (int i = k + 1; i < n; i++) q[i] -= w * T[i][k];
+        }
+        for (int i = 0; i < n; i++) out[(size_t)i * nullity + c] = q[i];
+    }
+    return nullity;
+}
+
+/* A float64 C-contiguous buffer of ndim dimensions and, for a matrix, `cols` columns (-1: any), or None. */
 static int get_matrix(PyObject *obj, Py_buffer *view, int writable, int ndim, Py_ssize_t cols, const char *name) {
     if (obj == Py_None) {
         view->obj = NULL;
@@ -318,7 +388,7 @@ static int get_matrix(PyObject *obj, Py_buffer *view, int writable, int ndim, Py
     int flags = PyBUF_C_CONTIGUOUS | PyBUF_FORMAT | (writable ? PyBUF_WRITABLE : 0);
     if (PyObject_GetBuffer(obj, view, flags) < 0) return 0;
     int ok = view->itemsize == 8 && view->format && strcmp(view->format, "d") == 0 && view->ndim == ndim &&
-             (ndim == 1 || view->shape[1] == cols);
+             (ndim == 1 || cols < 0 || view->shape[1] == cols);
     if (!ok) {
         PyBuffer_Release(view);
         view->obj = NULL;
@@ -368,10 +438,44 @@ done:
     return result;
 }
 
+static PyObject *py_null_space(PyObject *self, PyObject *const *args, Py_ssize_t nargs) {
+    (void)self;
+    if (nargs != 3) {
+        PyErr_SetString(PyExc_TypeError, "null_space(M, tolerance, out) takes 3 arguments");
+        return NULL;
+    }
+    Py_buffer vM = {0}, vout = {0};
+    PyObject *result = NULL;
+    double tolerance = PyFloat_AsDouble(args[1]);
+    if (tolerance == -1.0 && PyErr_Occurred()) return NULL;
+    if (!get_matrix(args[0], &vM, 0, 2, -1, "M")) return NULL;
+    if (!vM.obj) {
+        PyErr_SetString(PyExc_ValueError, "M: an array, not None");
+        return NULL;
+    }
+    Py_ssize_t m = vM.shape[0], n = vM.shape[1];
+    if (n < 1 || n > MAX_N || m > MAX_P) {
+        PyErr_Format(PyExc_ValueError, "M: 1 to %d columns and at most %d rows", MAX_N, MAX_P);
+        goto done;
+    }
+    if (!get_matrix(args[2], &vout, 1, 1, 0, "out")) goto done;
+    if (!vout.obj || vout.shape[0] < n * n) {
+        PyErr_SetString(PyExc_ValueError, "out: at least n x n elements");
+        goto done;
+    }
+    result = PyLong_FromLong(null_space((int)m, (int)n, vM.buf, tolerance, vout.buf));
+done:
+    if (vM.obj) PyBuffer_Release(&vM);
+    if (vout.obj) PyBuffer_Release(&vout);
+    return result;
+}
+
 static PyMethodDef methods[] = {
     {"solve", (PyCFunction)(void (*)(void))py_solve, METH_FASTCALL,
      "solve(A, b, rho, G, h, x) -> status: min ||A x - b||^2 + rho ||x||^2 s.t. G x <= h, into x.\n"
      "A, G: C-contiguous float64 (rows x n) or None; status 0 solved, 1 infeasible, 2 not convex."},
+    {"null_space", (PyCFunction)(void (*)(void))py_null_space, METH_FASTCALL,
+     "null_space(M, tolerance, out) -> k: an orthonormal basis of M's null space into out[:n*k] (n x k)."},
     {NULL, NULL, 0, NULL},
 };
 

@@ -25,7 +25,6 @@ from typing import NamedTuple, TypeGuard
 
 import numpy as np
 import placo
-from scipy.linalg import lapack
 
 from isot_cli.control import _qp
 from isot_cli.control.constraints import InequalityRows
@@ -323,16 +322,15 @@ def merge_boxes(inequalities: Sequence[Inequality]) -> list[Inequality]:
 
 
 def null_space(matrix: np.ndarray, tolerance: float = 1e-9) -> np.ndarray:
-    """Orthonormal basis (columns) of the null space of ``matrix`` (LAPACK's SVD, called directly: numpy's
-    wrapper costs as much as the decomposition at these sizes)."""
+    """Orthonormal basis (columns) of the null space of ``matrix``: the last columns of Q in the QR factorization
+    with column pivoting of its transpose, past its rank (the diagonal of R above ``tolerance`` x max(1, its
+    first entry)); compiled (``_qp.null_space``)."""
     rows, cols = matrix.shape
     if rows == 0:
         return np.eye(cols)
-    _, singular, vt, info = lapack.dgesvd(matrix, compute_uv=1, full_matrices=1)
-    if info != 0:
-        raise InfeasibleError(f"SVD of a level's stacked Jacobian failed (LAPACK info {info})")
-    rank = int(np.count_nonzero(singular > tolerance * max(1.0, singular[0] if singular.size else 0.0)))
-    return vt[rank:].T
+    out = np.empty(cols * cols)
+    nullity = _qp.null_space(np.ascontiguousarray(matrix), tolerance, out)
+    return out[: cols * nullity].reshape(cols, nullity)
 
 
 @functools.lru_cache(maxsize=4)
