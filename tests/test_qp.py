@@ -7,9 +7,11 @@ from isot_cli.control.qp import (
     Equality,
     Inequality,
     InequalityBlock,
+    build_level,
     build_weighted,
     diagnose,
     inequality_block,
+    level_inequalities,
     merge_boxes,
     null_space,
     solve,
@@ -191,3 +193,38 @@ def test_compiled_solver_rejects_arrays_it_cannot_read(rng):
         _qp.solve(None, None, 1e-6, None, None, np.empty(_qp.MAX_N + 1))
     with pytest.raises(ValueError, match="x: expected"):
         _qp.solve(None, None, 1e-6, None, None, np.empty(4, np.float32))
+
+
+def test_compiled_levels_equal_the_cascade_by_eiquadprog(rng):
+    # Three levels under an active box and general rows: each level by the compiled solver (its least squares, or
+    # its reduced QP) equals the same cascade solved level by level with eiquadprog on the reduced QPs.
+    reduced_qps = 0
+    for _ in range(60):
+        levels = [
+            [Equality(f"t{k}", rng.normal(size=(m, N)), 2 * rng.normal(size=m), 1.0)] for k, m in enumerate((3, 2, 1))
+        ]
+        G = np.vstack([np.eye(N), -np.eye(N), rng.normal(size=(4, N))])
+        h = np.concatenate([np.full(2 * N, 0.5), rng.exponential(0.5, size=4)])
+        block = InequalityBlock(G, h)
+        qdot, _ = solve_lexicographic(N, levels, block, 1e-6)
+        expected = eiquadprog(levels[0][0].matrix, levels[0][0].target, 1e-6, G, h)
+        basis = null_space(levels[0][0].matrix)
+        for depth, level in enumerate(levels[1:], start=1):
+            reduced = build_level(expected, basis, level, None, 1e-6, depth=depth)
+            rows = level_inequalities(block, expected, basis, depth)
+            unconstrained = np.linalg.solve(
+                reduced.cost_matrix.T @ reduced.cost_matrix + 1e-6 * np.eye(basis.shape[1]),
+                reduced.cost_matrix.T @ reduced.cost_target,
+            )
+            inside = rows is None or (rows.matrix @ unconstrained <= rows.bound).all()
+            if not inside:
+                reduced_qps += 1
+            z = (
+                unconstrained
+                if inside
+                else eiquadprog(reduced.cost_matrix, reduced.cost_target, 1e-6, rows.matrix, rows.bound)
+            )
+            expected = expected + basis @ z
+            basis = basis @ null_space(level[0].matrix @ basis)
+        np.testing.assert_allclose(qdot, expected, atol=1e-6)
+    assert reduced_qps > 10  # the lower levels' reduced QPs were exercised, not only their least squares

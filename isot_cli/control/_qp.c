@@ -10,9 +10,15 @@
    SOLVED 0; INFEASIBLE 1 (no x satisfies G x <= h, or an added constraint is linearly dependent on the active
    ones); NOT_CONVEX 2 (H is not positive definite). The caller falls back to eiquadprog on any status but 0.
 
-   null_space(M, tolerance, out) -> k: an orthonormal basis of the null space of M (m x n), by Householder QR with
-   column pivoting of M^T = Q R P^T: the rank r counts |R_ii| > tolerance x max(1, |R_00|), and the basis is the
-   last n - r columns of Q, written to out[:n*k] as n x k (row-major), k = n - r.
+   null_within(J, Z, tolerance, out) -> k: Z null(J Z), the next level's basis in the lexicographic cascade (Z None:
+   the identity), into out[:n*k] as n x k (row-major). null(M) (m x f) is an orthonormal basis of M's null space,
+   by Householder QR with column pivoting of M^T = Q R P^T: the rank r counts |R_ii| > tolerance x max(1, |R_00|),
+   and the basis is the last f - r columns of Q.
+
+   level(J, v, base, Z, rho, G, h, tolerance, relax, out) -> status: the depth-th level of the cascade, solved in
+   z with qdot = base + Z z, into out (n): the least squares of ||J (base + Z z) - v||^2 + rho ||z||^2 first, kept
+   when it satisfies G qdot <= h + relax; otherwise the QP in z with the rows G Z whose entries all fall below
+   `tolerance` dropped (the levels above decided them) and the others relaxed by `relax`.
 
    Sizes are those of one control tick (n <= MAX_N joints, p <= MAX_P rows); no allocation, no LAPACK. */
 
@@ -313,16 +319,10 @@ static int solve_qp(int n, int m, const double *A, const double *b, double rho, 
 
 /* Householder QR with column pivoting of T = M^T (n x m), then Q's last n - r columns into out (n x k) */
 static int null_space(int m, int n, const double *M, double tolerance, double *out) {
-    double T[MAX_N][MAX_P], norms[MAX_P], tau[MAX_N];
+    double T[MAX_N][MAX_P], tau[MAX_N];
     int steps = m < n ? m : n, rank = 0;
-    for (int j = 0; j < m; j++) {
-        double v = 0.0;
-        for (int i = 0; i < n; i++) {
-            T[i][j] = M[(size_t)j * n + i];
-            v += T[i][j] * T[i][j];
-        }
-        norms[j] = v;
-    }
+    for (int j = 0; j < m; j++)
+        for (int i = 0; i < n; i++) T[i][j] = M[(size_t)j * n + i];
     double first = 0.0;
     for (int k = 0; k < steps; k++) {
         int pivot = k; /* the remaining column of largest norm (recomputed: the sizes are tiny, no downdating) */
@@ -330,7 +330,6 @@ static int null_space(int m, int n, const double *M, double tolerance, double *o
         for (int j = k; j < m; j++) {
             double v = 0.0;
             for (int i = k; i < n; i++) v += T[i][j] * T[i][j];
-            norms[j] = v;
             if (v > best) {
                 best = v;
                 pivot = j;
@@ -375,6 +374,67 @@ static int null_space(int m, int n, const double *M, double tolerance, double *o
         for (int i = 0; i < n; i++) out[(size_t)i * nullity + c] = q[i];
     }
     return nullity;
+}
+
+/* C = A B, A (m x k), B (k x f) row-major */
+static void multiply(int m, int k, int f, const double *A, const double *B, double *C) {
+    for (int i = 0; i < m; i++)
+        for (int j = 0; j < f; j++) {
+            double v = 0.0;
+            for (int q = 0; q < k; q++) v += A[(size_t)i * k + q] * B[(size_t)q * f + j];
+            C[(size_t)i * f + j] = v;
+        }
+}
+
+static double dot(int n, const double *a, const double *b) {
+    double v = 0.0;
+    for (int k = 0; k < n; k++) v += a[k] * b[k];
+    return v;
+}
+
+/* out = Z null(J Z) (n x k); Z NULL: the identity (f = n) */
+static int null_within(int m, int n, int f, const double *J, const double *Z, double tolerance, double *out) {
+    if (Z == NULL) return null_space(m, n, J, tolerance, out);
+    double M[MAX_P * MAX_N], N[MAX_N * MAX_N];
+    multiply(m, n, f, J, Z, M);
+    int k = null_space(m, f, M, tolerance, N);
+    multiply(n, f, k, Z, N, out);
+    return k;
+}
+
+/* out = base + Z z */
+static void lift(int n, int f, const double *base, const double *Z, const double *z, double *out) {
+    for (int i = 0; i < n; i++) out[i] = base[i] + dot(f, Z + (size_t)i * f, z);
+}
+
+static int solve_level(int n, int f, int m, const double *J, const double *v, const double *base, const double *Z,
+                       double rho, int p, const double *G, const double *h, double tolerance, double relax,
+                       double *out) {
+    double Jr[MAX_P * MAX_N], vr[MAX_P], z[MAX_N];
+    multiply(m, n, f, J, Z, Jr);
+    for (int i = 0; i < m; i++) vr[i] = v[i] - dot(n, J + (size_t)i * n, base);
+    if (!least_squares(f, m, Jr, vr, rho, z)) return NOT_CONVEX;
+    lift(n, f, base, Z, z, out);
+    int feasible = 1;
+    for (int i = 0; i < p && feasible; i++) feasible = dot(n, G + (size_t)i * n, out) <= h[i] + relax;
+    if (feasible) return SOLVED;
+    double Gz[MAX_P * MAX_N], hz[MAX_P];
+    int q = 0;
+    for (int i = 0; i < p; i++) {
+        const double *g = G + (size_t)i * n;
+        double *row = Gz + (size_t)q * f, largest = 0.0;
+        for (int j = 0; j < f; j++) {
+            double w = 0.0;
+            for (int k = 0; k < n; k++) w += g[k] * Z[(size_t)k * f + j];
+            row[j] = w;
+            if (fabs(w) > largest) largest = fabs(w);
+        }
+        if (largest > tolerance) hz[q++] = h[i] - dot(n, g, base) + relax;
+    }
+    int status = solve_qp(f, m, Jr, vr, rho, q, Gz, hz, z);
+    if (status != SOLVED) return status;
+    lift(n, f, base, Z, z, out);
+    return SOLVED;
 }
 
 /* A float64 C-contiguous buffer of ndim dimensions and, for a matrix, `cols` columns (-1: any), or None. */
@@ -438,34 +498,79 @@ done:
     return result;
 }
 
-static PyObject *py_null_space(PyObject *self, PyObject *const *args, Py_ssize_t nargs) {
+/* A view's rows (0 for None) */
+static Py_ssize_t rows_of(const Py_buffer *view) { return view->obj ? view->shape[0] : 0; }
+
+static PyObject *py_null_within(PyObject *self, PyObject *const *args, Py_ssize_t nargs) {
     (void)self;
-    if (nargs != 3) {
-        PyErr_SetString(PyExc_TypeError, "null_space(M, tolerance, out) takes 3 arguments");
+    if (nargs != 4) {
+        PyErr_SetString(PyExc_TypeError, "null_within(J, Z, tolerance, out) takes 4 arguments");
         return NULL;
     }
-    Py_buffer vM = {0}, vout = {0};
+    Py_buffer vJ = {0}, vZ = {0}, vout = {0};
     PyObject *result = NULL;
-    double tolerance = PyFloat_AsDouble(args[1]);
+    double tolerance = PyFloat_AsDouble(args[2]);
     if (tolerance == -1.0 && PyErr_Occurred()) return NULL;
-    if (!get_matrix(args[0], &vM, 0, 2, -1, "M")) return NULL;
-    if (!vM.obj) {
-        PyErr_SetString(PyExc_ValueError, "M: an array, not None");
+    if (!get_matrix(args[0], &vJ, 0, 2, -1, "J")) return NULL;
+    if (!vJ.obj) {
+        PyErr_SetString(PyExc_ValueError, "J: an array, not None");
         return NULL;
     }
-    Py_ssize_t m = vM.shape[0], n = vM.shape[1];
+    Py_ssize_t m = vJ.shape[0], n = vJ.shape[1];
     if (n < 1 || n > MAX_N || m > MAX_P) {
-        PyErr_Format(PyExc_ValueError, "M: 1 to %d columns and at most %d rows", MAX_N, MAX_P);
+        PyErr_Format(PyExc_ValueError, "J: 1 to %d columns and at most %d rows", MAX_N, MAX_P);
         goto done;
     }
-    if (!get_matrix(args[2], &vout, 1, 1, 0, "out")) goto done;
-    if (!vout.obj || vout.shape[0] < n * n) {
-        PyErr_SetString(PyExc_ValueError, "out: at least n x n elements");
+    if (!get_matrix(args[1], &vZ, 0, 2, -1, "Z") || !get_matrix(args[3], &vout, 1, 1, 0, "out")) goto done;
+    Py_ssize_t f = vZ.obj ? vZ.shape[1] : n;
+    if ((vZ.obj && vZ.shape[0] != n) || f < 1 || !vout.obj || vout.shape[0] < n * n) {
+        PyErr_SetString(PyExc_ValueError, "Z: n x f with f >= 1, out: at least n x n elements");
         goto done;
     }
-    result = PyLong_FromLong(null_space((int)m, (int)n, vM.buf, tolerance, vout.buf));
+    result = PyLong_FromLong(null_within((int)m, (int)n, (int)f, vJ.buf, vZ.buf, tolerance, vout.buf));
 done:
-    if (vM.obj) PyBuffer_Release(&vM);
+    if (vJ.obj) PyBuffer_Release(&vJ);
+    if (vZ.obj) PyBuffer_Release(&vZ);
+    if (vout.obj) PyBuffer_Release(&vout);
+    return result;
+}
+
+static PyObject *py_level(PyObject *self, PyObject *const *args, Py_ssize_t nargs) {
+    (void)self;
+    if (nargs != 10) {
+        PyErr_SetString(PyExc_TypeError, "level(J, v, base, Z, rho, G, h, tolerance, relax, out) takes 10 arguments");
+        return NULL;
+    }
+    Py_buffer vJ = {0}, vv = {0}, vbase = {0}, vZ = {0}, vG = {0}, vh = {0}, vout = {0};
+    PyObject *result = NULL;
+    double rho = PyFloat_AsDouble(args[4]), tolerance = PyFloat_AsDouble(args[7]), relax = PyFloat_AsDouble(args[8]);
+    if (PyErr_Occurred()) return NULL;
+    if (!get_matrix(args[9], &vout, 1, 1, 0, "out")) return NULL;
+    Py_ssize_t n = rows_of(&vout);
+    if (n < 1 || n > MAX_N) {
+        PyErr_Format(PyExc_ValueError, "out: 1 to %d variables", MAX_N);
+        goto done;
+    }
+    if (!get_matrix(args[0], &vJ, 0, 2, n, "J") || !get_matrix(args[1], &vv, 0, 1, 0, "v") ||
+        !get_matrix(args[2], &vbase, 0, 1, 0, "base") || !get_matrix(args[3], &vZ, 0, 2, -1, "Z") ||
+        !get_matrix(args[5], &vG, 0, 2, n, "G") || !get_matrix(args[6], &vh, 0, 1, 0, "h"))
+        goto done;
+    Py_ssize_t m = rows_of(&vJ), p = rows_of(&vG), f = vZ.obj ? vZ.shape[1] : 0;
+    if (!vJ.obj || rows_of(&vv) != m || rows_of(&vbase) != n || rows_of(&vZ) != n || f < 1 || rows_of(&vh) != p ||
+        m > MAX_P || p > MAX_P) {
+        PyErr_SetString(PyExc_ValueError, "level: J (m x n), v (m), base (n), Z (n x f), G (p x n), h (p)");
+        goto done;
+    }
+    int status = solve_level((int)n, (int)f, (int)m, vJ.buf, vv.buf, vbase.buf, vZ.buf, rho, (int)p, vG.buf, vh.buf,
+                             tolerance, relax, vout.buf);
+    result = PyLong_FromLong(status);
+done:
+    if (vJ.obj) PyBuffer_Release(&vJ);
+    if (vv.obj) PyBuffer_Release(&vv);
+    if (vbase.obj) PyBuffer_Release(&vbase);
+    if (vZ.obj) PyBuffer_Release(&vZ);
+    if (vG.obj) PyBuffer_Release(&vG);
+    if (vh.obj) PyBuffer_Release(&vh);
     if (vout.obj) PyBuffer_Release(&vout);
     return result;
 }
@@ -474,13 +579,20 @@ static PyMethodDef methods[] = {
     {"solve", (PyCFunction)(void (*)(void))py_solve, METH_FASTCALL,
      "solve(A, b, rho, G, h, x) -> status: min ||A x - b||^2 + rho ||x||^2 s.t. G x <= h, into x.\n"
      "A, G: C-contiguous float64 (rows x n) or None; status 0 solved, 1 infeasible, 2 not convex."},
-    {"null_space", (PyCFunction)(void (*)(void))py_null_space, METH_FASTCALL,
-     "null_space(M, tolerance, out) -> k: an orthonormal basis of M's null space into out[:n*k] (n x k)."},
+    {"null_within", (PyCFunction)(void (*)(void))py_null_within, METH_FASTCALL,
+     "null_within(J, Z, tolerance, out) -> k: Z null(J Z) into out[:n*k] (n x k); Z None: the identity."},
+    {"level", (PyCFunction)(void (*)(void))py_level, METH_FASTCALL,
+     "level(J, v, base, Z, rho, G, h, tolerance, relax, out) -> status: a lexicographic level in z, qdot into out."},
     {NULL, NULL, 0, NULL},
 };
 
-static struct PyModuleDef module = {PyModuleDef_HEAD_INIT, "_qp", "The control tick's dense QP (Goldfarb-Idnani).",
-                                    -1, methods};
+static struct PyModuleDef module = {
+    PyModuleDef_HEAD_INIT,
+    .m_name = "_qp",
+    .m_doc = "The control tick's dense QPs: the solver (Goldfarb-Idnani), null spaces, a lexicographic level.",
+    .m_size = -1,
+    .m_methods = methods,
+};
 
 PyMODINIT_FUNC PyInit__qp(void) {
     PyObject *mod = PyModule_Create(&module);

@@ -1,4 +1,4 @@
-"""The control tick's dense QP, compiled (``_qp.c``)."""
+"""The control tick's dense QPs, compiled (``_qp.c``; its header comment documents each function)."""
 
 import numpy as np
 
@@ -10,4 +10,16 @@ MAX_N: int
 def solve(
     A: np.ndarray | None, b: np.ndarray | None, rho: float, G: np.ndarray | None, h: np.ndarray | None, x: np.ndarray
 ) -> int: ...
-def null_space(M: np.ndarray, tolerance: float, out: np.ndarray) -> int: ...
+def null_within(J: np.ndarray, Z: np.ndarray | None, tolerance: float, out: np.ndarray) -> int: ...
+def level(
+    J: np.ndarray,
+    v: np.ndarray,
+    base: np.ndarray,
+    Z: np.ndarray,
+    rho: float,
+    G: np.ndarray | None,
+    h: np.ndarray | None,
+    tolerance: float,
+    relax: float,
+    out: np.ndarray,
+) -> int: ...

@@ -21,7 +21,7 @@ from __future__ import annotations
 
 import functools
 from collections.abc import Sequence
-from typing import NamedTuple, TypeGuard
+from typing import NamedTuple
 
 import numpy as np
 import placo
@@ -221,12 +221,6 @@ def level_inequalities(
     return InequalityBlock(G[active], h[active], soft) if active.any() else None
 
 
-def _least_squares(qp: QP) -> np.ndarray | None:
-    r"""The minimizer of the cost without the inequalities, or None when its system is singular:
-    :math:`x = (A^T A + \rho I)^{-1} A^T b`, by the smaller of the primal and dual systems (Cholesky)."""
-    return _compiled(qp._replace(inequalities=None))
-
-
 def _compiled(qp: QP) -> np.ndarray | None:
     """The QP by the compiled solver, or None when it finds no solution."""
     x = np.empty(qp.size)
@@ -241,15 +235,6 @@ def _expression(matrix: np.ndarray, offset: np.ndarray) -> placo.Expression:
     expression.A = matrix
     expression.b = offset
     return expression
-
-
-def _feasible(x: np.ndarray | None, block: InequalityBlock | None, tolerance: float = 0.0) -> TypeGuard[np.ndarray]:
-    """``x`` exists and satisfies every inequality (NaN never does)."""
-    if x is None:
-        return False
-    if block is None:
-        return bool(np.isfinite(x).all())
-    return bool((block.matrix @ x <= (block.bound + tolerance if tolerance else block.bound)).all())
 
 
 def solve(qp: QP, workspace: Workspace | None = None) -> np.ndarray:
@@ -321,15 +306,16 @@ def merge_boxes(inequalities: Sequence[Inequality]) -> list[Inequality]:
     return [merged] + [item for item in inequalities if not item.rows.box]
 
 
-def null_space(matrix: np.ndarray, tolerance: float = 1e-9) -> np.ndarray:
-    """Orthonormal basis (columns) of the null space of ``matrix``: the last columns of Q in the QR factorization
+def null_space(matrix: np.ndarray, tolerance: float = 1e-9, within: np.ndarray | None = None) -> np.ndarray:
+    r"""Orthonormal basis (columns) of the null space of ``matrix``: the last columns of Q in the QR factorization
     with column pivoting of its transpose, past its rank (the diagonal of R above ``tolerance`` x max(1, its
-    first entry)); compiled (``_qp.null_space``)."""
+    first entry)). With ``within`` (n x f, orthonormal columns), the null space of ``matrix`` inside that span,
+    :math:`Z\,\mathrm{null}(M Z)`. Compiled (``_qp.null_within``)."""
     rows, cols = matrix.shape
     if rows == 0:
-        return np.eye(cols)
+        return np.eye(cols) if within is None else within
     out = np.empty(cols * cols)
-    nullity = _qp.null_space(np.ascontiguousarray(matrix), tolerance, out)
+    nullity = _qp.null_within(np.ascontiguousarray(matrix), within, tolerance, out)
     return out[: cols * nullity].reshape(cols, nullity)
 
 
@@ -367,21 +353,39 @@ def solve_lexicographic(
         freedom.append(basis.shape[1])
         if basis.shape[1] == 0:
             continue
+        J, v = _stack(workspace, "level", level, weighted=True)
         if depth == 0:
-            J, v = _stack(workspace, "level", level, weighted=True)
             qdot = solve(QP(n, J, v, block, regularization, ()), workspace)
         else:
-            reduced = build_level(qdot, basis, level, None, regularization, workspace, depth)
-            z = _least_squares(reduced)
-            candidate = None if z is None else qdot + basis @ z
-            if not _feasible(candidate, block, depth * FEASIBILITY_TOLERANCE):
-                z = solve(reduced._replace(inequalities=level_inequalities(block, qdot, basis, depth)), workspace)
-                candidate = qdot + basis @ z
-            qdot = candidate
+            qdot = _solve_level(qdot, basis, J, v, block, regularization, depth, workspace)
         if depth < last:  # the next level lives in the null space of this one
             stacked = _stack(workspace, "null", level, weighted=False)[0]
-            basis = null_space(stacked) if depth == 0 else basis @ null_space(stacked @ basis)
+            basis = null_space(stacked, within=None if depth == 0 else basis)
     return qdot, freedom
+
+
+def _solve_level(
+    base: np.ndarray,
+    basis: np.ndarray,
+    J: np.ndarray,
+    v: np.ndarray,
+    block: InequalityBlock | None,
+    regularization: float,
+    depth: int,
+    workspace: Workspace,
+) -> np.ndarray:
+    r"""qdot of the ``depth``-th level, :math:`\dot q_{base} + Z z` (:func:`build_level`), by the compiled level:
+    its closed-form least squares, kept when it satisfies the inequalities relaxed by ``depth`` x
+    :data:`FEASIBILITY_TOLERANCE` in joint space, else its reduced QP; by PlaCo when that finds no solution."""
+    out = np.empty(len(base))
+    G, h = (None, None) if block is None else (np.ascontiguousarray(block.matrix), block.bound)
+    relax = depth * FEASIBILITY_TOLERANCE
+    status = _qp.level(np.ascontiguousarray(J), v, base, basis, regularization, G, h, FEASIBILITY_TOLERANCE, relax, out)
+    if status == _qp.SOLVED:
+        return out
+    reduced = build_level(base, basis, [Equality("level", J, v, 1.0)], None, regularization, workspace, depth)
+    z = _solve_placo(reduced._replace(inequalities=level_inequalities(block, base, basis, depth)), workspace)
+    return base + basis @ z
 
 
 def diagnose(n: int, inequalities: Sequence[Inequality], regularization: float) -> str | None:
