@@ -6,6 +6,7 @@ level for editing; building a wheel copies it into the package as ``isot_cli/lib
 ``isot_cli.constants.library_dir`` finds it in an installed package. An editable install reads it in place.
 """
 
+import hashlib
 import shutil
 from pathlib import Path
 
@@ -34,7 +35,18 @@ class BuildWithLibrary(build_py):
                 self.copy_file(str(path), str(destination))
 
 
+QP_SOURCE = "isot_cli/control/_qp.c"
+#: The compiled module carries its source's hash (``_qp.SOURCE_SHA256``): a test catches a stale build.
+QP_SOURCE_SHA256 = hashlib.sha256((ROOT / QP_SOURCE).read_bytes()).hexdigest()
+
 setup(
     cmdclass={"build_py": BuildWithLibrary},
-    ext_modules=[Extension("isot_cli.control._qp", ["isot_cli/control/_qp.c"], extra_compile_args=["-O2"])],
+    ext_modules=[
+        Extension(
+            "isot_cli.control._qp",
+            [QP_SOURCE],
+            define_macros=[("SOURCE_SHA256", f'"{QP_SOURCE_SHA256}"')],
+            extra_compile_args=["-O2"],
+        )
+    ],
 )

@@ -1,3 +1,6 @@
+import hashlib
+from pathlib import Path
+
 import numpy as np
 import pytest
 
@@ -228,3 +231,19 @@ def test_compiled_levels_equal_the_cascade_by_eiquadprog(rng):
             basis = basis @ null_space(level[0].matrix @ basis)
         np.testing.assert_allclose(qdot, expected, atol=1e-6)
     assert reduced_qps > 10  # the lower levels' reduced QPs were exercised, not only their least squares
+
+
+def test_compiled_solver_never_returns_a_non_finite_solution():
+    x = np.empty(2)
+    A, b, G, h = np.eye(2), np.ones(2), np.eye(2), np.zeros(2)
+    assert _qp.solve(A, np.array([np.nan, 1.0]), 1e-6, G, h, x) == _qp.NOT_CONVEX
+    assert _qp.solve(A, b, 1e-6, G, np.array([0.0, np.nan]), x) == _qp.INFEASIBLE
+    with pytest.raises(InfeasibleError):  # and eiquadprog, the fallback, says so
+        solve(build_weighted(2, [], [Equality("t", A, np.array([np.nan, 1.0]), 1.0)], InequalityBlock(G, h), 1e-6))
+
+
+def test_the_compiled_module_is_built_from_this_source():
+    source = Path(_qp.__file__).with_name("_qp.c")
+    assert _qp.SOURCE_SHA256 == hashlib.sha256(source.read_bytes()).hexdigest(), (
+        "isot_cli/control/_qp.c changed since the module was built: pip install -e . (or scripts/bootstrap.sh)"
+    )

@@ -7,8 +7,8 @@
    H = A^T A + rho I and the QR factors of the active constraints' normals are updated by Givens rotations.
 
    A (m x n) and G (p x n) are C-contiguous float64 or None; x (n) receives the solution. Status:
-   SOLVED 0; INFEASIBLE 1 (no x satisfies G x <= h, or an added constraint is linearly dependent on the active
-   ones); NOT_CONVEX 2 (H is not positive definite). The caller falls back to eiquadprog on any status but 0.
+   SOLVED 0; INFEASIBLE 1 (no x satisfies G x <= h, an added constraint is linearly dependent on the active
+   ones, or G or h hold a NaN); NOT_CONVEX 2 (H is not positive definite, or A or b hold a NaN or an infinity). The caller falls back to eiquadprog on any status but 0.
 
    null_within(J, Z, tolerance, out) -> k: Z null(J Z), the next level's basis in the lexicographic cascade (Z None:
    the identity), into out[:n*k] as n x k (row-major). null(M) (m x f) is an orthonormal basis of M's null space,
@@ -27,6 +27,10 @@
 #include <float.h>
 #include <math.h>
 #include <string.h>
+
+#ifndef SOURCE_SHA256 /* setup.py defines it: the sha256 of this file */
+#define SOURCE_SHA256 ""
+#endif
 
 #define MAX_N 16
 #define MAX_P 256
@@ -54,6 +58,12 @@ static double slack(const Solver *s, const double *x, int i) {
     double v = s->h[i];
     for (int k = 0; k < s->n; k++) v -= g[k] * x[k];
     return v;
+}
+
+static int all_finite(int n, const double *x) {
+    for (int k = 0; k < n; k++)
+        if (!isfinite(x[k])) return 0;
+    return 1;
 }
 
 /* The round-off below which constraint i counts as met [its units]: the solution of an active constraint sits
@@ -241,9 +251,10 @@ static int solve_qp(int n, int m, const double *A, const double *b, double rho, 
     s.G = G;
     s.h = h;
     if (!least_squares(n, m, A, b, rho, x)) return NOT_CONVEX;
+    if (!all_finite(n, x)) return NOT_CONVEX;
     if (p == 0) return SOLVED;
     int violated = 0;
-    for (int i = 0; i < p && !violated; i++) violated = slack(&s, x, i) < -violation(&s, i);
+    for (int i = 0; i < p && !violated; i++) violated = !(slack(&s, x, i) >= -violation(&s, i)); /* NaN: violated */
     if (!violated) return SOLVED; /* the least squares satisfies every constraint: it is the QP's solution */
     if (!hessian(n, m, A, rho, L)) return NOT_CONVEX;
     /* J = L^-T (upper triangular): solve L^T J = I column by column */
@@ -264,12 +275,13 @@ static int solve_qp(int n, int m, const double *A, const double *b, double rho, 
         double worst = 0.0;
         for (int i = 0; i < p; i++) {
             double v = slack(&s, x, i);
+            if (isnan(v)) return INFEASIBLE;
             if (v < worst && v < -violation(&s, i)) {
                 worst = v;
                 ip = i;
             }
         }
-        if (ip < 0) return SOLVED;
+        if (ip < 0) return all_finite(n, x) ? SOLVED : INFEASIBLE;
         s.active[s.iq] = ip;
         s.u[s.iq] = 0.0;
         double sp = worst;
@@ -598,7 +610,8 @@ PyMODINIT_FUNC PyInit__qp(void) {
     PyObject *mod = PyModule_Create(&module);
     if (mod == NULL) return NULL;
     if (PyModule_AddIntConstant(mod, "SOLVED", SOLVED) < 0 || PyModule_AddIntConstant(mod, "INFEASIBLE", INFEASIBLE) < 0 ||
-        PyModule_AddIntConstant(mod, "NOT_CONVEX", NOT_CONVEX) < 0 || PyModule_AddIntConstant(mod, "MAX_N", MAX_N) < 0) {
+        PyModule_AddIntConstant(mod, "NOT_CONVEX", NOT_CONVEX) < 0 || PyModule_AddIntConstant(mod, "MAX_N", MAX_N) < 0 ||
+        PyModule_AddStringConstant(mod, "SOURCE_SHA256", SOURCE_SHA256) < 0) {
         Py_DECREF(mod);
         return NULL;
     }

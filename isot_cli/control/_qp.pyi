@@ -6,6 +6,7 @@ SOLVED: int
 INFEASIBLE: int
 NOT_CONVEX: int
 MAX_N: int
+SOURCE_SHA256: str
 
 def solve(
     A: np.ndarray | None, b: np.ndarray | None, rho: float, G: np.ndarray | None, h: np.ndarray | None, x: np.ndarray
