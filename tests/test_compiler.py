@@ -93,3 +93,37 @@ def test_a_hard_task_out_of_reach_within_the_limits_is_met_as_closely_as_they_al
     assert np.all(np.abs(qdot) <= 0.05 * robot.limits.velocity + 1e-9)
     assert np.isclose(np.abs(qdot), 0.05 * robot.limits.velocity).any()  # at the limit
     assert cfg.jacobian("tcp")[0] @ qdot > 0.0  # towards the target
+
+
+@pytest.mark.parametrize("name", sorted(p.stem for p in C.STACKS_DIR.glob("*.yaml")))
+def test_compiled_joint_box_is_the_constraints_box_bit_for_bit(robot, name):
+    # Random states inside and beyond the joint limits, fast and slow, braking hard or not, two control periods: the
+    # compiled box equals the four constraints' ceilings intersected in numpy, to the bit and the sign of zero.
+    compiled = compile_stack(load(StackSpec, C.STACKS_DIR / f"{name}.yaml"), robot)
+    assert compiled._box_parameters is not None  # every bundled stack takes the compiled path
+    rng, limits = np.random.default_rng(11), robot.limits
+    empty = 0
+    for i in range(400):
+        q = rng.uniform(limits.lower - 0.1, limits.upper + 0.1)
+        velocity = rng.normal(0.0, [0.05, 1.0, 3.0][i % 3], robot.n)
+        history = CommandHistory(velocity, rng.normal(0.0, [0.0, 5.0, 50.0][i % 3], robot.n))
+        config, dt = robot.configuration(q), (0.001, 0.002)[i % 2]
+        box, reference = compiled._box(config, dt, history), compiled._box_by_constraints(config, dt, history)
+        assert box is not None and reference is not None
+        for ours, theirs in zip(box, reference):
+            assert ours.tobytes() == theirs.tobytes()
+        empty += int((box.lower == box.upper).any())
+    assert empty > 10  # the braking branch (state and dynamic bounds apart) was exercised
+
+
+def test_joint_boxes_in_another_order_are_intersected_by_the_constraints(tmp_path, robot):
+    text = (C.STACKS_DIR / "grasp.yaml").read_text()
+    text = text.replace(
+        "  - {type: joint_limits, margin: 0.02}\n  - {type: velocity_limits, scale: 0.5}\n",
+        "  - {type: velocity_limits, scale: 0.5}\n  - {type: joint_limits, margin: 0.02}\n",
+    )
+    compiled = compile_stack(stack(tmp_path, text), robot)
+    assert compiled._box_parameters is None
+    config, history = robot.configuration(C.HOME_Q), CommandHistory.at_rest(robot.n)
+    box = compiled._box(config, 0.001, history)
+    assert box is not None and (box.lower <= 0.0).all() and (box.upper >= 0.0).all()

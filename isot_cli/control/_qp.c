@@ -20,6 +20,11 @@
    when it satisfies G qdot <= h + relax; otherwise the QP in z with the rows G Z whose entries all fall below
    `tolerance` dropped (the levels above decided them) and the others relaxed by `relax`.
 
+   joint_box(q, v, a, dt, P, bounds, ceiling): the intersection of the four joint boxes of every stack, evaluated
+   as constraints.py's JointLimits-, VelocityLimits-, AccelerationLimits- and JerkLimitsConstraint.ceiling and
+   CompiledStack._box_by_constraints do it, operation for operation (so bit for bit), from their parameters P
+   (BOX_ROWS x n, the rows of BoxParameter); bounds (2 x n) receives [l; u], ceiling (2n) [u; -l].
+
    Sizes are those of one control tick (n <= MAX_N joints, p <= MAX_P rows); no allocation, no LAPACK. */
 
 #define PY_SSIZE_T_CLEAN
@@ -449,6 +454,63 @@ static int solve_level(int n, int f, int m, const double *J, const double *v, co
     return SOLVED;
 }
 
+/* The rows of joint_box's parameters P, in constraints.py's terms (constraints.box_parameters packs them) */
+enum BoxParameter {
+    STOP_UPPER, STOP_LOWER,         /* JointLimitsConstraint._stops: [u; -l] where braking must have stopped */
+    APPROACH_UPPER, APPROACH_LOWER, /* ._approach: the exponential approach, x gain */
+    GAIN,                           /* .gain [1/s], every entry */
+    TWICE_DECELERATION,             /* 2 A [rad/s^2] */
+    VELOCITY_BOUND,                 /* VelocityLimitsConstraint.bound [rad/s] */
+    VELOCITY_JERK,                  /* .jerk [rad/s^3] */
+    ACCELERATION_LIMIT,             /* AccelerationLimitsConstraint.limit [rad/s^2] */
+    JERK_LIMIT,                     /* JerkLimitsConstraint.limit [rad/s^3] */
+    BOX_ROWS
+};
+
+/* np.maximum and np.minimum: NaN propagates, and of two equal values (+0 and -0) the second is returned */
+static double maximum(double a, double b) { return (a > b || isnan(a)) ? a : b; }
+static double minimum(double a, double b) { return (a < b || isnan(a)) ? a : b; }
+
+static void joint_box(int n, const double *q, const double *v, const double *a, double dt, const double *P,
+                      double *bounds, double *ceiling) {
+    const double *row[BOX_ROWS];
+    for (int r = 0; r < BOX_ROWS; r++) row[r] = P + (size_t)r * n;
+    for (int j = 0; j < n; j++) {
+        double state[2], dynamic[2];
+        for (int side = 0; side < 2; side++) { /* side 0: the upper bound u; side 1: -l */
+            double sign = side == 0 ? 1.0 : -1.0;
+            /* JointLimitsConstraint.ceiling */
+            double twice = row[TWICE_DECELERATION][j], a_dt = 0.5 * twice * dt, a_dt_squared = a_dt * a_dt;
+            double room = maximum(row[STOP_UPPER + side][j] - sign * q[j], 0.0);
+            double braking = sqrt(a_dt_squared + twice * room) - a_dt;
+            double approach = maximum(row[APPROACH_UPPER + side][j] - (row[GAIN][j] * sign) * q[j], 0.0);
+            double joint_limits = minimum(approach, braking);
+            /* VelocityLimitsConstraint.ceiling */
+            double bound = row[VELOCITY_BOUND][j], j_dt2 = row[VELOCITY_JERK][j] * dt * dt;
+            double signed_velocity = sign * v[j];
+            double velocity_room = maximum(bound - signed_velocity, 0.0);
+            double step = sqrt(j_dt2 * j_dt2 + 2.0 * j_dt2 * velocity_room) - j_dt2;
+            double velocity = minimum(bound, step + signed_velocity);
+            /* AccelerationLimitsConstraint.ceiling and JerkLimitsConstraint.ceiling */
+            double acceleration = row[ACCELERATION_LIMIT][j] * dt + signed_velocity;
+            double jerk = row[JERK_LIMIT][j] * dt * dt + sign * (v[j] + a[j] * dt);
+            state[side] = minimum(joint_limits, velocity);
+            dynamic[side] = minimum(acceleration, jerk);
+        }
+        /* CompiledStack._box_by_constraints */
+        double lower = -state[1], upper = state[0];
+        double high = dynamic[0], low = minimum(-dynamic[1], high);
+        double braking = upper < low ? low : high;
+        lower = maximum(lower, low);
+        upper = minimum(upper, high);
+        if (lower > upper) lower = upper = braking;
+        bounds[j] = lower;
+        bounds[n + j] = upper;
+        ceiling[j] = upper;
+        ceiling[n + j] = -lower;
+    }
+}
+
 /* A float64 C-contiguous buffer of ndim dimensions and, for a matrix, `cols` columns (-1: any), or None. */
 static int get_matrix(PyObject *obj, Py_buffer *view, int writable, int ndim, Py_ssize_t cols, const char *name) {
     if (obj == Py_None) {
@@ -587,6 +649,39 @@ done:
     return result;
 }
 
+static PyObject *py_joint_box(PyObject *self, PyObject *const *args, Py_ssize_t nargs) {
+    (void)self;
+    if (nargs != 7) {
+        PyErr_SetString(PyExc_TypeError, "joint_box(q, v, a, dt, P, bounds, ceiling) takes 7 arguments");
+        return NULL;
+    }
+    Py_buffer vq = {0}, vv = {0}, va = {0}, vP = {0}, vbounds = {0}, vceiling = {0};
+    PyObject *result = NULL;
+    double dt = PyFloat_AsDouble(args[3]);
+    if (dt == -1.0 && PyErr_Occurred()) return NULL;
+    if (!get_matrix(args[0], &vq, 0, 1, 0, "q")) return NULL;
+    Py_ssize_t n = rows_of(&vq);
+    if (!get_matrix(args[1], &vv, 0, 1, 0, "v") || !get_matrix(args[2], &va, 0, 1, 0, "a") ||
+        !get_matrix(args[4], &vP, 0, 2, n, "P") || !get_matrix(args[5], &vbounds, 1, 2, n, "bounds") ||
+        !get_matrix(args[6], &vceiling, 1, 1, 0, "ceiling"))
+        goto done;
+    if (n < 1 || rows_of(&vv) != n || rows_of(&va) != n || rows_of(&vP) != BOX_ROWS || rows_of(&vbounds) != 2 ||
+        rows_of(&vceiling) != 2 * n) {
+        PyErr_Format(PyExc_ValueError, "joint_box: q, v, a (n), P (%d x n), bounds (2 x n), ceiling (2n)", BOX_ROWS);
+        goto done;
+    }
+    joint_box((int)n, vq.buf, vv.buf, va.buf, dt, vP.buf, vbounds.buf, vceiling.buf);
+    result = Py_NewRef(Py_None);
+done:
+    if (vq.obj) PyBuffer_Release(&vq);
+    if (vv.obj) PyBuffer_Release(&vv);
+    if (va.obj) PyBuffer_Release(&va);
+    if (vP.obj) PyBuffer_Release(&vP);
+    if (vbounds.obj) PyBuffer_Release(&vbounds);
+    if (vceiling.obj) PyBuffer_Release(&vceiling);
+    return result;
+}
+
 static PyMethodDef methods[] = {
     {"solve", (PyCFunction)(void (*)(void))py_solve, METH_FASTCALL,
      "solve(A, b, rho, G, h, x) -> status: min ||A x - b||^2 + rho ||x||^2 s.t. G x <= h, into x.\n"
@@ -595,6 +690,8 @@ static PyMethodDef methods[] = {
      "null_within(J, Z, tolerance, out) -> k: Z null(J Z) into out[:n*k] (n x k); Z None: the identity."},
     {"level", (PyCFunction)(void (*)(void))py_level, METH_FASTCALL,
      "level(J, v, base, Z, rho, G, h, tolerance, relax, out) -> status: a lexicographic level in z, qdot into out."},
+    {"joint_box", (PyCFunction)(void (*)(void))py_joint_box, METH_FASTCALL,
+     "joint_box(q, v, a, dt, P, bounds, ceiling): the stacks' joint box, [l; u] into bounds and [u; -l] into ceiling."},
     {NULL, NULL, 0, NULL},
 };
 
@@ -611,7 +708,8 @@ PyMODINIT_FUNC PyInit__qp(void) {
     if (mod == NULL) return NULL;
     if (PyModule_AddIntConstant(mod, "SOLVED", SOLVED) < 0 || PyModule_AddIntConstant(mod, "INFEASIBLE", INFEASIBLE) < 0 ||
         PyModule_AddIntConstant(mod, "NOT_CONVEX", NOT_CONVEX) < 0 || PyModule_AddIntConstant(mod, "MAX_N", MAX_N) < 0 ||
-        PyModule_AddStringConstant(mod, "SOURCE_SHA256", SOURCE_SHA256) < 0) {
+        PyModule_AddStringConstant(mod, "SOURCE_SHA256", SOURCE_SHA256) < 0 ||
+        PyModule_AddIntConstant(mod, "BOX_ROWS", BOX_ROWS) < 0) {
         Py_DECREF(mod);
         return NULL;
     }

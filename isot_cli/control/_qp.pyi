@@ -7,6 +7,7 @@ INFEASIBLE: int
 NOT_CONVEX: int
 MAX_N: int
 SOURCE_SHA256: str
+BOX_ROWS: int
 
 def solve(
     A: np.ndarray | None, b: np.ndarray | None, rho: float, G: np.ndarray | None, h: np.ndarray | None, x: np.ndarray
@@ -24,3 +25,6 @@ def level(
     relax: float,
     out: np.ndarray,
 ) -> int: ...
+def joint_box(
+    q: np.ndarray, v: np.ndarray, a: np.ndarray, dt: float, P: np.ndarray, bounds: np.ndarray, ceiling: np.ndarray
+) -> None: ...

@@ -16,7 +16,7 @@ from isot_cli.config.stack import (
     StackSpec,
     VelocityLimitsSpec,
 )
-from isot_cli.control import qp
+from isot_cli.control import _qp, qp
 from isot_cli.control.constraints import (
     CONSTRAINT_TYPES,
     BoxConstraint,
@@ -26,6 +26,7 @@ from isot_cli.control.constraints import (
     InequalityRows,
     JointLimitsConstraint,
     VelocityLimitsConstraint,
+    box_parameters,
 )
 from isot_cli.control.grip import GripForceTask
 from isot_cli.control.kinematics import Configuration, RobotKinematics, robot_mj_model
@@ -34,6 +35,14 @@ from isot_cli.errors import CompileError, InfeasibleError, Problem
 from isot_cli.geometry import Capsules
 
 RANK_TOLERANCE = 1e-6
+
+
+class Box(NamedTuple):
+    """The intersection of a stack's box constraints [rad/s]."""
+
+    lower: np.ndarray  #: l (n,)
+    upper: np.ndarray  #: u (n,)
+    ceiling: np.ndarray  #: [u; -l] (2n,): the bounds of the QP's rows [I; -I]
 
 
 class StackSolution(NamedTuple):
@@ -102,6 +111,7 @@ class CompiledStack:
         self._static = [c for c in self._boxes if not c.dynamic]
         self._general = [c for c in self.constraints if not isinstance(c, BoxConstraint)]
         self._box_name = "+".join(c.name for c in self._boxes)
+        self._box_parameters = box_parameters(self._static, self._dynamic)
         n = self.levels[0][0].n if self.levels and self.levels[0] else 0
         self._eye = np.eye(n)
         self._box_rows = np.vstack([self._eye, -self._eye])
@@ -116,8 +126,18 @@ class CompiledStack:
             out.append(qp.Equality(task.name, r.jacobian, r.target, task.weight))
         return out
 
-    def _box(self, config: Configuration, dt: float, history: CommandHistory) -> tuple[np.ndarray, np.ndarray] | None:
-        r"""The intersection (l, u) [rad/s] of the box constraints, or None without any.
+    def _box(self, config: Configuration, dt: float, history: CommandHistory) -> Box | None:
+        r"""The intersection of the box constraints, or None without any: compiled (``_qp.joint_box``, the same
+        operations as :meth:`_box_by_constraints`, bit for bit) for every stack's four boxes."""
+        if self._box_parameters is None:
+            return self._box_by_constraints(config, dt, history)
+        n = config.n
+        bounds, ceiling = np.empty((2, n)), np.empty(2 * n)
+        _qp.joint_box(config.q, history.velocity, history.acceleration, dt, self._box_parameters, bounds, ceiling)
+        return Box(bounds[0], bounds[1], ceiling)
+
+    def _box_by_constraints(self, config: Configuration, dt: float, history: CommandHistory) -> Box | None:
+        r"""The intersection of the box constraints from their :meth:`~BoxConstraint.ceiling`, or None without any.
 
         The dynamic bounds (acceleration, jerk) around the last command always leave room (the last command met
         them); the state bounds (position with braking, velocity) always contain 0. Where the two do not meet, the
@@ -127,22 +147,24 @@ class CompiledStack:
             return None
         state = _intersect(self._static, config, dt, history)
         lower, upper = -state[1], state[0]
-        if not self._dynamic:
-            return np.minimum(lower, upper), upper
-        dynamic = _intersect(self._dynamic, config, dt, history)
-        high = dynamic[0]
-        low = np.minimum(-dynamic[1], high)
-        braking = np.where(upper < low, low, high)
-        lower, upper = np.maximum(lower, low), np.minimum(upper, high)
-        empty = lower > upper
-        return np.where(empty, braking, lower), np.where(empty, braking, upper)
+        if self._dynamic:
+            dynamic = _intersect(self._dynamic, config, dt, history)
+            high = dynamic[0]
+            low = np.minimum(-dynamic[1], high)
+            braking = np.where(upper < low, low, high)
+            lower, upper = np.maximum(lower, low), np.minimum(upper, high)
+            empty = lower > upper
+            lower, upper = np.where(empty, braking, lower), np.where(empty, braking, upper)
+        else:
+            lower = np.minimum(lower, upper)
+        return Box(lower, upper, np.concatenate([upper, -lower]))
 
     def inequalities(self, config: Configuration, dt: float, history: CommandHistory) -> list[qp.Inequality]:
         """Every constraint's rows at ``config``: the boxes intersected into one, then the others."""
         out = []
         box = self._box(config, dt, history)
         if box is not None:
-            out.append(qp.Inequality(self._box_name, InequalityRows(self._eye, *box, box=True)))
+            out.append(qp.Inequality(self._box_name, InequalityRows(self._eye, box.lower, box.upper, box=True)))
         for constraint in self._general:
             rows = constraint.rows(config, dt, history)
             if rows is not None:
@@ -151,7 +173,7 @@ class CompiledStack:
 
     def _block(
         self, config: Configuration, dt: float, history: CommandHistory
-    ) -> tuple[qp.InequalityBlock | None, tuple[np.ndarray, np.ndarray] | None]:
+    ) -> tuple[qp.InequalityBlock | None, Box | None]:
         r""":meth:`inequalities` as one :math:`G\dot q \le h` block, without the intermediate objects (the box rows
         :math:`[I; -I]` are fixed; the other constraints' rows are soft, with a slack), and the box."""
         box = self._box(config, dt, history)
@@ -161,7 +183,7 @@ class CompiledStack:
         rest = qp.inequality_block(general, soft=True)
         if box is None:
             return rest, None
-        hard = qp.InequalityBlock(self._box_rows, np.concatenate([box[1], -box[0]]))
+        hard = qp.InequalityBlock(self._box_rows, box.ceiling)
         return (hard if rest is None else qp.stack_blocks(hard, rest)), box
 
     def solve(self, config: Configuration, t: float, dt: float, history: CommandHistory) -> StackSolution:
@@ -311,10 +333,10 @@ def _check_rank(spec: StackSpec, stack: CompiledStack, config: Configuration) ->
     return errors, warnings
 
 
-def _inside(qdot: np.ndarray, box: tuple[np.ndarray, np.ndarray] | None) -> np.ndarray:
+def _inside(qdot: np.ndarray, box: Box | None) -> np.ndarray:
     """The command on the box exactly: eiquadprog (and the lower levels' relaxation by FEASIBILITY_TOLERANCE) may
     leave it up to ~1e-6 rad/s outside, which a real robot's limits would count."""
-    return qdot if box is None else np.minimum(np.maximum(qdot, box[0]), box[1])  # np.clip's wrapper costs more
+    return qdot if box is None else np.minimum(np.maximum(qdot, box.lower), box.upper)  # np.clip's wrapper costs more
 
 
 def _intersect(boxes: list[BoxConstraint], config: Configuration, dt: float, history: CommandHistory) -> np.ndarray:

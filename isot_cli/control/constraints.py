@@ -4,7 +4,7 @@ from __future__ import annotations
 
 import abc
 import math
-from collections.abc import Callable
+from collections.abc import Callable, Sequence
 from typing import NamedTuple
 
 import numpy as np
@@ -18,6 +18,7 @@ from isot_cli.config.stack import (
     SelfCollisionSpec,
     VelocityLimitsSpec,
 )
+from isot_cli.control import _qp
 from isot_cli.control.kinematics import Configuration, RobotKinematics, cross, robot_mj_model
 from isot_cli.geometry import Capsules, geom_capsule, segment_closest_points
 
@@ -194,6 +195,37 @@ class JerkLimitsConstraint(BoxConstraint):
     def ceiling(self, config: Configuration, dt: float, history: CommandHistory) -> np.ndarray:
         centre = history.velocity + history.acceleration * dt
         return self.limit * dt * dt + _SIGN * centre
+
+
+def box_parameters(static: Sequence[BoxConstraint], dynamic: Sequence[BoxConstraint]) -> np.ndarray | None:
+    r"""The parameters of a stack's joint box for the compiled evaluation (``_qp.joint_box``: the rows of its
+    ``BoxParameter``), or None unless the boxes are every stack's four, ``static`` = (joint limits, velocity limits)
+    and ``dynamic`` = (acceleration limits, jerk limits) in that order (:func:`np.minimum` is not symmetric in the
+    sign of zero: another order is evaluated by the constraints' own :meth:`~BoxConstraint.ceiling`)."""
+    kinds = tuple(type(c) for c in static), tuple(type(c) for c in dynamic)
+    if kinds != (
+        (JointLimitsConstraint, VelocityLimitsConstraint),
+        (AccelerationLimitsConstraint, JerkLimitsConstraint),
+    ):
+        return None
+    joints, velocity = static
+    acceleration, jerk = dynamic
+    assert isinstance(joints, JointLimitsConstraint) and isinstance(velocity, VelocityLimitsConstraint)
+    assert isinstance(acceleration, AccelerationLimitsConstraint) and isinstance(jerk, JerkLimitsConstraint)
+    parameters = np.vstack(
+        [
+            joints._stops,
+            joints._approach,
+            np.full(len(velocity.bound), joints.gain),
+            joints._twice_deceleration[0],
+            velocity.bound,
+            velocity.jerk,
+            acceleration.limit,
+            jerk.limit,
+        ]
+    )
+    assert len(parameters) == _qp.BOX_ROWS, "the rows of _qp.c's BoxParameter"
+    return parameters
 
 
 def _damper_bound(distance, margin: float, gain: float):
