@@ -20,6 +20,7 @@ inequality that must be relaxed by its slack) PlaCo's ``Problem`` (eiquadprog) s
 from __future__ import annotations
 
 import functools
+import math
 from collections.abc import Sequence
 from typing import NamedTuple
 
@@ -37,6 +38,7 @@ FEASIBILITY_TOLERANCE = 1e-6
 #: resolution: both are slacks that are zero whenever the limits allow it, and keep the QP feasible when they do
 #: not (a distance the joints cannot brake for in time, a target out of reach within the limits).
 SLACK_WEIGHT = 1e6
+_SLACK_SCALE = math.sqrt(SLACK_WEIGHT)  #: the rows' scale that weighs their squared residual by SLACK_WEIGHT
 
 
 class Equality(NamedTuple):
@@ -171,7 +173,7 @@ def build_weighted(
     tasks: met exactly whenever the inequalities allow it, as closely as they allow otherwise), ``soft`` as
     weighted least squares, ``inequalities`` as constraints (or their :class:`InequalityBlock`)."""
     workspace = workspace or Workspace()
-    slack = [Equality(h.name, h.matrix, h.target, np.sqrt(SLACK_WEIGHT)) for h in hard]
+    slack = [Equality(h.name, h.matrix, h.target, _SLACK_SCALE) for h in hard]
     A, b = _stack(workspace, "soft", slack + list(soft), weighted=True) if slack or soft else (None, None)
     if isinstance(inequalities, InequalityBlock) or inequalities is None:
         return QP(n, A, b, inequalities, regularization, ())
@@ -279,7 +281,7 @@ def _placo(qp: QP, workspace: Workspace, slack: bool) -> np.ndarray:
             G[np.flatnonzero(block.soft), n + np.arange(k)] = -1.0  # G_s x - s <= h_s
             slacks = np.hstack([np.zeros((k, n)), np.eye(k)])
             problem.add_constraint(_expression(-slacks, np.zeros(k)) <= 0)  # s >= 0
-            problem.add_constraint(_expression(np.sqrt(SLACK_WEIGHT) * slacks, np.zeros(k)) == 0).configure("soft", 1.0)
+            problem.add_constraint(_expression(_SLACK_SCALE * slacks, np.zeros(k)) == 0).configure("soft", 1.0)
         problem.add_constraint(_expression(G, -block.bound) <= 0)
     problem.regularization = qp.regularization
     try:
