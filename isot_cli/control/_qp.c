@@ -533,13 +533,24 @@ static int get_matrix(PyObject *obj, Py_buffer *view, int writable, int ndim, Py
     return 1;
 }
 
+/* A wrapper's argument count; a TypeError naming its signature otherwise */
+static int expect_args(Py_ssize_t nargs, Py_ssize_t count, const char *signature) {
+    if (nargs == count) return 1;
+    PyErr_Format(PyExc_TypeError, "%s takes %zd arguments", signature, count);
+    return 0;
+}
+
+/* Release the views a wrapper acquired (those left NULL were not) */
+static void release(Py_buffer *const *views, size_t count) {
+    for (size_t i = 0; i < count; i++)
+        if (views[i]->obj) PyBuffer_Release(views[i]);
+}
+
 static PyObject *py_solve(PyObject *self, PyObject *const *args, Py_ssize_t nargs) {
     (void)self;
-    if (nargs != 6) {
-        PyErr_SetString(PyExc_TypeError, "solve(A, b, rho, G, h, x) takes 6 arguments");
-        return NULL;
-    }
+    if (!expect_args(nargs, 6, "solve(A, b, rho, G, h, x)")) return NULL;
     Py_buffer vA = {0}, vb = {0}, vG = {0}, vh = {0}, vx = {0};
+    Py_buffer *const views[] = {&vA, &vb, &vG, &vh, &vx};
     PyObject *result = NULL;
     double rho = PyFloat_AsDouble(args[2]);
     if (rho == -1.0 && PyErr_Occurred()) return NULL;
@@ -564,11 +575,7 @@ static PyObject *py_solve(PyObject *self, PyObject *const *args, Py_ssize_t narg
     int status = solve_qp((int)n, (int)m, vA.buf, vb.buf, rho, (int)p, vG.buf, vh.buf, vx.buf);
     result = PyLong_FromLong(status);
 done:
-    if (vA.obj) PyBuffer_Release(&vA);
-    if (vb.obj) PyBuffer_Release(&vb);
-    if (vG.obj) PyBuffer_Release(&vG);
-    if (vh.obj) PyBuffer_Release(&vh);
-    if (vx.obj) PyBuffer_Release(&vx);
+    release(views, sizeof views / sizeof *views);
     return result;
 }
 
@@ -577,11 +584,9 @@ static Py_ssize_t rows_of(const Py_buffer *view) { return view->obj ? view->shap
 
 static PyObject *py_null_within(PyObject *self, PyObject *const *args, Py_ssize_t nargs) {
     (void)self;
-    if (nargs != 4) {
-        PyErr_SetString(PyExc_TypeError, "null_within(J, Z, tolerance, out) takes 4 arguments");
-        return NULL;
-    }
+    if (!expect_args(nargs, 4, "null_within(J, Z, tolerance, out)")) return NULL;
     Py_buffer vJ = {0}, vZ = {0}, vout = {0};
+    Py_buffer *const views[] = {&vJ, &vZ, &vout};
     PyObject *result = NULL;
     double tolerance = PyFloat_AsDouble(args[2]);
     if (tolerance == -1.0 && PyErr_Occurred()) return NULL;
@@ -603,19 +608,15 @@ static PyObject *py_null_within(PyObject *self, PyObject *const *args, Py_ssize_
     }
     result = PyLong_FromLong(null_within((int)m, (int)n, (int)f, vJ.buf, vZ.buf, tolerance, vout.buf));
 done:
-    if (vJ.obj) PyBuffer_Release(&vJ);
-    if (vZ.obj) PyBuffer_Release(&vZ);
-    if (vout.obj) PyBuffer_Release(&vout);
+    release(views, sizeof views / sizeof *views);
     return result;
 }
 
 static PyObject *py_level(PyObject *self, PyObject *const *args, Py_ssize_t nargs) {
     (void)self;
-    if (nargs != 10) {
-        PyErr_SetString(PyExc_TypeError, "level(J, v, base, Z, rho, G, h, tolerance, relax, out) takes 10 arguments");
-        return NULL;
-    }
+    if (!expect_args(nargs, 10, "level(J, v, base, Z, rho, G, h, tolerance, relax, out)")) return NULL;
     Py_buffer vJ = {0}, vv = {0}, vbase = {0}, vZ = {0}, vG = {0}, vh = {0}, vout = {0};
+    Py_buffer *const views[] = {&vJ, &vv, &vbase, &vZ, &vG, &vh, &vout};
     PyObject *result = NULL;
     double rho = PyFloat_AsDouble(args[4]), tolerance = PyFloat_AsDouble(args[7]), relax = PyFloat_AsDouble(args[8]);
     if (PyErr_Occurred()) return NULL;
@@ -639,23 +640,15 @@ static PyObject *py_level(PyObject *self, PyObject *const *args, Py_ssize_t narg
                              tolerance, relax, vout.buf);
     result = PyLong_FromLong(status);
 done:
-    if (vJ.obj) PyBuffer_Release(&vJ);
-    if (vv.obj) PyBuffer_Release(&vv);
-    if (vbase.obj) PyBuffer_Release(&vbase);
-    if (vZ.obj) PyBuffer_Release(&vZ);
-    if (vG.obj) PyBuffer_Release(&vG);
-    if (vh.obj) PyBuffer_Release(&vh);
-    if (vout.obj) PyBuffer_Release(&vout);
+    release(views, sizeof views / sizeof *views);
     return result;
 }
 
 static PyObject *py_joint_box(PyObject *self, PyObject *const *args, Py_ssize_t nargs) {
     (void)self;
-    if (nargs != 7) {
-        PyErr_SetString(PyExc_TypeError, "joint_box(q, v, a, dt, P, bounds, ceiling) takes 7 arguments");
-        return NULL;
-    }
+    if (!expect_args(nargs, 7, "joint_box(q, v, a, dt, P, bounds, ceiling)")) return NULL;
     Py_buffer vq = {0}, vv = {0}, va = {0}, vP = {0}, vbounds = {0}, vceiling = {0};
+    Py_buffer *const views[] = {&vq, &vv, &va, &vP, &vbounds, &vceiling};
     PyObject *result = NULL;
     double dt = PyFloat_AsDouble(args[3]);
     if (dt == -1.0 && PyErr_Occurred()) return NULL;
@@ -673,12 +666,7 @@ static PyObject *py_joint_box(PyObject *self, PyObject *const *args, Py_ssize_t 
     joint_box((int)n, vq.buf, vv.buf, va.buf, dt, vP.buf, vbounds.buf, vceiling.buf);
     result = Py_NewRef(Py_None);
 done:
-    if (vq.obj) PyBuffer_Release(&vq);
-    if (vv.obj) PyBuffer_Release(&vv);
-    if (va.obj) PyBuffer_Release(&va);
-    if (vP.obj) PyBuffer_Release(&vP);
-    if (vbounds.obj) PyBuffer_Release(&vbounds);
-    if (vceiling.obj) PyBuffer_Release(&vceiling);
+    release(views, sizeof views / sizeof *views);
     return result;
 }
 
