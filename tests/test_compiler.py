@@ -5,8 +5,8 @@ from conftest import write
 from isot_cli import constants as C
 from isot_cli.config.stack import StackSpec
 from isot_cli.config.validation import load
-from isot_cli.control.compiler import compile_stack
-from isot_cli.control.constraints import CommandHistory
+from isot_cli.control.compiler import CompiledStack, compile_stack
+from isot_cli.control.constraints import BOX_TYPES, CommandHistory
 from isot_cli.errors import CompileError
 
 
@@ -95,12 +95,28 @@ def test_a_hard_task_out_of_reach_within_the_limits_is_met_as_closely_as_they_al
     assert cfg.jacobian("tcp")[0] @ qdot > 0.0  # towards the target
 
 
+def constraints_box(compiled, config, dt, history):
+    """The reference: the four box constraints' numpy ceilings, intersected as CompiledStack._box describes."""
+    joints, velocity, acceleration, jerk = (
+        next(c for c in compiled.constraints if isinstance(c, kind)) for kind in BOX_TYPES
+    )
+    state = np.minimum(joints.ceiling(config, dt, history), velocity.ceiling(config, dt, history))
+    dynamic = np.minimum(acceleration.ceiling(config, dt, history), jerk.ceiling(config, dt, history))
+    lower, upper = -state[1], state[0]
+    high = dynamic[0]
+    low = np.minimum(-dynamic[1], high)
+    braking = np.where(upper < low, low, high)
+    lower, upper = np.maximum(lower, low), np.minimum(upper, high)
+    empty = lower > upper
+    lower, upper = np.where(empty, braking, lower), np.where(empty, braking, upper)
+    return lower, upper, np.concatenate([upper, -lower])
+
+
 @pytest.mark.parametrize("name", sorted(p.stem for p in C.STACKS_DIR.glob("*.yaml")))
 def test_compiled_joint_box_is_the_constraints_box_bit_for_bit(robot, name):
     # Random states inside and beyond the joint limits, fast and slow, braking hard or not, two control periods: the
     # compiled box equals the four constraints' ceilings intersected in numpy, to the bit and the sign of zero.
     compiled = compile_stack(load(StackSpec, C.STACKS_DIR / f"{name}.yaml"), robot)
-    assert compiled._box_parameters is not None  # every bundled stack takes the compiled path
     rng, limits = np.random.default_rng(11), robot.limits
     empty = 0
     for i in range(400):
@@ -108,22 +124,32 @@ def test_compiled_joint_box_is_the_constraints_box_bit_for_bit(robot, name):
         velocity = rng.normal(0.0, [0.05, 1.0, 3.0][i % 3], robot.n)
         history = CommandHistory(velocity, rng.normal(0.0, [0.0, 5.0, 50.0][i % 3], robot.n))
         config, dt = robot.configuration(q), (0.001, 0.002)[i % 2]
-        box, reference = compiled._box(config, dt, history), compiled._box_by_constraints(config, dt, history)
-        assert box is not None and reference is not None
-        for ours, theirs in zip(box, reference):
+        box = compiled._box(config, dt, history)
+        assert box is not None
+        for ours, theirs in zip(box, constraints_box(compiled, config, dt, history)):
             assert ours.tobytes() == theirs.tobytes()
         empty += int((box.lower == box.upper).any())
     assert empty > 10  # the braking branch (state and dynamic bounds apart) was exercised
 
 
-def test_joint_boxes_in_another_order_are_intersected_by_the_constraints(tmp_path, robot):
-    text = (C.STACKS_DIR / "grasp.yaml").read_text()
-    text = text.replace(
+def test_joint_boxes_declared_in_another_order_give_the_same_box(tmp_path, robot):
+    grasp = (C.STACKS_DIR / "grasp.yaml").read_text()
+    swapped = grasp.replace(
         "  - {type: joint_limits, margin: 0.02}\n  - {type: velocity_limits, scale: 0.5}\n",
         "  - {type: velocity_limits, scale: 0.5}\n  - {type: joint_limits, margin: 0.02}\n",
     )
-    compiled = compile_stack(stack(tmp_path, text), robot)
-    assert compiled._box_parameters is None
-    config, history = robot.configuration(C.HOME_Q), CommandHistory.at_rest(robot.n)
-    box = compiled._box(config, 0.001, history)
-    assert box is not None and (box.lower <= 0.0).all() and (box.upper >= 0.0).all()
+    assert swapped != grasp
+    ours, theirs = (compile_stack(stack(tmp_path, text), robot) for text in (grasp, swapped))
+    rng, history = np.random.default_rng(5), CommandHistory(np.full(robot.n, 0.3), np.zeros(robot.n))
+    for _ in range(20):
+        config = robot.configuration(rng.uniform(robot.limits.lower, robot.limits.upper))
+        for a, b in zip(ours._box(config, 0.001, history), theirs._box(config, 0.001, history)):
+            assert a.tobytes() == b.tobytes()
+
+
+def test_a_stack_without_one_of_the_four_boxes_is_refused(robot):
+    spec = load(StackSpec, C.STACKS_DIR / "grasp.yaml")
+    compiled = compile_stack(spec, robot)
+    without_jerk = [c for c in compiled.constraints if not isinstance(c, BOX_TYPES[-1])]
+    with pytest.raises(ValueError, match="one of each of joint_limits, velocity_limits"):
+        CompiledStack(spec, compiled.levels, without_jerk, [])

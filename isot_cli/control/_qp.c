@@ -20,10 +20,11 @@
    when it satisfies G qdot <= h + relax; otherwise the QP in z with the rows G Z whose entries all fall below
    `tolerance` dropped (the levels above decided them) and the others relaxed by `relax`.
 
-   joint_box(q, v, a, dt, P, bounds, ceiling): the intersection of the four joint boxes of every stack, evaluated
-   as constraints.py's JointLimits-, VelocityLimits-, AccelerationLimits- and JerkLimitsConstraint.ceiling and
-   CompiledStack._box_by_constraints do it, operation for operation (so bit for bit), from their parameters P
-   (BOX_ROWS x n, the rows of BoxParameter); bounds (2 x n) receives [l; u], ceiling (2n) [u; -l].
+   joint_box(q, v, a, dt, P, bounds, ceiling): the intersection of every stack's four joint boxes. Their ceilings
+   are evaluated operation for operation (so bit for bit) as constraints.py's JointLimits-, VelocityLimits-,
+   AccelerationLimits- and JerkLimitsConstraint.ceiling do, and intersected with braking as CompiledStack._box
+   describes, from their parameters P (BOX_ROWS x n, the rows of BoxParameter); bounds (2 x n) receives [l; u],
+   ceiling (2n) [u; -l].
 
    Sizes are those of one control tick (n <= MAX_N joints, p <= MAX_P rows); no allocation, no LAPACK. */
 
@@ -214,11 +215,13 @@ static int hessian(int n, int m, const double *A, double rho, double L[MAX_N][MA
 }
 
 /* The unconstrained minimizer x = (A^T A + rho I)^-1 A^T b, by the smaller of the primal system and the dual one,
-   x = A^T (A A^T + rho I)^-1 b (m < n rows); 0 when that system is singular. */
-static int least_squares(int n, int m, const double *A, const double *b, double rho, double *x) {
-    double M[MAX_N][MAX_N], L[MAX_N][MAX_N];
+   x = A^T (A A^T + rho I)^-1 b (m < n rows); 0 when that system is singular. *factored tells whether L now holds
+   the Hessian's factor (the primal system's), which the active set needs. */
+static int least_squares(int n, int m, const double *A, const double *b, double rho, double *x, int *factored,
+                         double L[MAX_N][MAX_N]) {
+    *factored = 0;
     if (m < n) {
-        double w[MAX_N];
+        double M[MAX_N][MAX_N], K[MAX_N][MAX_N], w[MAX_N];
         for (int i = 0; i < m; i++) {
             for (int j = 0; j <= i; j++) {
                 double v = 0.0;
@@ -227,8 +230,8 @@ static int least_squares(int n, int m, const double *A, const double *b, double 
             }
             M[i][i] += rho;
         }
-        if (!cholesky(m, M, L)) return 0;
-        cholesky_solve(m, L, b, w);
+        if (!cholesky(m, M, K)) return 0;
+        cholesky_solve(m, K, b, w);
         for (int k = 0; k < n; k++) {
             double v = 0.0;
             for (int i = 0; i < m; i++) v += A[(size_t)i * n + k] * w[i];
@@ -243,25 +246,41 @@ static int least_squares(int n, int m, const double *A, const double *b, double 
         c[i] = v;
     }
     if (!hessian(n, m, A, rho, L)) return 0;
+    *factored = 1;
     cholesky_solve(n, L, c, x);
     return 1;
 }
 
-static int solve_qp(int n, int m, const double *A, const double *b, double rho, int p, const double *G,
-                    const double *h, double *x) {
+enum { NONE_VIOLATED = -1, NAN_SLACK = -2 };
+
+/* The most violated constraint at x (beyond round-off), NONE_VIOLATED, or NAN_SLACK when a slack is NaN */
+static int most_violated(const Solver *s, const double *x) {
+    int ip = NONE_VIOLATED;
+    double worst = 0.0;
+    for (int i = 0; i < s->p; i++) {
+        double v = slack(s, x, i);
+        if (isnan(v)) return NAN_SLACK;
+        if (v < worst && v < -violation(s, i)) {
+            worst = v;
+            ip = i;
+        }
+    }
+    return ip;
+}
+
+/* The QP's solution into x, which holds the least squares' (from least_squares, with its factored and L): x
+   itself when it satisfies every constraint, else by the dual active set from it. */
+static int active_set(int n, int m, const double *A, double rho, int p, const double *G, const double *h, double *x,
+                      int factored, double L[MAX_N][MAX_N]) {
     Solver s;
-    double L[MAX_N][MAX_N];
     s.n = n;
     s.p = p;
     s.G = G;
     s.h = h;
-    if (!least_squares(n, m, A, b, rho, x)) return NOT_CONVEX;
     if (!all_finite(n, x)) return NOT_CONVEX;
-    if (p == 0) return SOLVED;
-    int violated = 0;
-    for (int i = 0; i < p && !violated; i++) violated = !(slack(&s, x, i) >= -violation(&s, i)); /* NaN: violated */
-    if (!violated) return SOLVED; /* the least squares satisfies every constraint: it is the QP's solution */
-    if (!hessian(n, m, A, rho, L)) return NOT_CONVEX;
+    int ip = most_violated(&s, x);
+    if (ip == NONE_VIOLATED) return SOLVED; /* the least squares satisfies every constraint: the QP's solution */
+    if (!factored && !hessian(n, m, A, rho, L)) return NOT_CONVEX;
     /* J = L^-T (upper triangular): solve L^T J = I column by column */
     memset(s.J, 0, sizeof s.J);
     memset(s.R, 0, sizeof s.R);
@@ -276,20 +295,12 @@ static int solve_qp(int n, int m, const double *A, const double *b, double rho, 
     s.R_norm = 1.0;
     for (int iteration = 0; iteration < MAX_ITERATIONS; iteration++) {
         /* step 1: the most violated constraint, if any */
-        int ip = -1;
-        double worst = 0.0;
-        for (int i = 0; i < p; i++) {
-            double v = slack(&s, x, i);
-            if (isnan(v)) return INFEASIBLE;
-            if (v < worst && v < -violation(&s, i)) {
-                worst = v;
-                ip = i;
-            }
-        }
-        if (ip < 0) return all_finite(n, x) ? SOLVED : INFEASIBLE;
+        if (iteration > 0) ip = most_violated(&s, x);
+        if (ip == NAN_SLACK) return INFEASIBLE;
+        if (ip == NONE_VIOLATED) return all_finite(n, x) ? SOLVED : INFEASIBLE;
         s.active[s.iq] = ip;
         s.u[s.iq] = 0.0;
-        double sp = worst;
+        double sp = slack(&s, x, ip);
         /* step 2: move until ip is active, dropping the active constraints that block */
         for (;;) {
             if (++iteration > MAX_ITERATIONS) return INFEASIBLE;
@@ -321,10 +332,8 @@ static int solve_qp(int n, int m, const double *A, const double *b, double rho, 
             for (int k = 0; k < n; k++) x[k] += t * s.z[k];
             for (int k = 0; k < s.iq; k++) s.u[k] -= t * s.r[k];
             s.u[s.iq] += t;
-            if (t == t2) { /* full step: ip becomes active */
-                double u_new = s.u[s.iq];
+            if (t == t2) { /* full step: ip becomes active, with the multiplier u[iq] it has gathered */
                 if (!add_constraint(&s)) return INFEASIBLE;
-                s.u[s.iq - 1] = u_new;
                 break;
             }
             delete_constraint(&s, l); /* partial step: l leaves the active set */
@@ -332,6 +341,14 @@ static int solve_qp(int n, int m, const double *A, const double *b, double rho, 
         }
     }
     return INFEASIBLE;
+}
+
+static int solve_qp(int n, int m, const double *A, const double *b, double rho, int p, const double *G,
+                    const double *h, double *x) {
+    double L[MAX_N][MAX_N];
+    int factored;
+    if (!least_squares(n, m, A, b, rho, x, &factored, L)) return NOT_CONVEX;
+    return active_set(n, m, A, rho, p, G, h, x, factored, L);
 }
 
 /* Householder QR with column pivoting of T = M^T (n x m), then Q's last n - r columns into out (n x k) */
@@ -427,10 +444,11 @@ static void lift(int n, int f, const double *base, const double *Z, const double
 static int solve_level(int n, int f, int m, const double *J, const double *v, const double *base, const double *Z,
                        double rho, int p, const double *G, const double *h, double tolerance, double relax,
                        double *out) {
-    double Jr[MAX_P * MAX_N], vr[MAX_P], z[MAX_N];
+    double Jr[MAX_P * MAX_N], vr[MAX_P], z[MAX_N], L[MAX_N][MAX_N];
+    int factored;
     multiply(m, n, f, J, Z, Jr);
     for (int i = 0; i < m; i++) vr[i] = v[i] - dot(n, J + (size_t)i * n, base);
-    if (!least_squares(f, m, Jr, vr, rho, z)) return NOT_CONVEX;
+    if (!least_squares(f, m, Jr, vr, rho, z, &factored, L) || !all_finite(f, z)) return NOT_CONVEX;
     lift(n, f, base, Z, z, out);
     int feasible = 1;
     for (int i = 0; i < p && feasible; i++) feasible = dot(n, G + (size_t)i * n, out) <= h[i] + relax;
@@ -448,7 +466,7 @@ static int solve_level(int n, int f, int m, const double *J, const double *v, co
         }
         if (largest > tolerance) hz[q++] = h[i] - dot(n, g, base) + relax;
     }
-    int status = solve_qp(f, m, Jr, vr, rho, q, Gz, hz, z);
+    int status = active_set(f, m, Jr, rho, q, Gz, hz, z, factored, L); /* from the least squares' z */
     if (status != SOLVED) return status;
     lift(n, f, base, Z, z, out);
     return SOLVED;
@@ -497,7 +515,7 @@ static void joint_box(int n, const double *q, const double *v, const double *a, 
             state[side] = minimum(joint_limits, velocity);
             dynamic[side] = minimum(acceleration, jerk);
         }
-        /* CompiledStack._box_by_constraints */
+        /* the intersection with braking (CompiledStack._box) */
         double lower = -state[1], upper = state[0];
         double high = dynamic[0], low = minimum(-dynamic[1], high);
         double braking = upper < low ? low : high;

@@ -107,11 +107,9 @@ class CompiledStack:
         self._hard = [task for i, task in flat if self.is_hard(i, task)]
         self._soft = [task for i, task in flat if not self.is_hard(i, task)]
         self._boxes = [c for c in self.constraints if isinstance(c, BoxConstraint)]
-        self._dynamic = [c for c in self._boxes if c.dynamic]
-        self._static = [c for c in self._boxes if not c.dynamic]
         self._general = [c for c in self.constraints if not isinstance(c, BoxConstraint)]
         self._box_name = "+".join(c.name for c in self._boxes)
-        self._box_parameters = box_parameters(self._static, self._dynamic)
+        self._box_parameters = box_parameters(self._boxes)
         n = self.levels[0][0].n if self.levels and self.levels[0] else 0
         self._eye = np.eye(n)
         self._box_rows = np.vstack([self._eye, -self._eye])
@@ -127,37 +125,19 @@ class CompiledStack:
         return out
 
     def _box(self, config: Configuration, dt: float, history: CommandHistory) -> Box | None:
-        r"""The intersection of the box constraints, or None without any: compiled (``_qp.joint_box``, the same
-        operations as :meth:`_box_by_constraints`, bit for bit) for every stack's four boxes."""
-        if self._box_parameters is None:
-            return self._box_by_constraints(config, dt, history)
-        n = config.n
-        bounds, ceiling = np.empty((2, n)), np.empty(2 * n)
-        _qp.joint_box(config.q, history.velocity, history.acceleration, dt, self._box_parameters, bounds, ceiling)
-        return Box(bounds[0], bounds[1], ceiling)
-
-    def _box_by_constraints(self, config: Configuration, dt: float, history: CommandHistory) -> Box | None:
-        r"""The intersection of the box constraints from their :meth:`~BoxConstraint.ceiling`, or None without any.
+        r"""The intersection of the box constraints, or None without any, compiled (``_qp.joint_box``: the
+        constraints' :meth:`~BoxConstraint.ceiling` operation for operation, bit for bit).
 
         The dynamic bounds (acceleration, jerk) around the last command always leave room (the last command met
         them); the state bounds (position with braking, velocity) always contain 0. Where the two do not meet, the
         joint moves faster than it can brake in one tick: it takes the dynamic bound nearest the state bounds,
         the hardest braking the limits allow, so the box is never empty and the QP stays feasible."""
-        if not self._boxes:
+        if self._box_parameters is None:
             return None
-        state = _intersect(self._static, config, dt, history)
-        lower, upper = -state[1], state[0]
-        if self._dynamic:
-            dynamic = _intersect(self._dynamic, config, dt, history)
-            high = dynamic[0]
-            low = np.minimum(-dynamic[1], high)
-            braking = np.where(upper < low, low, high)
-            lower, upper = np.maximum(lower, low), np.minimum(upper, high)
-            empty = lower > upper
-            lower, upper = np.where(empty, braking, lower), np.where(empty, braking, upper)
-        else:
-            lower = np.minimum(lower, upper)
-        return Box(lower, upper, np.concatenate([upper, -lower]))
+        n = config.n
+        bounds, ceiling = np.empty((2, n)), np.empty(2 * n)
+        _qp.joint_box(config.q, history.velocity, history.acceleration, dt, self._box_parameters, bounds, ceiling)
+        return Box(bounds[0], bounds[1], ceiling)
 
     def inequalities(self, config: Configuration, dt: float, history: CommandHistory) -> list[qp.Inequality]:
         """Every constraint's rows at ``config``: the boxes intersected into one, then the others."""
@@ -337,14 +317,6 @@ def _inside(qdot: np.ndarray, box: Box | None) -> np.ndarray:
     """The command on the box exactly: eiquadprog (and the lower levels' relaxation by FEASIBILITY_TOLERANCE) may
     leave it up to ~1e-6 rad/s outside, which a real robot's limits would count."""
     return qdot if box is None else np.minimum(np.maximum(qdot, box.lower), box.upper)  # np.clip's wrapper costs more
-
-
-def _intersect(boxes: list[BoxConstraint], config: Configuration, dt: float, history: CommandHistory) -> np.ndarray:
-    """The ceiling [u; -l] of the intersection of ``boxes``."""
-    ceiling = boxes[0].ceiling(config, dt, history)
-    for box in boxes[1:]:
-        ceiling = np.minimum(ceiling, box.ceiling(config, dt, history))
-    return ceiling
 
 
 #: The robot's limits hold in every stack: a stack that does not declare one of these constraints gets it at

@@ -61,14 +61,12 @@ class Constraint(abc.ABC):
 
 
 class BoxConstraint(Constraint):
-    r"""A constraint on :math:`\dot q` itself, :math:`l \le \dot q \le u`; the stack intersects all of them.
-    ``dynamic`` bounds follow from the last command (acceleration, jerk), the others from the state (position,
+    r"""A constraint on :math:`\dot q` itself, :math:`l \le \dot q \le u`; the stack intersects all of them. The
+    dynamic bounds follow from the last command (acceleration, jerk), the others from the state (position,
     velocity).
 
     Each computes its *ceiling* :math:`c = [u; -l]` (2 x n): with both sides in one array every operation is one
     numpy call instead of two, and the intersection of boxes is the element-wise minimum of their ceilings."""
-
-    dynamic = False
 
     def __init__(self, robot: RobotKinematics):
         self.eye = np.eye(robot.n)
@@ -170,7 +168,6 @@ class AccelerationLimitsConstraint(BoxConstraint):
     Franka's 15, 7.5, 10, 12.5, 15, 20, 20 rad/s^2 (scaled by :math:`s \le 1`), speeding up and slowing down."""
 
     name = "acceleration_limits"
-    dynamic = True
 
     def __init__(self, spec: AccelerationLimitsSpec, robot: RobotKinematics):
         super().__init__(robot)
@@ -186,7 +183,6 @@ class JerkLimitsConstraint(BoxConstraint):
     :math:`s \le 1`)."""
 
     name = "jerk_limits"
-    dynamic = True
 
     def __init__(self, spec: JerkLimitsSpec, robot: RobotKinematics):
         super().__init__(robot)
@@ -197,19 +193,20 @@ class JerkLimitsConstraint(BoxConstraint):
         return self.limit * dt * dt + _SIGN * centre
 
 
-def box_parameters(static: Sequence[BoxConstraint], dynamic: Sequence[BoxConstraint]) -> np.ndarray | None:
-    r"""The parameters of a stack's joint box for the compiled evaluation (``_qp.joint_box``: the rows of its
-    ``BoxParameter``), or None unless the boxes are every stack's four, ``static`` = (joint limits, velocity limits)
-    and ``dynamic`` = (acceleration limits, jerk limits) in that order (:func:`np.minimum` is not symmetric in the
-    sign of zero: another order is evaluated by the constraints' own :meth:`~BoxConstraint.ceiling`)."""
-    kinds = tuple(type(c) for c in static), tuple(type(c) for c in dynamic)
-    if kinds != (
-        (JointLimitsConstraint, VelocityLimitsConstraint),
-        (AccelerationLimitsConstraint, JerkLimitsConstraint),
-    ):
+#: Every stack's box constraints (the compiler completes a stack's own with the robot's), in the order
+#: ``_qp.joint_box`` intersects them: the state bounds, then the dynamic ones.
+BOX_TYPES = (JointLimitsConstraint, VelocityLimitsConstraint, AccelerationLimitsConstraint, JerkLimitsConstraint)
+
+
+def box_parameters(boxes: Sequence[BoxConstraint]) -> np.ndarray | None:
+    r"""The parameters of a stack's joint box for its compiled evaluation (``_qp.joint_box``: the rows of its
+    ``BoxParameter``), or None without box constraints. ``boxes`` are the four :data:`BOX_TYPES`, once each."""
+    if not boxes:
         return None
-    joints, velocity = static
-    acceleration, jerk = dynamic
+    by_type = {type(box): box for box in boxes}
+    if len(boxes) != len(BOX_TYPES) or set(by_type) != set(BOX_TYPES):
+        raise ValueError(f"a stack's box constraints are one of each of {', '.join(t.name for t in BOX_TYPES)}")
+    joints, velocity, acceleration, jerk = (by_type[t] for t in BOX_TYPES)
     assert isinstance(joints, JointLimitsConstraint) and isinstance(velocity, VelocityLimitsConstraint)
     assert isinstance(acceleration, AccelerationLimitsConstraint) and isinstance(jerk, JerkLimitsConstraint)
     parameters = np.vstack(
