@@ -7,6 +7,8 @@ from typing import NamedTuple
 import mujoco
 import numpy as np
 
+from isot_cli.control import _qp
+
 
 def quat_to_matrix(quat: np.ndarray) -> np.ndarray:
     """The rotation matrix (3, 3) of a unit quaternion (w, x, y, z) (MuJoCo's ``mju_quat2Mat``)."""
@@ -33,27 +35,15 @@ class Capsules(NamedTuple):
 
 def segment_closest_points(p1, q1, p2, q2) -> tuple[np.ndarray, np.ndarray]:
     """Closest points between segments [p1, q1] and [p2, q2] (Ericson, Real-Time Collision Detection, 5.1.9),
-    vectorized: every argument is (..., 3) and the result is two (..., 3) arrays. Degenerate segments (points)
-    and parallel segments are handled as in Ericson."""
-    p1, q1, p2, q2 = (np.asarray(v, dtype=float) for v in (p1, q1, p2, q2))
-    d1, d2, r = q1 - p1, q2 - p2, p1 - p2
-    a = np.einsum("...i,...i->...", d1, d1)
-    e = np.einsum("...i,...i->...", d2, d2)
-    f = np.einsum("...i,...i->...", d2, r)
-    c = np.einsum("...i,...i->...", d1, r)
-    b = np.einsum("...i,...i->...", d1, d2)
-    point1, point2 = a <= 1e-12, e <= 1e-12
-    safe_a, safe_e = np.where(point1, 1.0, a), np.where(point2, 1.0, e)
-    denom = a * e - b * b
-    s = np.where(denom > 1e-12, np.clip((b * f - c * e) / np.where(denom > 1e-12, denom, 1.0), 0.0, 1.0), 0.0)
-    t = (b * s + f) / safe_e
-    below, above = t < 0.0, t > 1.0
-    s = np.where(below, np.clip(-c / safe_a, 0.0, 1.0), np.where(above, np.clip((b - c) / safe_a, 0.0, 1.0), s))
-    t = np.clip(t, 0.0, 1.0)
-    # a segment that is a point: the closest point of the other segment to it
-    s = np.where(point1, 0.0, np.where(point2, np.clip(-c / safe_a, 0.0, 1.0), s))
-    t = np.where(point1, np.where(point2, 0.0, np.clip(f / safe_e, 0.0, 1.0)), np.where(point2, 0.0, t))
-    return p1 + s[..., None] * d1, p2 + t[..., None] * d2
+    vectorized: every argument is (..., 3) (broadcast together) and the result is two (..., 3) arrays. Degenerate
+    segments (points) and parallel segments are handled as in Ericson. Compiled (``_qp.closest_points``, the
+    function the human-distance constraint's geometry uses)."""
+    arrays = np.broadcast_arrays(*(np.asarray(v, dtype=float) for v in (p1, q1, p2, q2)))
+    shape = arrays[0].shape
+    start1, end1, start2, end2 = (np.ascontiguousarray(v.reshape(-1, 3)) for v in arrays)
+    first, second = np.empty_like(start1), np.empty_like(start1)
+    _qp.closest_points(start1, end1, start2, end2, first, second)
+    return first.reshape(shape), second.reshape(shape)
 
 
 def geom_capsule(model: mujoco.MjModel, geom: int) -> tuple[np.ndarray, np.ndarray, float]:

@@ -188,3 +188,71 @@ def test_every_constraint_type_matches_finite_differences(robot):
         return human.geometry(robot.configuration(x))[1]
 
     _distance_rows_match_finite_differences(human, robot, q, human_distances)
+
+
+def numpy_human_geometry(constraint: HumanDistanceConstraint, config) -> tuple[np.ndarray, np.ndarray]:
+    """The human-distance rows and distances in numpy (the reference of the compiled geometry): bounding spheres,
+    exact segment distances, -(n^T J_v + (r x n)^T J_w) per tracked pair."""
+    from isot_cli.control.constraints import TRACKING_MARGIN
+    from isot_cli.control.kinematics import cross
+    from isot_cli.geometry import segment_closest_points
+
+    capsules, human = constraint._capsules, constraint.obstacles
+    body_of = capsules[:, 0].astype(int)
+    poses = [config.pose(body) for body in constraint.bodies]
+    rotation = np.array([p.rotation for p in poses])[body_of]
+    position = np.array([p.position for p in poses])[body_of]
+    start = position + np.einsum("cij,cj->ci", rotation, capsules[:, 1:4])
+    end = position + np.einsum("cij,cj->ci", rotation, capsules[:, 4:7])
+    centre = 0.5 * (human.start + human.end)
+    bound = 0.5 * np.linalg.norm(human.end - human.start, axis=1) + human.radius
+    gaps = np.linalg.norm(centre[None] - 0.5 * (start + end)[:, None], axis=2) - capsules[:, 8:9] - bound[None]
+    track = constraint.activation + TRACKING_MARGIN
+    robot, obstacle = np.nonzero(gaps <= track)
+    pa, pb = segment_closest_points(start[robot], end[robot], human.start[obstacle], human.end[obstacle])
+    distance = np.linalg.norm(pb - pa, axis=1) - capsules[robot, 7] - human.radius[obstacle]
+    kept = distance <= track
+    pa, pb, body, distance = pa[kept], pb[kept], body_of[robot[kept]], distance[kept]
+    normal = (pb - pa) / np.linalg.norm(pb - pa, axis=1)[:, None]
+    jacobians = np.array([config.jacobian(b) for b in constraint.bodies])[body]
+    origins = np.array([config.pose(b).position for b in constraint.bodies])[body]
+    arm = cross(pa - origins, normal)
+    rows = -(np.einsum("pi,pij->pj", normal, jacobians[:, :3]) + np.einsum("pi,pij->pj", arm, jacobians[:, 3:]))
+    return rows, distance
+
+
+def test_the_compiled_human_geometry_is_the_numpy_one(robot):
+    """Random arm configurations against the leader at home and leaning in: the same pairs, rows and distances as
+    the numpy geometry, and the same dampers as the numpy first-order model."""
+    from isot_cli.config.stack import HumanDistanceSpec
+
+    model = load_scene("workcell").model
+    data = mujoco.MjData(model)
+    reset_home(model, data)
+    humans = HumanCapsules(model)
+    constraint = HumanDistanceConstraint(HumanDistanceSpec(type="human_distance", activation=0.4), robot)
+    rng = np.random.default_rng(11)
+    compared = 0
+    for trial in range(40):
+        obstacles = humans(data)
+        shift = rng.uniform(-0.4, 0.0) * (trial % 2)  # every other configuration the leader leans in
+        leaning = [shift, 0.0, 0.0]
+        constraint.set_obstacles(obstacles._replace(start=obstacles.start + leaning, end=obstacles.end + leaning))
+        q = rng.uniform(robot.limits.lower, robot.limits.upper)
+        config = robot.configuration(q)
+        rows, distances = constraint.geometry(config)
+        expected_rows, expected_distances = numpy_human_geometry(constraint, config)
+        np.testing.assert_allclose(distances, expected_distances, rtol=0, atol=1e-13)
+        np.testing.assert_allclose(rows, expected_rows, rtol=0, atol=1e-12)
+        compared += len(distances)
+        constraint.model.update(q, rows, distances)
+        later = q + rng.normal(0.0, 0.01, 7)
+        dampers = constraint.model.damper(later, 0.4, 0.1, 5.0)
+        model_distance = distances + rows @ (later - q)
+        active = model_distance <= 0.4
+        if dampers is None:
+            assert not active.any()
+            continue
+        np.testing.assert_array_equal(dampers.matrix, rows[active])
+        np.testing.assert_allclose(dampers.lower, np.minimum(-5.0 * (model_distance[active] - 0.1), 0.0), atol=1e-12)
+    assert compared > 40  # pairs were in range

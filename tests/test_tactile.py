@@ -133,6 +133,33 @@ def test_eq12_normal_maps_to_closing_direction():
         assert normal_part @ closing[p] > 0.99 * e.normal
 
 
+def numpy_estimate(perception: T.TactilePerception, data) -> list[T.TactileEstimate]:
+    """The estimate composed from the documented numpy parts (the reference of the compiled one)."""
+    deformation = perception.skin.read(data)
+    force_map = perception.force_map
+    fs = force_map(T.force_features(deformation)) - force_map(np.zeros((1, 3)))[0]
+    fs[:, :2] = np.copysign(fs[:, :2], deformation[:, :2])
+    fs[:, 2] = np.maximum(fs[:, 2], 0.0)
+    rotations = perception.sensor_rotations(data)
+    fb = np.einsum("pij,pj->pi", rotations, fs)
+    tangential = fb - rotations[:, :, 2] * fs[:, 2:3]
+    return [T.TactileEstimate(deformation[p], fs[p], fb[p], float(fs[p, 2]), tangential[p]) for p in range(len(fs))]
+
+
+@pytest.mark.parametrize("obj", [0, 5])
+def test_the_compiled_estimate_is_the_numpy_model(obj):
+    """At rest, pressed and sheared: the compiled estimate equals the numpy composition to round-off (the centre's
+    least squares subtracts squares of about 25 mm^2, so D carries about 1e-12 m of it)."""
+    grasp = Grasp(OBJECTS[obj], 0.004)
+    perception = T.TactilePerception(grasp.model)
+    for steps, wrench in ((1, None), (300, None), (15, np.array([0.0, 0.0, 4.0, 0.0, 0.0, 0.0]))):
+        grasp.step(steps, wrench)
+        for compiled, reference in zip(perception.estimate(grasp.data), numpy_estimate(perception, grasp.data)):
+            for a, b in zip(compiled, reference):
+                np.testing.assert_allclose(a, b, rtol=1e-9, atol=1e-10)
+    assert min(e.normal for e in perception.estimate(grasp.data)) > 1.0  # in contact: the map was exercised
+
+
 def test_slip_ratio_forms():
     e = T.TactileEstimate(np.array([3e-4, 4e-4, 1e-3]), np.array([3.0, 4.0, 10.0]), np.zeros(3), 10.0, np.zeros(3))
     assert T.slip_ratio([e], "coulomb") == pytest.approx(0.5)

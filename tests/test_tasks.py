@@ -21,7 +21,7 @@ from isot_cli.control.tasks import (
     PostureTask,
     RegularizationTask,
 )
-from isot_cli.control.tasks.cartesian import minimum_jerk, orientation_error
+from isot_cli.control.tasks.cartesian import minimum_jerk, orientation_error, quaternion_error
 from isot_cli.control.tasks.manipulability import jacobian_derivatives
 from isot_cli.geometry import matrix_to_quat
 
@@ -103,10 +103,66 @@ def test_every_task_jacobian_matches_finite_differences_away_from_the_target(rob
         mujoco.mju_mulQuat(product, goal, inverse)
         eta, eps = (product[0], product[1:]) if product[0] >= 0 else (-product[0], -product[1:])
         axes = task.reference.goal_rotation.T if task.in_target_frame else np.eye(3)  # the error's axes
-        J = cfg.jacobian(task.frame)
-        np.testing.assert_allclose(rows.jacobian, np.vstack([J[:3], axes @ J[3:]])[task._rows])  # the rows: J
-        expected = np.vstack([J[:3], axes @ (0.5 * (eta * np.eye(3) + _skew(eps))) @ J[3:]])[task._rows]
+        J, selected = cfg.jacobian(task.frame), task._selected.astype(bool)
+        np.testing.assert_allclose(rows.jacobian, np.vstack([J[:3], axes @ J[3:]])[selected])  # the rows: J
+        expected = np.vstack([J[:3], axes @ (0.5 * (eta * np.eye(3) + _skew(eps))) @ J[3:]])[selected]
     np.testing.assert_allclose(-numeric, expected, atol=2e-6)
+
+
+def numpy_pose_rows(task, cfg, t: float):
+    """A pose task's rows in numpy (the reference of the compiled ones): Eq. 6's error, its rows on the task's axes,
+    the reference twist plus gain times error, each part capped in norm."""
+    pose = cfg.pose(task.frame)
+    position_d, quat_d, rotation_d, twist_d = task.reference.at(t)
+    full = np.concatenate([position_d - pose.position, quaternion_error(matrix_to_quat(pose.rotation), quat_d)])
+    axes = np.eye(6)
+    if task.in_target_frame:
+        axes[3:, 3:] = rotation_d.T
+    select = axes[task._selected.astype(bool)]
+    J, error, rate = select @ cfg.jacobian(task.frame), select @ full, select @ twist_d + task.gain * (select @ full)
+    k = int(task.position_mask.sum())
+    for part, limit in ((rate[:k], task.max_speed), (rate[k:], task.max_angular_speed)):
+        norm = np.linalg.norm(part)
+        if norm > limit:
+            part *= limit / norm
+    return J, rate, error
+
+
+@pytest.mark.parametrize("orientation_frame", ["base", "target"])
+def test_the_compiled_pose_rows_are_the_numpy_ones(robot, orientation_frame):
+    """Moving and held references, near and far (the caps active), both orientation frames: the compiled rows equal
+    the numpy formulation to round-off."""
+    spec = CartesianSpec(
+        name="ee",
+        type="cartesian",
+        gain=3.0,
+        max_speed=0.05,
+        max_angular_speed=0.3,
+        orientation_mask=[1, 1, 0],
+        orientation_frame=orientation_frame,
+    )
+    task = TASK_TYPES["cartesian"](spec, robot)
+    rng = np.random.default_rng(5)
+    capped = 0
+    for trial in range(30):
+        q = C.HOME_Q + rng.normal(0.0, 0.3, 7)
+        cfg = robot.configuration(q)
+        pose = cfg.pose(task.frame)
+        reach = rng.uniform(0.0, 0.2)
+        task.set_target(
+            cfg,
+            0.0,
+            position=pose.position + rng.normal(0.0, reach, 3),
+            rotation=rotation_about(rng.normal(size=3), rng.uniform(0.0, 2.0)) @ pose.rotation,
+            duration=1.0 * (trial % 2),
+        )
+        later = robot.configuration(q + rng.normal(0.0, 0.01, 7))
+        for t in (0.3, 2.0):
+            rows, expected = task.rows(later, t), numpy_pose_rows(task, later, t)
+            for a, b in zip(rows, expected):
+                np.testing.assert_allclose(a, b, rtol=1e-12, atol=1e-14)
+            capped += np.linalg.norm(rows.target[:3]) >= 0.05 - 1e-12
+    assert capped > 5  # the caps were exercised
 
 
 def test_orientation_error_is_eq6_and_points_to_the_target():

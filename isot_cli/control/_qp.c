@@ -1,4 +1,5 @@
-/* The control tick's dense QP in one call (isot_cli.control._qp).
+/* The control tick's compiled kernels (isot_cli.control._qp): its dense QP in one call, and the numbers the QP is
+   built from that are plain arithmetic.
 
    solve(A, b, rho, G, h, x) -> status: the minimizer x of ||A x - b||^2 + rho ||x||^2 subject to G x <= h, by the
    dual active-set method of Goldfarb and Idnani (1983), the algorithm of eiquadprog (PlaCo's solver): the
@@ -25,6 +26,41 @@
    AccelerationLimits- and JerkLimitsConstraint.ceiling do, and intersected with braking as CompiledStack._box
    describes, from their parameters P (BOX_ROWS x n, the rows of BoxParameter); bounds (2 x n) receives [l; u],
    ceiling (2n) [u; -l].
+
+   closest_points(p1, q1, p2, q2, out1, out2): the closest points of segments [p1, q1] and [p2, q2] (N x 3 each)
+   into out1 and out2 (N x 3), by Ericson's algorithm (Real-Time Collision Detection, 5.1.9), degenerate (a point)
+   and parallel segments included.
+
+   capsule_pairs(frames, capsules, obstacles, within, max_distance, out) -> k: the robot capsules' segments in the
+   base frame (frames: B x 12, each body's rotation row-major then its position; capsules: C x CAPSULE_COLUMNS,
+   body, local start, local end, radius, bounding-sphere radius) against the obstacles' (H x OBSTACLE_COLUMNS: start,
+   end, radius, bounding-sphere radius): the pairs whose bounding spheres are at most `within` apart and whose
+   surfaces are at most `max_distance` apart, in row-major (capsule, obstacle) order, into the first k rows of out
+   (C*H x PAIR_COLUMNS: capsule, body, obstacle, closest point on the capsule's segment, on the obstacle's, unit
+   normal from the first to the second (+z when they meet), surface distance; closest points as closest_points).
+
+   distance_rows(pairs, jacobians, origins, rows): each pair's distance rate row -(n^T J_v + (r x n)^T J_w) into
+   rows (k x n), r from its body's origin (origins: B x 3) to its closest point, J its body's Jacobian [v; w]
+   (jacobians: 6B x n, body b in rows 6b to 6b + 5).
+
+   damper(rows, distances, q, q0, activation, margin, gain, out_rows, out_bound) -> k: the first-order distance model
+   d = d0 + rows (q - q0) of the tracked pairs; those with d <= activation, with the velocity damper's lower bound
+   min(-gain (d - margin), 0), into the first k rows of out_rows and out_bound.
+
+   pose_rows(position, rotation, J, reference, selected, settings, out_J, out_rate, out_error) -> k: a pose task's
+   rows (control.tasks.cartesian.PoseTask, paper Eq. 6): the error [p_d - p; e_o], e_o the vector part of
+   q_d (x) q^-1 on the short way round (q from the rotation by MuJoCo's mju_mat2Quat); the task's k rows of it, of J
+   (6 x n) and of the reference twist (selected: 6 flags), on the desired tool axes (the rows of diag(I, R_d^T))
+   when in_target_frame; the rate twist_d + gain error with its linear and angular parts capped in norm. reference:
+   position_d (3), quat_d (4), rotation_d (9, row-major), twist_d (6); settings: gain, max_speed, max_angular_speed,
+   in_target_frame; into out_J (k x n), out_rate and out_error (k).
+
+   tactile(depths, xmat, pinv_t, q, radius, side, rest, transform_t, w1, b1, w2, b2, v0, activation, out):
+   the tactile perception's estimate of every pad (perception.tactile.TactilePerception.estimate, which documents
+   the model) from its marker taxels' depths (P x n): the marker sphere's centre by the precomputed pseudo-inverse,
+   the skin's deflection D, the force map's MLP (one hidden layer, ACTIVATION_*) less its output at D = 0, the force in the
+   base frame from the pad surface geom's orientation (xmat, P x 9); into out (P x TACTILE_COLUMNS): D, f^s, f^b and
+   the tangential part of f^b.
 
    Sizes are those of one control tick (n <= MAX_N joints, p <= MAX_P rows); no allocation, no LAPACK. */
 
@@ -529,6 +565,278 @@ static void joint_box(int n, const double *q, const double *v, const double *a, 
     }
 }
 
+/* Distance constraints (constraints.HumanDistanceConstraint, DistanceModel) */
+enum { CAPSULE_BODY = 0, CAPSULE_START = 1, CAPSULE_END = 4, CAPSULE_RADIUS = 7, CAPSULE_BOUND = 8, CAPSULE_COLUMNS = 9 };
+enum { OBSTACLE_START = 0, OBSTACLE_END = 3, OBSTACLE_RADIUS = 6, OBSTACLE_BOUND = 7, OBSTACLE_COLUMNS = 8 };
+enum {
+    PAIR_CAPSULE = 0,
+    PAIR_BODY = 1,
+    PAIR_OBSTACLE = 2,
+    PAIR_POINT = 3,
+    PAIR_OTHER = 6,
+    PAIR_NORMAL = 9,
+    PAIR_DISTANCE = 12,
+    PAIR_COLUMNS = 13
+};
+
+static double dot3(const double *a, const double *b) { return a[0] * b[0] + a[1] * b[1] + a[2] * b[2]; }
+static double clip01(double x) { return x < 0.0 ? 0.0 : (x > 1.0 ? 1.0 : x); }
+
+/* Ericson's closest points c1 on [p1, q1] and c2 on [p2, q2], degenerate and parallel segments included */
+static void closest_points(const double *p1, const double *q1, const double *p2, const double *q2, double *c1,
+                           double *c2) {
+    double d1[3], d2[3], r[3];
+    for (int i = 0; i < 3; i++) {
+        d1[i] = q1[i] - p1[i];
+        d2[i] = q2[i] - p2[i];
+        r[i] = p1[i] - p2[i];
+    }
+    double a = dot3(d1, d1), e = dot3(d2, d2), f = dot3(d2, r), c = dot3(d1, r), b = dot3(d1, d2);
+    int point1 = a <= 1e-12, point2 = e <= 1e-12;
+    double safe_a = point1 ? 1.0 : a, safe_e = point2 ? 1.0 : e, denom = a * e - b * b;
+    double s = denom > 1e-12 ? clip01((b * f - c * e) / denom) : 0.0, t = (b * s + f) / safe_e;
+    if (t < 0.0)
+        s = clip01(-c / safe_a);
+    else if (t > 1.0)
+        s = clip01((b - c) / safe_a);
+    t = clip01(t);
+    if (point1) {
+        s = 0.0;
+        t = point2 ? 0.0 : clip01(f / safe_e);
+    } else if (point2) {
+        s = clip01(-c / safe_a);
+        t = 0.0;
+    }
+    for (int i = 0; i < 3; i++) {
+        c1[i] = p1[i] + s * d1[i];
+        c2[i] = p2[i] + t * d2[i];
+    }
+}
+
+static int capsule_pairs(int B, const double *frames, int C, const double *capsules, int H, const double *obstacles,
+                         double within, double max_distance, double *out) {
+    int k = 0;
+    for (int ci = 0; ci < C; ci++) {
+        const double *capsule = capsules + (size_t)ci * CAPSULE_COLUMNS;
+        int body = (int)capsule[CAPSULE_BODY];
+        if (body < 0 || body >= B) return -1;
+        const double *R = frames + (size_t)body * 12, *position = R + 9;
+        double start[3], end[3], centre[3];
+        for (int i = 0; i < 3; i++) {
+            start[i] = position[i] + dot3(R + 3 * i, capsule + CAPSULE_START);
+            end[i] = position[i] + dot3(R + 3 * i, capsule + CAPSULE_END);
+            centre[i] = 0.5 * (start[i] + end[i]);
+        }
+        for (int hi = 0; hi < H; hi++) {
+            const double *obstacle = obstacles + (size_t)hi * OBSTACLE_COLUMNS;
+            double offset[3];
+            for (int i = 0; i < 3; i++)
+                offset[i] = 0.5 * (obstacle[OBSTACLE_START + i] + obstacle[OBSTACLE_END + i]) - centre[i];
+            if (!(sqrt(dot3(offset, offset)) - capsule[CAPSULE_BOUND] - obstacle[OBSTACLE_BOUND] <= within)) continue;
+            double *pair = out + (size_t)k * PAIR_COLUMNS, *point = pair + PAIR_POINT, *other = pair + PAIR_OTHER;
+            closest_points(start, end, obstacle + OBSTACLE_START, obstacle + OBSTACLE_END, point, other);
+            double direction[3] = {other[0] - point[0], other[1] - point[1], other[2] - point[2]};
+            double norm = sqrt(dot3(direction, direction));
+            double distance = norm - capsule[CAPSULE_RADIUS] - obstacle[OBSTACLE_RADIUS];
+            if (!(distance <= max_distance)) continue;
+            for (int i = 0; i < 3; i++) pair[PAIR_NORMAL + i] = norm > 1e-9 ? direction[i] / norm : (i == 2);
+            pair[PAIR_CAPSULE] = ci;
+            pair[PAIR_BODY] = body;
+            pair[PAIR_OBSTACLE] = hi;
+            pair[PAIR_DISTANCE] = distance;
+            k++;
+        }
+    }
+    return k;
+}
+
+static int distance_rows(int k, int n, const double *pairs, int B, const double *jacobians, const double *origins,
+                         double *rows) {
+    for (int p = 0; p < k; p++) {
+        const double *pair = pairs + (size_t)p * PAIR_COLUMNS, *normal = pair + PAIR_NORMAL;
+        int body = (int)pair[PAIR_BODY];
+        if (body < 0 || body >= B) return 0;
+        const double *origin = origins + 3 * body, *J = jacobians + (size_t)6 * body * n;
+        double r[3] = {pair[PAIR_POINT] - origin[0], pair[PAIR_POINT + 1] - origin[1], pair[PAIR_POINT + 2] - origin[2]};
+        double arm[3] = {r[1] * normal[2] - r[2] * normal[1], r[2] * normal[0] - r[0] * normal[2],
+                         r[0] * normal[1] - r[1] * normal[0]};
+        for (int j = 0; j < n; j++) {
+            double rate = 0.0;
+            for (int i = 0; i < 3; i++) rate += normal[i] * J[i * n + j] + arm[i] * J[(3 + i) * n + j];
+            rows[(size_t)p * n + j] = -rate;
+        }
+    }
+    return 1;
+}
+
+static int damper(int k, int n, const double *rows, const double *distances, const double *q, const double *q0,
+                  double activation, double margin, double gain, double *out_rows, double *out_bound) {
+    double dq[MAX_N];
+    for (int j = 0; j < n; j++) dq[j] = q[j] - q0[j];
+    int active = 0;
+    for (int p = 0; p < k; p++) {
+        const double *row = rows + (size_t)p * n;
+        double distance = distances[p] + dot(n, row, dq);
+        if (!(distance <= activation)) continue;
+        memcpy(out_rows + (size_t)active * n, row, sizeof(double) * n);
+        out_bound[active++] = minimum(-gain * (distance - margin), 0.0);
+    }
+    return active;
+}
+
+/* Pose tasks (control.tasks.cartesian) */
+enum { REFERENCE_POSITION = 0, REFERENCE_QUAT = 3, REFERENCE_ROTATION = 7, REFERENCE_TWIST = 16, REFERENCE_COLUMNS = 22 };
+enum { SETTING_GAIN = 0, SETTING_SPEED = 1, SETTING_ANGULAR_SPEED = 2, SETTING_TARGET_FRAME = 3, SETTINGS = 4 };
+#define MIN_VALUE 1e-15 /* MuJoCo's mjMINVAL */
+
+/* MuJoCo's mju_normalize4 */
+static void normalize4(double *q) {
+    double norm = sqrt(q[0] * q[0] + q[1] * q[1] + q[2] * q[2] + q[3] * q[3]);
+    if (norm < MIN_VALUE) {
+        q[0] = 1.0;
+        q[1] = q[2] = q[3] = 0.0;
+    } else if (fabs(norm - 1.0) > MIN_VALUE) {
+        double inverse = 1.0 / norm;
+        for (int i = 0; i < 4; i++) q[i] *= inverse;
+    }
+}
+
+/* MuJoCo's mju_mat2Quat: the unit quaternion of a rotation matrix (row-major), from its largest component */
+static void mat2quat(const double *m, double *q) {
+    if (m[0] + m[4] + m[8] > 0) {
+        q[0] = 0.5 * sqrt(1 + m[0] + m[4] + m[8]);
+        q[1] = 0.25 * (m[7] - m[5]) / q[0];
+        q[2] = 0.25 * (m[2] - m[6]) / q[0];
+        q[3] = 0.25 * (m[3] - m[1]) / q[0];
+    } else if (m[0] > m[4] && m[0] > m[8]) {
+        q[1] = 0.5 * sqrt(1 + m[0] - m[4] - m[8]);
+        q[0] = 0.25 * (m[7] - m[5]) / q[1];
+        q[2] = 0.25 * (m[1] + m[3]) / q[1];
+        q[3] = 0.25 * (m[2] + m[6]) / q[1];
+    } else if (m[4] > m[8]) {
+        q[2] = 0.5 * sqrt(1 - m[0] + m[4] - m[8]);
+        q[0] = 0.25 * (m[2] - m[6]) / q[2];
+        q[1] = 0.25 * (m[1] + m[3]) / q[2];
+        q[3] = 0.25 * (m[5] + m[7]) / q[2];
+    } else {
+        q[3] = 0.5 * sqrt(1 - m[0] - m[4] + m[8]);
+        q[0] = 0.25 * (m[3] - m[1]) / q[3];
+        q[1] = 0.25 * (m[2] + m[6]) / q[3];
+        q[2] = 0.25 * (m[5] + m[7]) / q[3];
+    }
+    normalize4(q);
+}
+
+/* The vector part of a (x) b^-1 for unit quaternions, on the short way round (its scalar part >= 0) */
+static void quaternion_error(const double *a, const double *b, double *e) {
+    double w = a[0] * b[0] + a[1] * b[1] + a[2] * b[2] + a[3] * b[3];
+    double v[3] = {-a[0] * b[1] + a[1] * b[0] - a[2] * b[3] + a[3] * b[2],
+                   -a[0] * b[2] + a[1] * b[3] + a[2] * b[0] - a[3] * b[1],
+                   -a[0] * b[3] - a[1] * b[2] + a[2] * b[1] + a[3] * b[0]};
+    for (int i = 0; i < 3; i++) e[i] = w >= 0.0 ? v[i] : -v[i];
+}
+
+static void cap_norm(int k, double *v, double limit) {
+    double norm = sqrt(dot(k, v, v));
+    if (norm > limit)
+        for (int i = 0; i < k; i++) v[i] *= limit / norm;
+}
+
+static int pose_rows(int n, const double *position, const double *rotation, const double *J, const double *reference,
+                     const double *selected, const double *settings, double *out_J, double *out_rate, double *out_error) {
+    double full[6], quat[4], axes[6][6] = {{0.0}};
+    const double *twist = reference + REFERENCE_TWIST, *rotation_d = reference + REFERENCE_ROTATION;
+    for (int i = 0; i < 3; i++) full[i] = reference[REFERENCE_POSITION + i] - position[i];
+    mat2quat(rotation, quat);
+    quaternion_error(reference + REFERENCE_QUAT, quat, full + 3);
+    for (int i = 0; i < 3; i++) {
+        axes[i][i] = 1.0;
+        for (int j = 0; j < 3; j++) axes[3 + i][3 + j] = rotation_d[3 * j + i]; /* the desired tool axes, R_d^T */
+    }
+    int k = 0, linear = 0, target_frame = settings[SETTING_TARGET_FRAME] != 0.0;
+    for (int r = 0; r < 6; r++) {
+        if (selected[r] == 0.0) continue;
+        double error = full[r], rate = twist[r], *row = out_J + (size_t)k * n;
+        if (target_frame) { /* row r of diag(I, R_d^T) times the error, the twist and J */
+            const double *axis = axes[r];
+            error = rate = 0.0;
+            for (int i = 0; i < 6; i++) {
+                error += axis[i] * full[i];
+                rate += axis[i] * twist[i];
+            }
+            for (int j = 0; j < n; j++) {
+                double value = 0.0;
+                for (int i = 0; i < 6; i++) value += axis[i] * J[i * n + j];
+                row[j] = value;
+            }
+        } else
+            memcpy(row, J + (size_t)r * n, sizeof(double) * n);
+        out_error[k] = error;
+        out_rate[k] = rate + settings[SETTING_GAIN] * error; /* the reference's feed-forward plus feedback */
+        linear += r < 3;
+        k++;
+    }
+    cap_norm(linear, out_rate, settings[SETTING_SPEED]);
+    cap_norm(k - linear, out_rate + linear, settings[SETTING_ANGULAR_SPEED]);
+    return k;
+}
+
+/* Tactile estimate (perception.tactile) */
+enum { ACTIVATION_IDENTITY = 0, ACTIVATION_RELU = 1, ACTIVATION_TANH = 2, ACTIVATION_LOGISTIC = 3 };
+enum { TACTILE_DEFORMATION = 0, TACTILE_SENSOR = 3, TACTILE_BASE = 6, TACTILE_TANGENTIAL = 9, TACTILE_COLUMNS = 12 };
+#define MAX_HIDDEN 64
+
+typedef struct {
+    int n, hidden, activation;
+    const double *pinv_t, *q, *w1, *b1, *w2, *b2;
+    double v0;
+} ForceModel;
+
+/* The MLP f = act(x W1 + b1) W2 + b2 of the features x (3) into f (3) */
+static void force_map(const ForceModel *m, const double *x, double *f) {
+    double h[MAX_HIDDEN];
+    for (int u = 0; u < m->hidden; u++) {
+        double a = x[0] * m->w1[u] + x[1] * m->w1[m->hidden + u] + x[2] * m->w1[2 * m->hidden + u] + m->b1[u];
+        h[u] = m->activation == ACTIVATION_RELU      ? maximum(a, 0.0)
+               : m->activation == ACTIVATION_TANH     ? tanh(a)
+               : m->activation == ACTIVATION_LOGISTIC ? 1.0 / (1.0 + exp(-a))
+                                                      : a;
+    }
+    for (int i = 0; i < 3; i++) {
+        double sum = 0.0;
+        for (int u = 0; u < m->hidden; u++) sum += h[u] * m->w2[3 * u + i];
+        f[i] = sum + m->b2[i];
+    }
+}
+
+static void tactile_pad(const ForceModel *m, const double *depths, const double *xmat, double radius, double side,
+                        const double *rest, const double *transform_t, double *out) {
+    double sol[3] = {0.0, 0.0, 0.0}, deepest = -INFINITY;
+    for (int k = 0; k < m->n; k++) {
+        double r = radius - depths[k], value = r * r - m->q[k];
+        for (int j = 0; j < 3; j++) sol[j] += value * m->pinv_t[3 * k + j];
+        deepest = maximum(deepest, depths[k]);
+    }
+    double w = sol[2] - sol[0] * sol[0] - sol[1] * sol[1];
+    double delta[3] = {m->v0 - side * sqrt(maximum(w, 0.0)) - rest[0], sol[0] - rest[1], sol[1] - rest[2]};
+    double *D = out + TACTILE_DEFORMATION, *fs = out + TACTILE_SENSOR, *fb = out + TACTILE_BASE;
+    double touching = deepest > 0.0;
+    for (int i = 0; i < 3; i++)
+        D[i] = (delta[0] * transform_t[i] + delta[1] * transform_t[3 + i] + delta[2] * transform_t[6 + i]) * touching;
+    double features[3] = {fabs(D[0]), fabs(D[1]), D[2]}, rest_features[3] = {0.0, 0.0, 0.0}, tare[3];
+    force_map(m, features, fs);
+    force_map(m, rest_features, tare); /* the map's output for an undeformed skin */
+    for (int i = 0; i < 3; i++) fs[i] -= tare[i];
+    fs[0] = copysign(fs[0], D[0]); /* shear magnitudes, signed by the deflection */
+    fs[1] = copysign(fs[1], D[1]);
+    fs[2] = maximum(fs[2], 0.0);
+    double g[3] = {fs[2], fs[0], fs[1]}; /* f^s on the geom's axes: x_s = geom y, y_s = geom z, z_s = geom x */
+    for (int i = 0; i < 3; i++) {
+        fb[i] = xmat[3 * i] * g[0] + xmat[3 * i + 1] * g[1] + xmat[3 * i + 2] * g[2];
+        out[TACTILE_TANGENTIAL + i] = fb[i] - xmat[3 * i] * fs[2]; /* less the normal part, f_z along geom x */
+    }
+}
+
 /* A float64 C-contiguous buffer of ndim dimensions and, for a matrix, `cols` columns (-1: any), or None. */
 static int get_matrix(PyObject *obj, Py_buffer *view, int writable, int ndim, Py_ssize_t cols, const char *name) {
     if (obj == Py_None) {
@@ -688,6 +996,202 @@ done:
     return result;
 }
 
+static PyObject *py_closest_points(PyObject *self, PyObject *const *args, Py_ssize_t nargs) {
+    (void)self;
+    if (!expect_args(nargs, 6, "closest_points(p1, q1, p2, q2, out1, out2)")) return NULL;
+    Py_buffer v[6] = {{0}};
+    Py_buffer *const views[] = {&v[0], &v[1], &v[2], &v[3], &v[4], &v[5]};
+    static const char *const names[] = {"p1", "q1", "p2", "q2", "out1", "out2"};
+    PyObject *result = NULL;
+    for (int i = 0; i < 6; i++)
+        if (!get_matrix(args[i], &v[i], i >= 4, 2, 3, names[i])) goto done;
+    Py_ssize_t N = rows_of(&v[0]);
+    for (int i = 0; i < 6; i++)
+        if (!v[i].obj || rows_of(&v[i]) != N) {
+            PyErr_SetString(PyExc_ValueError, "closest_points: six N x 3 arrays");
+            goto done;
+        }
+    for (Py_ssize_t p = 0; p < N; p++) {
+        const double *p1 = (const double *)v[0].buf + 3 * p, *q1 = (const double *)v[1].buf + 3 * p;
+        const double *p2 = (const double *)v[2].buf + 3 * p, *q2 = (const double *)v[3].buf + 3 * p;
+        closest_points(p1, q1, p2, q2, (double *)v[4].buf + 3 * p, (double *)v[5].buf + 3 * p);
+    }
+    result = Py_NewRef(Py_None);
+done:
+    release(views, sizeof views / sizeof *views);
+    return result;
+}
+
+static PyObject *py_capsule_pairs(PyObject *self, PyObject *const *args, Py_ssize_t nargs) {
+    (void)self;
+    if (!expect_args(nargs, 6, "capsule_pairs(frames, capsules, obstacles, within, max_distance, out)")) return NULL;
+    Py_buffer vframes = {0}, vcapsules = {0}, vobstacles = {0}, vout = {0};
+    Py_buffer *const views[] = {&vframes, &vcapsules, &vobstacles, &vout};
+    PyObject *result = NULL;
+    double within = PyFloat_AsDouble(args[3]), max_distance = PyFloat_AsDouble(args[4]);
+    if (PyErr_Occurred()) return NULL;
+    if (!get_matrix(args[0], &vframes, 0, 2, 12, "frames") ||
+        !get_matrix(args[1], &vcapsules, 0, 2, CAPSULE_COLUMNS, "capsules") ||
+        !get_matrix(args[2], &vobstacles, 0, 2, OBSTACLE_COLUMNS, "obstacles") ||
+        !get_matrix(args[5], &vout, 1, 2, PAIR_COLUMNS, "out"))
+        goto done;
+    Py_ssize_t B = rows_of(&vframes), C = rows_of(&vcapsules), H = rows_of(&vobstacles);
+    if (!vframes.obj || !vcapsules.obj || !vobstacles.obj || rows_of(&vout) < C * H) {
+        PyErr_SetString(PyExc_ValueError, "capsule_pairs: frames (B x 12), capsules (C x 9), obstacles (H x 8), "
+                                          "out (at least C*H x 13)");
+        goto done;
+    }
+    int k = capsule_pairs((int)B, vframes.buf, (int)C, vcapsules.buf, (int)H, vobstacles.buf, within, max_distance,
+                          vout.buf);
+    if (k < 0)
+        PyErr_SetString(PyExc_ValueError, "capsules: a body index outside frames");
+    else
+        result = PyLong_FromLong(k);
+done:
+    release(views, sizeof views / sizeof *views);
+    return result;
+}
+
+static PyObject *py_distance_rows(PyObject *self, PyObject *const *args, Py_ssize_t nargs) {
+    (void)self;
+    if (!expect_args(nargs, 4, "distance_rows(pairs, jacobians, origins, rows)")) return NULL;
+    Py_buffer vpairs = {0}, vjacobians = {0}, vorigins = {0}, vrows = {0};
+    Py_buffer *const views[] = {&vpairs, &vjacobians, &vorigins, &vrows};
+    PyObject *result = NULL;
+    if (!get_matrix(args[0], &vpairs, 0, 2, PAIR_COLUMNS, "pairs") ||
+        !get_matrix(args[1], &vjacobians, 0, 2, -1, "jacobians") || !get_matrix(args[2], &vorigins, 0, 2, 3, "origins") ||
+        !get_matrix(args[3], &vrows, 1, 2, -1, "rows"))
+        goto done;
+    Py_ssize_t k = rows_of(&vpairs), B = rows_of(&vorigins), n = vrows.obj ? vrows.shape[1] : 0;
+    if (!vjacobians.obj || !vrows.obj || n < 1 || vjacobians.shape[1] != n || rows_of(&vjacobians) != 6 * B ||
+        rows_of(&vrows) != k) {
+        PyErr_SetString(PyExc_ValueError, "distance_rows: pairs (k x 13), jacobians (6B x n), origins (B x 3), rows (k x n)");
+        goto done;
+    }
+    if (!distance_rows((int)k, (int)n, vpairs.buf, (int)B, vjacobians.buf, vorigins.buf, vrows.buf))
+        PyErr_SetString(PyExc_ValueError, "pairs: a body index outside origins");
+    else
+        result = Py_NewRef(Py_None);
+done:
+    release(views, sizeof views / sizeof *views);
+    return result;
+}
+
+static PyObject *py_damper(PyObject *self, PyObject *const *args, Py_ssize_t nargs) {
+    (void)self;
+    if (!expect_args(nargs, 9, "damper(rows, distances, q, q0, activation, margin, gain, out_rows, out_bound)"))
+        return NULL;
+    Py_buffer vrows = {0}, vdistances = {0}, vq = {0}, vq0 = {0}, vout_rows = {0}, vout_bound = {0};
+    Py_buffer *const views[] = {&vrows, &vdistances, &vq, &vq0, &vout_rows, &vout_bound};
+    PyObject *result = NULL;
+    double activation = PyFloat_AsDouble(args[4]), margin = PyFloat_AsDouble(args[5]), gain = PyFloat_AsDouble(args[6]);
+    if (PyErr_Occurred()) return NULL;
+    if (!get_matrix(args[2], &vq, 0, 1, 0, "q")) return NULL;
+    Py_ssize_t n = rows_of(&vq);
+    if (!get_matrix(args[0], &vrows, 0, 2, n, "rows") || !get_matrix(args[1], &vdistances, 0, 1, 0, "distances") ||
+        !get_matrix(args[3], &vq0, 0, 1, 0, "q0") || !get_matrix(args[7], &vout_rows, 1, 2, n, "out_rows") ||
+        !get_matrix(args[8], &vout_bound, 1, 1, 0, "out_bound"))
+        goto done;
+    Py_ssize_t k = rows_of(&vrows);
+    if (n < 1 || n > MAX_N || rows_of(&vdistances) != k || rows_of(&vq0) != n || rows_of(&vout_rows) < k ||
+        rows_of(&vout_bound) < k) {
+        PyErr_Format(PyExc_ValueError, "damper: rows (k x n), distances (k), q and q0 (n <= %d), out_rows (k x n), "
+                     "out_bound (k)", MAX_N);
+        goto done;
+    }
+    result = PyLong_FromLong(damper((int)k, (int)n, vrows.buf, vdistances.buf, vq.buf, vq0.buf, activation, margin,
+                                    gain, vout_rows.buf, vout_bound.buf));
+done:
+    release(views, sizeof views / sizeof *views);
+    return result;
+}
+
+static PyObject *py_pose_rows(PyObject *self, PyObject *const *args, Py_ssize_t nargs) {
+    (void)self;
+    if (!expect_args(nargs, 9, "pose_rows(position, rotation, J, reference, selected, settings, out_J, out_rate, "
+                               "out_error)"))
+        return NULL;
+    Py_buffer v[9] = {{0}};
+    Py_buffer *views[9];
+    for (int i = 0; i < 9; i++) views[i] = &v[i];
+    static const int dimensions[9] = {1, 2, 2, 1, 1, 1, 2, 1, 1};
+    static const char *const names[9] = {"position", "rotation", "J", "reference", "selected", "settings", "out_J",
+                                         "out_rate", "out_error"};
+    PyObject *result = NULL;
+    for (int i = 0; i < 9; i++)
+        if (!get_matrix(args[i], &v[i], i >= 6, dimensions[i], -1, names[i]) || !v[i].obj) {
+            if (!PyErr_Occurred()) PyErr_Format(PyExc_ValueError, "%s: an array, not None", names[i]);
+            goto done;
+        }
+    Py_ssize_t n = v[2].shape[1], k = 0;
+    for (Py_ssize_t r = 0; r < rows_of(&v[4]); r++) k += ((const double *)v[4].buf)[r] != 0.0;
+    if (rows_of(&v[0]) != 3 || rows_of(&v[1]) != 3 || v[1].shape[1] != 3 || rows_of(&v[2]) != 6 ||
+        rows_of(&v[3]) != REFERENCE_COLUMNS || rows_of(&v[4]) != 6 || rows_of(&v[5]) != SETTINGS ||
+        rows_of(&v[6]) != k || v[6].shape[1] != n || rows_of(&v[7]) != k || rows_of(&v[8]) != k) {
+        PyErr_Format(PyExc_ValueError, "pose_rows: position (3), rotation (3 x 3), J (6 x n), reference (%d), "
+                     "selected (6 flags, k set), settings (%d), out_J (k x n), out_rate and out_error (k)",
+                     REFERENCE_COLUMNS, SETTINGS);
+        goto done;
+    }
+    result = PyLong_FromLong(pose_rows((int)n, v[0].buf, v[1].buf, v[2].buf, v[3].buf, v[4].buf, v[5].buf, v[6].buf,
+                                       v[7].buf, v[8].buf));
+done:
+    release(views, 9);
+    return result;
+}
+
+static PyObject *py_tactile(PyObject *self, PyObject *const *args, Py_ssize_t nargs) {
+    (void)self;
+    if (!expect_args(nargs, 15,
+                     "tactile(depths, xmat, pinv_t, q, radius, side, rest, transform_t, w1, b1, w2, b2, v0, activation, "
+                     "out)"))
+        return NULL;
+    enum { DEPTHS, XMAT, PINV_T, Q, RADIUS, SIDE, REST, TRANSFORM_T, W1, B1, W2, B2, OUT, ARRAYS };
+    static const int argument[ARRAYS] = {0, 1, 2, 3, 4, 5, 6, 7, 8, 9, 10, 11, 14};
+    static const int dimensions[ARRAYS] = {2, 2, 2, 1, 1, 1, 2, 2, 2, 1, 2, 1, 2};
+    static const char *const names[ARRAYS] = {"depths", "xmat",  "pinv_t", "q",  "radius", "side", "rest",
+                                              "transform_t", "w1", "b1", "w2", "b2", "out"};
+    Py_buffer v[ARRAYS] = {{0}};
+    Py_buffer *views[ARRAYS];
+    for (int i = 0; i < ARRAYS; i++) views[i] = &v[i];
+    PyObject *result = NULL;
+    double v0 = PyFloat_AsDouble(args[12]);
+    long activation = PyLong_AsLong(args[13]);
+    if (PyErr_Occurred()) return NULL;
+    for (int i = 0; i < ARRAYS; i++)
+        if (!get_matrix(args[argument[i]], &v[i], i == OUT, dimensions[i], -1, names[i])) goto done;
+    for (int i = 0; i < ARRAYS; i++)
+        if (!v[i].obj) {
+            PyErr_Format(PyExc_ValueError, "%s: an array, not None", names[i]);
+            goto done;
+        }
+    Py_ssize_t P = rows_of(&v[DEPTHS]), n = v[DEPTHS].shape[1], H = rows_of(&v[B1]);
+    int ok = rows_of(&v[XMAT]) == P && v[XMAT].shape[1] == 9 && rows_of(&v[PINV_T]) == n && v[PINV_T].shape[1] == 3 &&
+             rows_of(&v[Q]) == n && rows_of(&v[RADIUS]) == P && rows_of(&v[SIDE]) == P && rows_of(&v[REST]) == P &&
+             v[REST].shape[1] == 3 && rows_of(&v[TRANSFORM_T]) == P && v[TRANSFORM_T].shape[1] == 9 &&
+             rows_of(&v[W1]) == 3 && v[W1].shape[1] == H && rows_of(&v[W2]) == H && v[W2].shape[1] == 3 &&
+             rows_of(&v[B2]) == 3 && rows_of(&v[OUT]) == P &&
+             v[OUT].shape[1] == TACTILE_COLUMNS && H >= 1 && H <= MAX_HIDDEN && activation >= ACTIVATION_IDENTITY &&
+             activation <= ACTIVATION_LOGISTIC;
+    if (!ok) {
+        PyErr_Format(PyExc_ValueError, "tactile: depths (P x n), xmat (P x 9), pinv_t (n x 3), q (n), radius, side "
+                     "(P), rest (P x 3), transform_t (P x 9), w1 (3 x H), b1 (H <= %d), w2 (H x 3), b2 (3), "
+                     "an ACTIVATION_* code, out (P x %d)", MAX_HIDDEN, TACTILE_COLUMNS);
+        goto done;
+    }
+    ForceModel model = {(int)n, (int)H, (int)activation, v[PINV_T].buf, v[Q].buf, v[W1].buf, v[B1].buf,
+                        v[W2].buf, v[B2].buf, v0};
+    for (Py_ssize_t p = 0; p < P; p++)
+        tactile_pad(&model, (const double *)v[DEPTHS].buf + p * n, (const double *)v[XMAT].buf + 9 * p,
+                    ((const double *)v[RADIUS].buf)[p], ((const double *)v[SIDE].buf)[p],
+                    (const double *)v[REST].buf + 3 * p, (const double *)v[TRANSFORM_T].buf + 9 * p,
+                    (double *)v[OUT].buf + TACTILE_COLUMNS * p);
+    result = Py_NewRef(Py_None);
+done:
+    release(views, ARRAYS);
+    return result;
+}
+
 static PyMethodDef methods[] = {
     {"solve", (PyCFunction)(void (*)(void))py_solve, METH_FASTCALL,
      "solve(A, b, rho, G, h, x) -> status: min ||A x - b||^2 + rho ||x||^2 s.t. G x <= h, into x.\n"
@@ -698,13 +1202,28 @@ static PyMethodDef methods[] = {
      "level(J, v, base, Z, rho, G, h, tolerance, relax, out) -> status: a lexicographic level in z, qdot into out."},
     {"joint_box", (PyCFunction)(void (*)(void))py_joint_box, METH_FASTCALL,
      "joint_box(q, v, a, dt, P, bounds, ceiling): the stacks' joint box, [l; u] into bounds and [u; -l] into ceiling."},
+    {"closest_points", (PyCFunction)(void (*)(void))py_closest_points, METH_FASTCALL,
+     "closest_points(p1, q1, p2, q2, out1, out2): the closest points of segments [p1, q1], [p2, q2] (N x 3 each)."},
+    {"capsule_pairs", (PyCFunction)(void (*)(void))py_capsule_pairs, METH_FASTCALL,
+     "capsule_pairs(frames, capsules, obstacles, within, max_distance, out) -> k: robot capsule / obstacle pairs."},
+    {"distance_rows", (PyCFunction)(void (*)(void))py_distance_rows, METH_FASTCALL,
+     "distance_rows(pairs, jacobians, origins, rows): the pairs' distance rate rows into rows (k x n)."},
+    {"damper", (PyCFunction)(void (*)(void))py_damper, METH_FASTCALL,
+     "damper(rows, distances, q, q0, activation, margin, gain, out_rows, out_bound) -> k: the active dampers."},
+    {"pose_rows", (PyCFunction)(void (*)(void))py_pose_rows, METH_FASTCALL,
+     "pose_rows(position, rotation, J, reference, selected, settings, out_J, out_rate, out_error) -> k: a pose "
+     "task's rows."},
+    {"tactile", (PyCFunction)(void (*)(void))py_tactile, METH_FASTCALL,
+     "tactile(depths, xmat, pinv_t, q, radius, side, rest, transform_t, w1, b1, w2, b2, v0, activation, out): "
+     "every pad's D, f^s, f^b and tangential f^b into out (P x 12)."},
     {NULL, NULL, 0, NULL},
 };
 
 static struct PyModuleDef module = {
     PyModuleDef_HEAD_INIT,
     .m_name = "_qp",
-    .m_doc = "The control tick's dense QPs: the solver (Goldfarb-Idnani), null spaces, a lexicographic level.",
+    .m_doc = "The control tick's kernels: the QP solver (Goldfarb-Idnani), null spaces, a lexicographic level, the "
+              "joint box, the distance constraints' geometry and dampers.",
     .m_size = -1,
     .m_methods = methods,
 };
@@ -715,7 +1234,17 @@ PyMODINIT_FUNC PyInit__qp(void) {
     if (PyModule_AddIntConstant(mod, "SOLVED", SOLVED) < 0 || PyModule_AddIntConstant(mod, "INFEASIBLE", INFEASIBLE) < 0 ||
         PyModule_AddIntConstant(mod, "NOT_CONVEX", NOT_CONVEX) < 0 || PyModule_AddIntConstant(mod, "MAX_N", MAX_N) < 0 ||
         PyModule_AddStringConstant(mod, "SOURCE_SHA256", SOURCE_SHA256) < 0 ||
-        PyModule_AddIntConstant(mod, "BOX_ROWS", BOX_ROWS) < 0) {
+        PyModule_AddIntConstant(mod, "BOX_ROWS", BOX_ROWS) < 0 ||
+        PyModule_AddIntConstant(mod, "CAPSULE_COLUMNS", CAPSULE_COLUMNS) < 0 ||
+        PyModule_AddIntConstant(mod, "OBSTACLE_COLUMNS", OBSTACLE_COLUMNS) < 0 ||
+        PyModule_AddIntConstant(mod, "PAIR_COLUMNS", PAIR_COLUMNS) < 0 ||
+        PyModule_AddIntConstant(mod, "TACTILE_COLUMNS", TACTILE_COLUMNS) < 0 ||
+        PyModule_AddIntConstant(mod, "REFERENCE_COLUMNS", REFERENCE_COLUMNS) < 0 ||
+        PyModule_AddIntConstant(mod, "SETTINGS", SETTINGS) < 0 ||
+        PyModule_AddIntConstant(mod, "ACTIVATION_IDENTITY", ACTIVATION_IDENTITY) < 0 ||
+        PyModule_AddIntConstant(mod, "ACTIVATION_RELU", ACTIVATION_RELU) < 0 ||
+        PyModule_AddIntConstant(mod, "ACTIVATION_TANH", ACTIVATION_TANH) < 0 ||
+        PyModule_AddIntConstant(mod, "ACTIVATION_LOGISTIC", ACTIVATION_LOGISTIC) < 0) {
         Py_DECREF(mod);
         return NULL;
     }

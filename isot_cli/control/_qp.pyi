@@ -1,4 +1,4 @@
-"""The control tick's dense QPs, compiled (``_qp.c``; its header comment documents each function)."""
+"""The control tick's kernels, compiled (``_qp.c``; its header comment documents each function)."""
 
 import numpy as np
 
@@ -8,6 +8,16 @@ NOT_CONVEX: int
 MAX_N: int
 SOURCE_SHA256: str
 BOX_ROWS: int
+CAPSULE_COLUMNS: int
+OBSTACLE_COLUMNS: int
+PAIR_COLUMNS: int
+TACTILE_COLUMNS: int
+REFERENCE_COLUMNS: int
+SETTINGS: int
+ACTIVATION_IDENTITY: int
+ACTIVATION_RELU: int
+ACTIVATION_TANH: int
+ACTIVATION_LOGISTIC: int
 
 def solve(
     A: np.ndarray | None, b: np.ndarray | None, rho: float, G: np.ndarray | None, h: np.ndarray | None, x: np.ndarray
@@ -28,3 +38,49 @@ def level(
 def joint_box(
     q: np.ndarray, v: np.ndarray, a: np.ndarray, dt: float, P: np.ndarray, bounds: np.ndarray, ceiling: np.ndarray
 ) -> None: ...
+def closest_points(
+    p1: np.ndarray, q1: np.ndarray, p2: np.ndarray, q2: np.ndarray, out1: np.ndarray, out2: np.ndarray
+) -> None: ...
+def capsule_pairs(
+    frames: np.ndarray, capsules: np.ndarray, obstacles: np.ndarray, within: float, max_distance: float, out: np.ndarray
+) -> int: ...
+def distance_rows(pairs: np.ndarray, jacobians: np.ndarray, origins: np.ndarray, rows: np.ndarray) -> None: ...
+def damper(
+    rows: np.ndarray,
+    distances: np.ndarray,
+    q: np.ndarray,
+    q0: np.ndarray,
+    activation: float,
+    margin: float,
+    gain: float,
+    out_rows: np.ndarray,
+    out_bound: np.ndarray,
+) -> int: ...
+def tactile(
+    depths: np.ndarray,
+    xmat: np.ndarray,
+    pinv_t: np.ndarray,
+    q: np.ndarray,
+    radius: np.ndarray,
+    side: np.ndarray,
+    rest: np.ndarray,
+    transform_t: np.ndarray,
+    w1: np.ndarray,
+    b1: np.ndarray,
+    w2: np.ndarray,
+    b2: np.ndarray,
+    v0: float,
+    activation: int,
+    out: np.ndarray,
+) -> None: ...
+def pose_rows(
+    position: np.ndarray,
+    rotation: np.ndarray,
+    J: np.ndarray,
+    reference: np.ndarray,
+    selected: np.ndarray,
+    settings: np.ndarray,
+    out_J: np.ndarray,
+    out_rate: np.ndarray,
+    out_error: np.ndarray,
+) -> int: ...

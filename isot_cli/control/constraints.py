@@ -19,8 +19,8 @@ from isot_cli.config.stack import (
     VelocityLimitsSpec,
 )
 from isot_cli.control import _qp
-from isot_cli.control.kinematics import Configuration, RobotKinematics, cross, robot_mj_model
-from isot_cli.geometry import Capsules, geom_capsule, segment_closest_points
+from isot_cli.control.kinematics import Configuration, RobotKinematics, robot_mj_model
+from isot_cli.geometry import Capsules, geom_capsule
 
 
 class InequalityRows(NamedTuple):
@@ -225,14 +225,6 @@ def box_parameters(boxes: Sequence[BoxConstraint]) -> np.ndarray | None:
     return parameters
 
 
-def _damper_bound(distance, margin: float, gain: float):
-    r"""Velocity damper on a distance (Faverjon & Tournassoud 1987): :math:`\dot d \ge \min(-\gamma (d - m), 0)`
-    with :math:`\gamma` [1/s]. Inside the margin the bound is 0: the pair may not get closer, but no escape speed
-    is demanded, so that :math:`\dot q = 0` stays feasible and the QP never becomes infeasible because of a
-    distance."""
-    return np.minimum(-gain * (np.asarray(distance) - margin), 0.0)
-
-
 #: The distance constraints re-evaluate their geometry (closest points, normals, rows) this often [control ticks],
 #: the human distance also whenever the human's capsules are refreshed (at the same 100 Hz); in between, each
 #: pair's distance follows its first-order model.
@@ -259,23 +251,27 @@ class DistanceModel:
         return self.q0 is None or self.age >= self.period
 
     def update(self, q: np.ndarray, rows: np.ndarray, distances: np.ndarray) -> None:
-        self.q0, self.rows, self.distances, self.age = q.copy(), rows, distances, 0
+        self.q0, self.age = q.copy(), 0
+        self.rows = np.ascontiguousarray(rows, dtype=float)
+        self.distances = np.ascontiguousarray(distances, dtype=float)
 
     def invalidate(self) -> None:
         self.q0 = None
 
     def damper(self, q: np.ndarray, activation: float, margin: float, gain: float) -> InequalityRows | None:
-        """The velocity-damper rows of the pairs within ``activation`` at ``q`` (one tick older each call)."""
+        r"""The velocity-damper rows of the pairs within ``activation`` at ``q`` (one tick older each call), compiled
+        (``_qp.damper``): :math:`\dot d \ge \min(-\gamma (d - m), 0)` with :math:`\gamma` = ``gain`` [1/s] and
+        :math:`m` = ``margin`` [m] (Faverjon & Tournassoud 1987). Inside the margin the bound is 0: the pair may not
+        get closer, but no escape speed is demanded, so that :math:`\dot q = 0` stays feasible and the QP never
+        becomes infeasible because of a distance."""
         self.age += 1
-        if len(self.distances) == 0:
+        if len(self.distances) == 0 or self.q0 is None:
             return None
-        distance = self.distances + self.rows @ (q - self.q0)
-        active = distance <= activation
-        if not active.any():
+        rows, bound = np.empty_like(self.rows), np.empty_like(self.distances)
+        active = _qp.damper(self.rows, self.distances, q, self.q0, activation, margin, gain, rows, bound)
+        if active == 0:
             return None
-        return InequalityRows(
-            self.rows[active], _damper_bound(distance[active], margin, gain), _NO_UPPER, lower_only=True
-        )
+        return InequalityRows(rows[:active], bound[:active], _NO_UPPER, lower_only=True)
 
 
 class SelfCollisionConstraint(Constraint):
@@ -340,6 +336,10 @@ class CapsulePairs(NamedTuple):
     distance: np.ndarray  #: (P,) surface distance [m] (< 0: overlapping)
 
 
+#: Columns of a ``_qp.capsule_pairs`` row.
+_PAIR_CAPSULE, _PAIR_BODY, _PAIR_OBSTACLE, _PAIR_POINT, _PAIR_OTHER, _PAIR_NORMAL, _PAIR_DISTANCE = 0, 1, 2, 3, 6, 9, 12
+
+
 class HumanDistanceConstraint(Constraint):
     r"""Minimum distance between robot link capsules and the human's segment capsules, as a velocity damper on
     each pair closer than ``activation``: :math:`-n^T J_p(p_r)\,\dot q \ge \min(-\gamma (d - d_{min}), 0)`, with
@@ -349,8 +349,9 @@ class HumanDistanceConstraint(Constraint):
 
     The human capsules are given by :meth:`set_obstacles` (from the simulator's ground truth, or from perception);
     nothing is active until then. The geometry is evaluated at each new set of capsules and every
-    :data:`GEOMETRY_PERIOD` ticks, every pair at once (numpy): bounding spheres first, then the exact segment
-    distance of the pairs whose spheres are close; :class:`DistanceModel` in between.
+    :data:`GEOMETRY_PERIOD` ticks, every pair at once and compiled (``_qp.capsule_pairs``, ``_qp.distance_rows``):
+    bounding spheres first, then the exact segment distance of the pairs whose spheres are close;
+    :class:`DistanceModel` in between.
     """
 
     name = "human_distance"
@@ -363,12 +364,19 @@ class HumanDistanceConstraint(Constraint):
         self.human_links = tuple(spec.human_links or self.DEFAULT_HUMAN_LINKS)
         capsules = robot_capsules(self.robot_links)
         self.bodies = tuple(dict.fromkeys(body for body, *_ in capsules))
-        self._body_of = np.array([self.bodies.index(body) for body, *_ in capsules])
-        self._start = np.array([start for _, start, _, _ in capsules])
-        self._end = np.array([end for _, _, end, _ in capsules])
-        self._radius = np.array([radius for *_, radius in capsules])
-        self._bound = 0.5 * np.linalg.norm(self._end - self._start, axis=1) + self._radius  # bounding spheres
+        start = np.array([start for _, start, _, _ in capsules])
+        end = np.array([end for _, _, end, _ in capsules])
+        radius = np.array([radius for *_, radius in capsules])
+        bound = 0.5 * np.linalg.norm(end - start, axis=1) + radius  # bounding spheres
+        body_of = [self.bodies.index(body) for body, *_ in capsules]
+        #: (C, _qp.CAPSULE_COLUMNS): body index, local start and end [m], radius [m], bounding-sphere radius [m]
+        self._capsules = np.column_stack([body_of, start, end, radius, bound])
+        self._frames = np.empty((len(self.bodies), 12))  # each body's rotation (row-major) and position
+        self._jacobians = np.empty((6 * len(self.bodies), robot.n))
+        self._origins = np.empty((len(self.bodies), 3))
         self.obstacles: Capsules | None = None
+        self._obstacles = np.empty((0, _qp.OBSTACLE_COLUMNS))
+        self._pairs = np.empty((0, _qp.PAIR_COLUMNS))
         self._kept: tuple[tuple[str, ...], np.ndarray] | None = None  # (bodies, which of them are human_links)
         self.model = DistanceModel(period=GEOMETRY_PERIOD)
 
@@ -392,58 +400,51 @@ class HumanDistanceConstraint(Constraint):
             return
         start, end, radius = obstacles.start[kept], obstacles.end[kept], obstacles.radius[kept]
         self.obstacles = Capsules(start, end, radius, tuple(b for b, k in zip(obstacles.bodies, kept) if k))
-        self._obstacle_centre = 0.5 * (start + end)
-        self._obstacle_bound = 0.5 * np.sqrt(np.einsum("ki,ki->k", end - start, end - start)) + radius
+        bound = 0.5 * np.sqrt(np.einsum("ki,ki->k", end - start, end - start)) + radius
+        self._obstacles = np.column_stack([start, end, radius, bound])
+        if len(self._pairs) < len(self._capsules) * len(start):
+            self._pairs = np.empty((len(self._capsules) * len(start), _qp.PAIR_COLUMNS))
 
-    def segments(self, config: Configuration) -> tuple[np.ndarray, np.ndarray]:
-        """The robot capsules' segments (start, end), (C, 3) each, base frame [m]."""
-        poses = [config.pose(body) for body in self.bodies]
-        rotation = np.array([p.rotation for p in poses])[self._body_of]
-        position = np.array([p.position for p in poses])[self._body_of]
-        return (
-            position + np.einsum("cij,cj->ci", rotation, self._start),
-            position + np.einsum("cij,cj->ci", rotation, self._end),
-        )
+    def _closest(self, config: Configuration, within: float, max_distance: float) -> np.ndarray:
+        """The ``_qp.capsule_pairs`` rows of the pairs whose bounding spheres are at most ``within`` [m] apart and
+        whose surfaces at most ``max_distance`` [m]."""
+        for b, body in enumerate(self.bodies):
+            pose = config.pose(body)
+            self._frames[b, :9] = pose.rotation.ravel()
+            self._frames[b, 9:] = pose.position
+        count = _qp.capsule_pairs(self._frames, self._capsules, self._obstacles, within, max_distance, self._pairs)
+        return self._pairs[:count]
 
     def closest(self, config: Configuration, within: float = np.inf) -> CapsulePairs | None:
         """The pairs whose bounding spheres are less than ``within`` [m] apart, with their exact closest points
         and surface distance; None without obstacles or candidates."""
         if self.obstacles is None:
             return None
-        start, end = self.segments(config)
-        offsets = self._obstacle_centre[None] - 0.5 * (start + end)[:, None]  # (C, H, 3)
-        gaps = np.sqrt(np.einsum("chi,chi->ch", offsets, offsets)) - self._bound[:, None] - self._obstacle_bound[None]
-        robot, obstacle = np.nonzero(gaps <= within)
-        if len(robot) == 0:
+        pairs = self._closest(config, within, np.inf)
+        if len(pairs) == 0:
             return None
-        human = self.obstacles
-        pa, pb = segment_closest_points(start[robot], end[robot], human.start[obstacle], human.end[obstacle])
-        gap = pb - pa
-        distance = np.sqrt(np.einsum("pi,pi->p", gap, gap)) - self._radius[robot] - human.radius[obstacle]
-        return CapsulePairs(robot, obstacle, pa, pb, distance)
+        return CapsulePairs(
+            pairs[:, _PAIR_CAPSULE].astype(int),
+            pairs[:, _PAIR_OBSTACLE].astype(int),
+            pairs[:, _PAIR_POINT : _PAIR_POINT + 3].copy(),
+            pairs[:, _PAIR_OTHER : _PAIR_OTHER + 3].copy(),
+            pairs[:, _PAIR_DISTANCE].copy(),
+        )
 
     def geometry(self, config: Configuration) -> tuple[np.ndarray, np.ndarray]:
-        """Rows (k, n) and distances (k,) [m] of the pairs within ``activation`` + TRACKING_MARGIN, exact."""
-        pairs = self.closest(config, within=self.activation + TRACKING_MARGIN)
-        if pairs is None:
+        r"""Rows (k, n) and distances (k,) [m] of the pairs within ``activation`` + TRACKING_MARGIN, exact:
+        :math:`\dot d = -n^T (v + \omega \times r) = -(n^T v + (r \times n)^T \omega)`, :math:`r` from the body's
+        origin to the closest point."""
+        if self.obstacles is None:
             return np.zeros((0, config.n)), np.zeros(0)
-        tracked = np.flatnonzero(pairs.distance <= self.activation + TRACKING_MARGIN)
-        body = self._body_of[pairs.robot[tracked]]
-        pa, pb = pairs.point_robot[tracked], pairs.point_obstacle[tracked]
-        direction = pb - pa
-        norm = np.sqrt(np.einsum("pi,pi->p", direction, direction))
-        normal = np.where(norm[:, None] > 1e-9, direction / np.maximum(norm, 1e-9)[:, None], _UP)
-        jacobians = np.empty((len(self.bodies), 6, config.n))
-        origins = np.empty((len(self.bodies), 3))
-        for b in np.unique(body):
-            jacobians[b] = config.jacobian(self.bodies[b])
-            origins[b] = config.pose(self.bodies[b]).position
-        # d_dot = -n . (v + omega x r) = -(n . v + (r x n) . omega), r from the body origin to the closest point
-        arm = cross(pa - origins[body], normal)
-        rows = -(
-            np.einsum("pi,pij->pj", normal, jacobians[body, :3]) + np.einsum("pi,pij->pj", arm, jacobians[body, 3:])
-        )
-        return rows, pairs.distance[tracked]
+        track = self.activation + TRACKING_MARGIN
+        pairs = self._closest(config, track, track)
+        for b in np.unique(pairs[:, _PAIR_BODY]).astype(int):
+            self._jacobians[6 * b : 6 * b + 6] = config.jacobian(self.bodies[b])
+            self._origins[b] = config.pose(self.bodies[b]).position
+        rows = np.empty((len(pairs), config.n))
+        _qp.distance_rows(pairs, self._jacobians, self._origins, rows)
+        return rows, pairs[:, _PAIR_DISTANCE].copy()
 
     def rows(self, config: Configuration, dt: float, history: CommandHistory) -> InequalityRows | None:
         if self.obstacles is None:

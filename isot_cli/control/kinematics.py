@@ -150,16 +150,16 @@ class Configuration:
         pose = self._poses.get(frame)
         if pose is None:
             T = self._current().get_T_world_frame(frame)  # a fresh array: views are safe
-            pose = self._poses[frame] = Pose(T[:3, 3], np.ascontiguousarray(T[:3, :3]))
+            pose = self._poses[frame] = Pose(np.ascontiguousarray(T[:3, 3]), np.ascontiguousarray(T[:3, :3]))
         return pose
 
     def jacobian(self, frame: str) -> np.ndarray:
         """Geometric Jacobian (6 x n) of ``frame``: rows [v; omega] of its origin, base-frame axes."""
         J = self._jacobians.get(frame)
         if J is None:
-            J = self._jacobians[frame] = self._current().frame_jacobian(frame, "local_world_aligned")[
-                :, self.robot.v_index
-            ]
+            J = self._jacobians[frame] = np.ascontiguousarray(
+                self._current().frame_jacobian(frame, "local_world_aligned")[:, self.robot.v_index]
+            )
         return J
 
     def point_jacobian(self, frame: str, point: np.ndarray) -> np.ndarray:
@@ -196,7 +196,7 @@ class RobotKinematics:
         self.joints = C.ARM_JOINTS
         self.n = len(self.joints)
         self.q_index = contiguous(np.array([self.wrapper.get_joint_offset(j) for j in self.joints]))
-        self.v_index = np.array([self.wrapper.get_joint_v_offset(j) for j in self.joints])
+        self.v_index = contiguous(np.array([self.wrapper.get_joint_v_offset(j) for j in self.joints]))
         self.limits = joint_limits(self.path)
         self.frames = tuple(str(f) for f in self.wrapper.frame_names())
         self._geometry_frames = {

@@ -33,6 +33,7 @@ import mujoco
 import numpy as np
 
 from isot_cli import constants as C
+from isot_cli.control import _qp
 from isot_cli.errors import IsotError
 from isot_cli.geometry import quat_to_matrix
 from isot_cli.perception import models as trained
@@ -66,6 +67,11 @@ class TactileForceMap:
         self._b1 = self.b1 - (self.x_mean / self.x_scale) @ self.w1
         self._w2 = self.w2 * self.y_scale[None, :]
         self._b2 = self.b2 * self.y_scale + self.y_mean
+
+    @property
+    def layers(self) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
+        """The layers with the standardizations folded in: W1' (3 x H), b1' (H), W2' (H x 3), b2' (3)."""
+        return self._w1, self._b1, self._w2, self._b2
 
     def __call__(self, deformation: np.ndarray) -> np.ndarray:
         """f^s [N] of D (3,) or a batch (k, 3)."""
@@ -223,6 +229,14 @@ class TactileEstimate(NamedTuple):
     tangential: np.ndarray  #: tangential part of f^b, base frame (3,) [N]
 
 
+#: The force map's hidden-layer activations (scikit-learn's names) and their codes in ``_qp.tactile``.
+ACTIVATIONS = {
+    "identity": _qp.ACTIVATION_IDENTITY,
+    "relu": _qp.ACTIVATION_RELU,
+    "tanh": _qp.ACTIVATION_TANH,
+    "logistic": _qp.ACTIVATION_LOGISTIC,
+}
+
 #: Sensor frame axes as columns in the compiled plate geom frame: x_s = geom y, y_s = geom z, z_s = geom x.
 SENSOR_IN_GEOM = np.array([[0.0, 0.0, 1.0], [1.0, 0.0, 0.0], [0.0, 1.0, 0.0]])
 
@@ -242,7 +256,6 @@ class TactilePerception:
     ):
         self.model = model
         self.force_map = load_tactile_model() if force_map is None else force_map
-        self.tare = self.force_map(np.zeros((1, 3)))[0]  #: the map's output for an undeformed skin, subtracted [N]
         for name in sensor_names:
             n = 3 * int(np.prod(C.TACTILE_GRID))
             if int(model.sensor_dim[model.sensor(name).id]) != n:
@@ -251,31 +264,33 @@ class TactilePerception:
                 )
         self.skin = SkinDeflection(model, marker_sensors, surfaces=surface_geoms, mesh=mesh)
         self._geoms = np.array([model.geom(g).id for g in surface_geoms])
+        skin = self.skin
+        #: ``_qp.tactile``'s arguments between the readings and ``out``: the skin model and the force map
+        self._parameters = (
+            np.ascontiguousarray(skin.pinv.T),
+            skin.q,
+            np.ascontiguousarray(skin.radius[:, 0]),
+            skin.side,
+            skin.rest,
+            np.ascontiguousarray(skin.transform.transpose(0, 2, 1).reshape(-1, 9)),
+            *self.force_map.layers,
+            skin.v0,
+            ACTIVATIONS[self.force_map.activation],
+        )
 
     def sensor_rotations(self, data: mujoco.MjData) -> np.ndarray:
         """R_s^b per pad (pads, 3, 3): the surface geom's orientation times the fixed sensor-in-geom axes."""
         return data.geom_xmat[self._geoms].reshape(-1, 3, 3) @ SENSOR_IN_GEOM
 
     def estimate(self, data: mujoco.MjData) -> list[TactileEstimate]:
-        """Per pad: D [m], f^s [N] (shear signed as D), f^b [N], f_n [N] and the tangential part of f^b [N]."""
-        deformation = self.skin.read(data)
-        features = np.abs(deformation)
-        features[:, 2] = deformation[:, 2]
-        fs = self.force_map(features) - self.tare
-        np.copysign(fs[:, :2], deformation[:, :2], out=fs[:, :2])  # shear magnitudes, signed by the deflection
-        np.maximum(fs[:, 2], 0.0, out=fs[:, 2])
-        rot = data.geom_xmat[self._geoms].reshape(-1, 3, 3)  # columns: geom x (= z_s), geom y (= x_s), geom z (= y_s)
-        # f^b = R_s^b f^s = R_geom^b (SENSOR_IN_GEOM f^s); its normal part is f_z times geom x
-        fb = (rot @ (fs @ SENSOR_IN_GEOM.T)[:, :, None])[:, :, 0]
-        tang = fb - rot[:, :, 0] * fs[:, 2:3]
-        return (
-            [
-                TactileEstimate(deformation[0], fs[0], fb[0], float(fs[0, 2]), tang[0]),
-                TactileEstimate(deformation[1], fs[1], fb[1], float(fs[1, 2]), tang[1]),
-            ]
-            if len(fs) == 2
-            else [TactileEstimate(deformation[i], fs[i], fb[i], float(fs[i, 2]), tang[i]) for i in range(len(fs))]
-        )
+        """Per pad: D [m], f^s [N] (shear signed as D), f^b [N], f_n [N] and the tangential part of f^b [N]:
+        :meth:`SkinDeflection.read`, the force map (of :func:`force_features`) less its output for an undeformed
+        skin, the shear magnitudes signed by D and the normal force clipped at 0, and :math:`f^b = R_s^b f^s` from
+        the surface geoms' orientations (:meth:`sensor_rotations`), whose normal part is :math:`f_z` along the
+        geom's x. Compiled (``_qp.tactile``)."""
+        out = np.empty((len(self._geoms), _qp.TACTILE_COLUMNS))
+        _qp.tactile(self.skin.depths(data), data.geom_xmat[self._geoms], *self._parameters, out)
+        return [TactileEstimate(row[0:3], row[3:6], row[6:9], float(row[5]), row[9:12]) for row in out]
 
 
 def friction_cone_ratio(estimate: TactileEstimate, form: str = "coulomb") -> float:

@@ -2,12 +2,11 @@
 
 from __future__ import annotations
 
-import math
-
 import mujoco
 import numpy as np
 
 from isot_cli.config.stack import CartesianSpec, OrientationSpec, PositionSpec
+from isot_cli.control import _qp
 from isot_cli.control.kinematics import Configuration, RobotKinematics
 from isot_cli.control.tasks.base import Task, TaskRows
 from isot_cli.geometry import matrix_to_quat, quat_to_matrix
@@ -80,6 +79,9 @@ class _Reference:
         mujoco.mju_rotVecQuat(omega, self._delta, self.start_quat)  # the rotation axis is fixed: world = start
         self._displacement = self.goal_position - self.start_position
         self._twist = np.concatenate([self._displacement, omega])  # the twist per unit of ds/dt
+        goal = [self.goal_position, self.goal_quat, self._goal_rotation.ravel(), _ZERO_TWIST]
+        self._goal_state = np.concatenate(goal)  # the state() of a held reference
+        self._state = np.empty(_qp.REFERENCE_COLUMNS)
 
     def at(self, t: float) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
         """Reference position [m], unit quaternion, its rotation matrix and base-frame twist [v; omega] ([m/s],
@@ -92,6 +94,16 @@ class _Reference:
         quat = self.start_quat.copy()
         mujoco.mju_quatIntegrate(quat, self._delta, s)
         return self.start_position + s * self._displacement, quat, quat_to_matrix(quat), s_dot * self._twist
+
+    def state(self, t: float) -> np.ndarray:
+        """:meth:`at` packed as ``_qp.pose_rows`` reads it: position, quaternion, rotation (row-major) and twist
+        (valid until the next call)."""
+        if self.duration <= 0.0 or t >= self.t0 + self.duration:
+            return self._goal_state
+        position, quat, rotation, twist = self.at(t)
+        state = self._state
+        state[:3], state[3:7], state[7:16], state[16:] = position, quat, rotation.ravel(), twist
+        return state
 
 
 _ZERO_TWIST = np.zeros(6)
@@ -113,14 +125,14 @@ class PoseTask(Task):
     in_target_frame = False
 
     def _select(self) -> None:
-        """Row selection among [position; orientation], from the masks set by the subclass."""
-        self._rows = np.flatnonzero(np.concatenate([self.position_mask, self.orientation_mask]))
-        self._n_position = int(self.position_mask.sum())
-        self._axes = np.eye(6)
+        """Row selection among [position; orientation], from the masks and the settings set by the subclass."""
+        self._selected = np.concatenate([self.position_mask, self.orientation_mask]).astype(float)
+        self._dim = int(self._selected.sum())
+        self._settings = np.array([self.gain, self.max_speed, self.max_angular_speed, float(self.in_target_frame)])
 
     @property
     def dim(self) -> int:
-        return int(self.position_mask.sum() + self.orientation_mask.sum())
+        return self._dim
 
     def frames(self) -> tuple[str, ...]:
         return (self.frame,)
@@ -141,24 +153,21 @@ class PoseTask(Task):
         return self.reference.goal_position, self.reference.goal_rotation
 
     def rows(self, config: Configuration, t: float) -> TaskRows:
+        """Compiled (``_qp.pose_rows``, which states the rows): the masked error, its Jacobian rows and the
+        capped rate."""
         pose = config.pose(self.frame)
-        position_d, quat_d, rotation_d, twist_d = self.reference.at(t)
-        full = np.empty(6)
-        full[:3] = position_d - pose.position
-        full[3:] = quaternion_error(matrix_to_quat(pose.rotation), quat_d)
-        J = config.jacobian(self.frame)
-        if self.in_target_frame:  # error and Jacobian rows on the desired tool axes: rows of diag(I, R_d^T)
-            self._axes[3:, 3:] = rotation_d.T
-            select = self._axes[self._rows]
-            J, error, rate = select @ J, select @ full, select @ twist_d
-        else:
-            J, error, rate = J[self._rows], full[self._rows], twist_d[self._rows]
-        rate += self.gain * error  # feed-forward of the reference plus feedback
-        k = self._n_position
-        for part, limit in ((rate[:k], self.max_speed), (rate[k:], self.max_angular_speed)):
-            norm = math.sqrt(float(part @ part))
-            if norm > limit:
-                part *= limit / norm
+        J, rate, error = np.empty((self._dim, config.n)), np.empty(self._dim), np.empty(self._dim)
+        _qp.pose_rows(
+            pose.position,
+            pose.rotation,
+            config.jacobian(self.frame),
+            self.reference.state(t),
+            self._selected,
+            self._settings,
+            J,
+            rate,
+            error,
+        )
         return TaskRows(J, rate, error)
 
 
