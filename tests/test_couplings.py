@@ -37,3 +37,27 @@ def test_cap_comes_off_past_the_retention_force():
 
 def test_scene_without_press_fit():
     assert PressFit.in_model(load_scene("bolt_nut").model) is None
+
+
+def test_the_welds_rows_are_found_again_when_another_equality_switches():
+    """The cached first row follows the weld when the equality before it (the fingers' coupling) switches off and
+    on and its rows move: the force is the one read from the weld's rows searched afresh."""
+    import numpy as np
+
+    model = load_scene("marker_cap").model
+    data = mujoco.MjData(model)
+    reset_home(model, data)
+    fit = PressFit.in_model(model)
+    before = model.equality("finger_coupling").id
+    assert before < fit.eq
+    cap, marker = model.body("cap").id, model.body("marker").id
+    data.xfrc_applied[cap, 2], data.xfrc_applied[marker, 2] = 3.0, -3.0
+    for i in range(400):
+        data.eq_active[before] = (i // 100) % 2 == 0  # off and on every 0.1 s
+        mujoco.mj_step(model, data)
+        rows = np.flatnonzero(
+            (data.efc_type[: data.nefc] == mujoco.mjtConstraint.mjCNSTR_EQUALITY) & (data.efc_id[: data.nefc] == fit.eq)
+        )
+        axis = data.xmat[fit.body].reshape(3, 3)[:, 2]
+        assert fit.axial_force(data) == abs(float(data.efc_force[rows[:3]] @ axis))
+    assert fit.axial_force(data) > 2.0  # the fit carries the pull

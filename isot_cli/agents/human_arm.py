@@ -46,6 +46,7 @@ class HumanArm:
             model.actuator_gainprm[self.actuators, 0].copy(),
             model.actuator_biasprm[self.actuators, 1:3].copy(),
         )
+        self.last_command: np.ndarray | None = None  #: the ``q`` of the last :meth:`command`
         self._scratch = mujoco.MjData(model)
         self._jacp = np.zeros((3, model.nv))
         self._jacr = np.zeros((3, model.nv))
@@ -54,7 +55,9 @@ class HumanArm:
         return data.qpos[self.qpos].copy()
 
     def command(self, data: mujoco.MjData, q: np.ndarray) -> None:
+        """Servo the arm's joints to ``q`` [rad] (clipped to their ranges); ``last_command`` keeps ``q`` itself."""
         data.ctrl[self.actuators] = np.minimum(np.maximum(q, self.lower), self.upper)  # np.clip's wrapper costs more
+        self.last_command = q
 
     def set_stiffness(self, scale: float) -> None:
         """Scale the arm's servo stiffness and damping (1 = the model's; a yielding arm uses ~0.05)."""

@@ -56,9 +56,11 @@ class _Move:
     def __init__(self, start: np.ndarray, goal: np.ndarray, t0: float, duration: float):
         self.start, self.goal, self.t0, self.duration = start, goal, t0, duration
         self._travel = goal - start
+        self.final = start + minimum_jerk(1.0) * self._travel  #: what :meth:`at` gives once the move is over
 
     def at(self, t: float) -> np.ndarray:
-        return self.start + minimum_jerk((t - self.t0) / self.duration) * self._travel
+        s = (t - self.t0) / self.duration
+        return self.final if s >= 1.0 else self.start + minimum_jerk(s) * self._travel
 
     def done(self, t: float) -> bool:
         return t >= self.t0 + self.duration
@@ -133,7 +135,9 @@ class Leader:
         t = data.time
         spec = self.spec
         if self.move is not None:
-            self.arm.command(data, self.move.at(t))
+            target = self.move.at(t)
+            if target is not self.move.final or self.arm.last_command is not target:  # not already held there
+                self.arm.command(data, target)
         if self.phase == "rest" and t >= spec.start_delay * self.draw.time_scale[0]:
             goal = self.arm.solve(data, self._grip_target(data), axis=[0.0, 0.0, 1.0], q_start=self.q_home)
             self._go(data, goal, self._duration(1, spec.reach_time), "reach")

@@ -7,6 +7,8 @@ import numpy as np
 
 from isot_cli import constants as C
 
+_EQUALITY = int(mujoco.mjtConstraint.mjCNSTR_EQUALITY)
+
 
 class PressFit:
     """A weld equality that lets go once the axial force it carries exceeds a retention force.
@@ -24,6 +26,7 @@ class PressFit:
         self.retention = float(model.numeric(retention_numeric).data[0])
         self.released_at: float | None = None
         self.peak_force = 0.0
+        self._first: int | None = None  # the weld's first efc row when last found
 
     @classmethod
     def in_model(cls, model: mujoco.MjModel) -> PressFit | None:
@@ -35,15 +38,30 @@ class PressFit:
         return cls(model)
 
     def axial_force(self, data: mujoco.MjData) -> float:
-        """Force along the fit axis carried by the weld [N] (0 when released)."""
-        rows = np.flatnonzero(
-            (data.efc_type[: data.nefc] == mujoco.mjtConstraint.mjCNSTR_EQUALITY)
-            & (data.efc_id[: data.nefc] == self.eq)
-        )
-        if rows.size < 3:
+        """Force along the fit axis carried by the weld [N] (0 when released): its first three constraint rows (the
+        translational ones) projected on the axis."""
+        first = self._first_row(data)
+        if first is None:
             return 0.0
         axis = data.xmat[self.body].reshape(3, 3)[:, 2]
-        return abs(float(data.efc_force[rows[:3]] @ axis))
+        return abs(float(data.efc_force[first : first + 3] @ axis))
+
+    def _first_row(self, data: mujoco.MjData) -> int | None:
+        """The weld's first ``efc`` row, or None without its three translational rows. The row found last is
+        checked first (the weld's own and not preceded by one of it), and searched for when the rows moved (another
+        equality switched on or off)."""
+        first, efc_id, efc_type = self._first, data.efc_id, data.efc_type
+        if (
+            first is not None
+            and first + 3 <= data.nefc
+            and efc_id[first] == self.eq
+            and efc_type[first] == _EQUALITY
+            and not (first > 0 and efc_id[first - 1] == self.eq and efc_type[first - 1] == _EQUALITY)
+        ):
+            return first
+        rows = np.flatnonzero((efc_type[: data.nefc] == _EQUALITY) & (efc_id[: data.nefc] == self.eq))
+        self._first = int(rows[0]) if rows.size >= 3 else None
+        return self._first
 
     def update(self, data: mujoco.MjData) -> bool:
         """Call after each step; returns True on the step the fit lets go."""
