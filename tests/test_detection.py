@@ -102,6 +102,8 @@ def test_the_fit_is_cached_on_disk_bit_for_bit(tmp_path, monkeypatch):
     with np.load(models.DEFAULT_DIR / models.DETECTOR_DATASET) as data:
         features = data["features"][~data["train_mask"]][:300]
     np.testing.assert_array_equal(cached.probabilities(features), fitted.probabilities(features))
+    # the numpy evaluation is scikit-learn's predict_proba to round-off
+    np.testing.assert_allclose(fitted.probabilities(features), fitted.pipeline.predict_proba(features), atol=1e-10)
     assert (cached.class_names, cached.feature_params) == (fitted.class_names, fitted.feature_params)
     cache.write_bytes(b"torn")
     assert load_classifier.__wrapped__().pipeline is not None

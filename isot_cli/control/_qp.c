@@ -55,6 +55,22 @@
    position_d (3), quat_d (4), rotation_d (9, row-major), twist_d (6); settings: gain, max_speed, max_angular_speed,
    in_target_frame; into out_J (k x n), out_rate and out_error (k).
 
+   pad_contacts(geom, pair_pad, efc_address, dim, efc_force, frame, pos, forces, out): each pad's contacts with the
+   grasped body summed (perception.contacts.GraspContacts.measure): contact c (geom pair geom[c], int32) belongs to
+   pad pair_pad[geom1, geom2] (int32 ngeom x ngeom, -1 for none); its force in its contact frame (normal, tangent
+   1, tangent 2) is `forces` (ncon x 3), or, with forces None (elliptic cones), its constraint rows efc_force[
+   efc_address[c] + i] for i < dim[c] (zero beyond, or without rows), as mj_contactForce reads them. Into out
+   (pads x PAD_COLUMNS): the normal force, the tangential force in the base frame (frame: ncon x 9, rows normal,
+   tangent 1, tangent 2) and the normal-force-weighted sum of the contact positions (pos: ncon x 3). geom,
+   efc_address, dim, frame and pos may be strided (data.contact's fields are views into MuJoCo's contact structs).
+
+   depth_cloud(depth, camera, box, focus, out) -> k: the detection's point cloud (perception.detection, stage
+   `cloud`): every pixel (u, v) of the depth image (H x W float32 [m]) with 0 < d < max_depth deprojected at its
+   centre (paper Eq. 40: x = (u + 0.5 - c_x) d / f_x, y = (v + 0.5 - c_y) d / f_y, z = d), moved to the base frame
+   (Eq. 41, P = R P_c + l) and kept inside the box [lower, upper] and, with focus (4: centre, radius), the ball;
+   in row-major pixel order into the first k rows of out (H*W x 3). camera (17): f_x, f_y, c_x, c_y, max_depth,
+   R (9, row-major), l (3); box (6): lower, upper.
+
    tactile(depths, xmat, pinv_t, q, radius, side, rest, transform_t, w1, b1, w2, b2, v0, activation, out):
    the tactile perception's estimate of every pad (perception.tactile.TactilePerception.estimate, which documents
    the model) from its marker taxels' depths (P x n): the marker sphere's centre by the precomputed pseudo-inverse,
@@ -781,6 +797,72 @@ static int pose_rows(int n, const double *position, const double *rotation, cons
     return k;
 }
 
+/* Element (i, j) of a strided view */
+static const void *element(const Py_buffer *view, Py_ssize_t i, Py_ssize_t j) {
+    return (const char *)view->buf + i * view->strides[0] + (view->ndim > 1 ? j * view->strides[1] : 0);
+}
+#define INT_AT(view, i, j) (*(const int *)element(view, i, j))
+#define DOUBLE_AT(view, i, j) (*(const double *)element(view, i, j))
+
+/* Grasp contacts (perception.contacts) */
+enum { PAD_NORMAL = 0, PAD_TANGENTIAL = 1, PAD_WEIGHTED = 4, PAD_COLUMNS = 7 };
+
+static void pad_contacts(const Py_buffer *geom, const Py_buffer *pair_pad, int ngeom, const Py_buffer *efc_address,
+                         const Py_buffer *dim, int nefc, const double *efc_force, const Py_buffer *frame,
+                         const Py_buffer *pos, const double *forces, int pads, double *out) {
+    memset(out, 0, sizeof(double) * (size_t)pads * PAD_COLUMNS);
+    for (Py_ssize_t c = 0; c < geom->shape[0]; c++) {
+        int a = INT_AT(geom, c, 0), b = INT_AT(geom, c, 1);
+        if (a < 0 || b < 0 || a >= ngeom || b >= ngeom) continue;
+        int pad = INT_AT(pair_pad, a, b);
+        if (pad < 0 || pad >= pads) continue;
+        double f[3] = {0.0, 0.0, 0.0};
+        int address = forces ? -1 : INT_AT(efc_address, c, 0), rows = forces ? 0 : INT_AT(dim, c, 0);
+        for (int i = 0; i < 3; i++)
+            if (forces)
+                f[i] = forces[3 * c + i];
+            else if (address >= 0 && i < rows && address + i < nefc)
+                f[i] = efc_force[address + i];
+        double *row = out + PAD_COLUMNS * pad;
+        row[PAD_NORMAL] += f[0];
+        for (int i = 0; i < 3; i++) {
+            row[PAD_TANGENTIAL + i] += f[1] * DOUBLE_AT(frame, c, 3 + i) + f[2] * DOUBLE_AT(frame, c, 6 + i);
+            row[PAD_WEIGHTED + i] += f[0] * DOUBLE_AT(pos, c, i);
+        }
+    }
+}
+
+/* Depth image to point cloud (perception.detection) */
+enum { CAMERA_FX = 0, CAMERA_FY, CAMERA_CX, CAMERA_CY, CAMERA_MAX_DEPTH, CAMERA_ROTATION, CAMERA_TRANSLATION = 14,
+       CAMERA_COLUMNS = 17 };
+
+static int depth_cloud(int height, int width, const float *depth, const double *camera, const double *box,
+                       const double *focus, double *out) {
+    const double *R = camera + CAMERA_ROTATION, *l = camera + CAMERA_TRANSLATION;
+    double squared_radius = focus ? focus[3] * focus[3] : 0.0;
+    int k = 0;
+    for (int v = 0; v < height; v++)
+        for (int u = 0; u < width; u++) {
+            float pixel = depth[(size_t)v * width + u];
+            if (!(pixel > 0.0f && pixel < (float)camera[CAMERA_MAX_DEPTH])) continue; /* compared in float32 */
+            double d = pixel;
+            double optical[3] = {(u + 0.5 - camera[CAMERA_CX]) * d / camera[CAMERA_FX],
+                                 (v + 0.5 - camera[CAMERA_CY]) * d / camera[CAMERA_FY], d};
+            double *p = out + 3 * (size_t)k;
+            int inside = 1;
+            for (int i = 0; i < 3; i++) {
+                p[i] = R[3 * i] * optical[0] + R[3 * i + 1] * optical[1] + R[3 * i + 2] * optical[2] + l[i];
+                inside &= p[i] >= box[i] && p[i] <= box[3 + i];
+            }
+            if (inside && focus) {
+                double offset[3] = {p[0] - focus[0], p[1] - focus[1], p[2] - focus[2]};
+                inside = dot3(offset, offset) <= squared_radius;
+            }
+            k += inside;
+        }
+    return k;
+}
+
 /* Tactile estimate (perception.tactile) */
 enum { ACTIVATION_IDENTITY = 0, ACTIVATION_RELU = 1, ACTIVATION_TANH = 2, ACTIVATION_LOGISTIC = 3 };
 enum { TACTILE_DEFORMATION = 0, TACTILE_SENSOR = 3, TACTILE_BASE = 6, TACTILE_TANGENTIAL = 9, TACTILE_COLUMNS = 12 };
@@ -854,6 +936,28 @@ static int get_matrix(PyObject *obj, Py_buffer *view, int writable, int ndim, Py
         view->obj = NULL;
         PyErr_Format(PyExc_ValueError, "%s: expected a C-contiguous float64 array of %d dimension(s)%s", name, ndim,
                      ndim == 2 ? " with one column per variable" : "");
+        return 0;
+    }
+    return 1;
+}
+
+/* A strided buffer of `format` ("i": int32, "d": float64) with ndim dimensions and, for a matrix, `cols`
+   columns (a view into MuJoCo's contact structs), or None */
+static int get_strided(PyObject *obj, Py_buffer *view, const char *format, int ndim, Py_ssize_t cols, const char *name) {
+    if (obj == Py_None) {
+        view->obj = NULL;
+        return 1;
+    }
+    if (PyObject_GetBuffer(obj, view, PyBUF_STRIDES | PyBUF_FORMAT) < 0) return 0;
+    const char *f = view->format ? view->format : "";
+    if (*f == '=' || *f == '<' || *f == '@') f++;
+    int ok = strcmp(f, format) == 0 && view->itemsize == (*format == 'i' ? 4 : 8) && view->ndim == ndim &&
+             (ndim == 1 || cols < 0 || view->shape[1] == cols);
+    if (!ok) {
+        PyBuffer_Release(view);
+        view->obj = NULL;
+        PyErr_Format(PyExc_ValueError, "%s: expected a %s array of %d dimension(s)", name,
+                     *format == 'i' ? "int32" : "float64", ndim);
         return 0;
     }
     return 1;
@@ -1140,6 +1244,65 @@ done:
     return result;
 }
 
+static PyObject *py_pad_contacts(PyObject *self, PyObject *const *args, Py_ssize_t nargs) {
+    (void)self;
+    if (!expect_args(nargs, 9, "pad_contacts(geom, pair_pad, efc_address, dim, efc_force, frame, pos, forces, out)"))
+        return NULL;
+    Py_buffer vgeom = {0}, vpair = {0}, vaddress = {0}, vdim = {0}, vefc = {0}, vframe = {0}, vpos = {0}, vforces = {0},
+              vout = {0};
+    Py_buffer *const views[] = {&vgeom, &vpair, &vaddress, &vdim, &vefc, &vframe, &vpos, &vforces, &vout};
+    PyObject *result = NULL;
+    if (!get_strided(args[0], &vgeom, "i", 2, 2, "geom") || !get_strided(args[1], &vpair, "i", 2, -1, "pair_pad") ||
+        !get_strided(args[2], &vaddress, "i", 1, 0, "efc_address") || !get_strided(args[3], &vdim, "i", 1, 0, "dim") ||
+        !get_matrix(args[4], &vefc, 0, 1, 0, "efc_force") || !get_strided(args[5], &vframe, "d", 2, 9, "frame") ||
+        !get_strided(args[6], &vpos, "d", 2, 3, "pos") || !get_matrix(args[7], &vforces, 0, 2, 3, "forces") ||
+        !get_matrix(args[8], &vout, 1, 2, PAD_COLUMNS, "out"))
+        goto done;
+    Py_ssize_t ncon = vgeom.obj ? vgeom.shape[0] : 0, ngeom = vpair.obj ? vpair.shape[0] : 0;
+    if (!vgeom.obj || !vpair.obj || vpair.shape[1] != ngeom || !vframe.obj || vframe.shape[0] != ncon || !vpos.obj ||
+        vpos.shape[0] != ncon || !vout.obj ||
+        (vforces.obj ? rows_of(&vforces) != ncon
+                     : (!vaddress.obj || !vdim.obj || !vefc.obj || vaddress.shape[0] != ncon || vdim.shape[0] != ncon))) {
+        PyErr_SetString(PyExc_ValueError, "pad_contacts: geom (ncon x 2), pair_pad (ngeom x ngeom), frame (ncon x 9), "
+                                          "pos (ncon x 3), forces (ncon x 3) or efc_address, dim (ncon) and efc_force");
+        goto done;
+    }
+    pad_contacts(&vgeom, &vpair, (int)ngeom, &vaddress, &vdim, (int)rows_of(&vefc), vefc.buf, &vframe, &vpos,
+                 vforces.buf, (int)rows_of(&vout), vout.buf);
+    result = Py_NewRef(Py_None);
+done:
+    release(views, sizeof views / sizeof *views);
+    return result;
+}
+
+static PyObject *py_depth_cloud(PyObject *self, PyObject *const *args, Py_ssize_t nargs) {
+    (void)self;
+    if (!expect_args(nargs, 5, "depth_cloud(depth, camera, box, focus, out)")) return NULL;
+    Py_buffer vdepth = {0}, vcamera = {0}, vbox = {0}, vfocus = {0}, vout = {0};
+    Py_buffer *const views[] = {&vdepth, &vcamera, &vbox, &vfocus, &vout};
+    PyObject *result = NULL;
+    if (PyObject_GetBuffer(args[0], &vdepth, PyBUF_C_CONTIGUOUS | PyBUF_FORMAT) < 0) return NULL;
+    if (vdepth.itemsize != 4 || !vdepth.format || strcmp(vdepth.format, "f") != 0 || vdepth.ndim != 2) {
+        PyErr_SetString(PyExc_ValueError, "depth: expected a C-contiguous float32 image (H x W)");
+        goto done;
+    }
+    if (!get_matrix(args[1], &vcamera, 0, 1, 0, "camera") || !get_matrix(args[2], &vbox, 0, 1, 0, "box") ||
+        !get_matrix(args[3], &vfocus, 0, 1, 0, "focus") || !get_matrix(args[4], &vout, 1, 2, 3, "out"))
+        goto done;
+    Py_ssize_t height = vdepth.shape[0], width = vdepth.shape[1];
+    if (rows_of(&vcamera) != CAMERA_COLUMNS || rows_of(&vbox) != 6 || (vfocus.obj && rows_of(&vfocus) != 4) ||
+        rows_of(&vout) < height * width) {
+        PyErr_Format(PyExc_ValueError, "depth_cloud: camera (%d), box (6), focus (4) or None, out (H*W x 3)",
+                     CAMERA_COLUMNS);
+        goto done;
+    }
+    result = PyLong_FromLong(depth_cloud((int)height, (int)width, vdepth.buf, vcamera.buf, vbox.buf, vfocus.buf,
+                                         vout.buf));
+done:
+    release(views, sizeof views / sizeof *views);
+    return result;
+}
+
 static PyObject *py_tactile(PyObject *self, PyObject *const *args, Py_ssize_t nargs) {
     (void)self;
     if (!expect_args(nargs, 15,
@@ -1213,6 +1376,11 @@ static PyMethodDef methods[] = {
     {"pose_rows", (PyCFunction)(void (*)(void))py_pose_rows, METH_FASTCALL,
      "pose_rows(position, rotation, J, reference, selected, settings, out_J, out_rate, out_error) -> k: a pose "
      "task's rows."},
+    {"pad_contacts", (PyCFunction)(void (*)(void))py_pad_contacts, METH_FASTCALL,
+     "pad_contacts(geom, pair_pad, efc_address, dim, efc_force, frame, pos, forces, out): each pad's contacts summed "
+     "into out (pads x 7)."},
+    {"depth_cloud", (PyCFunction)(void (*)(void))py_depth_cloud, METH_FASTCALL,
+     "depth_cloud(depth, camera, box, focus, out) -> k: a depth image's points in the base frame, cropped, into out."},
     {"tactile", (PyCFunction)(void (*)(void))py_tactile, METH_FASTCALL,
      "tactile(depths, xmat, pinv_t, q, radius, side, rest, transform_t, w1, b1, w2, b2, v0, activation, out): "
      "every pad's D, f^s, f^b and tangential f^b into out (P x 12)."},
@@ -1241,6 +1409,8 @@ PyMODINIT_FUNC PyInit__qp(void) {
         PyModule_AddIntConstant(mod, "TACTILE_COLUMNS", TACTILE_COLUMNS) < 0 ||
         PyModule_AddIntConstant(mod, "REFERENCE_COLUMNS", REFERENCE_COLUMNS) < 0 ||
         PyModule_AddIntConstant(mod, "SETTINGS", SETTINGS) < 0 ||
+        PyModule_AddIntConstant(mod, "PAD_COLUMNS", PAD_COLUMNS) < 0 ||
+        PyModule_AddIntConstant(mod, "CAMERA_COLUMNS", CAMERA_COLUMNS) < 0 ||
         PyModule_AddIntConstant(mod, "ACTIVATION_IDENTITY", ACTIVATION_IDENTITY) < 0 ||
         PyModule_AddIntConstant(mod, "ACTIVATION_RELU", ACTIVATION_RELU) < 0 ||
         PyModule_AddIntConstant(mod, "ACTIVATION_TANH", ACTIVATION_TANH) < 0 ||

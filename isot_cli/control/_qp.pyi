@@ -14,6 +14,8 @@ PAIR_COLUMNS: int
 TACTILE_COLUMNS: int
 REFERENCE_COLUMNS: int
 SETTINGS: int
+PAD_COLUMNS: int
+CAMERA_COLUMNS: int
 ACTIVATION_IDENTITY: int
 ACTIVATION_RELU: int
 ACTIVATION_TANH: int
@@ -83,4 +85,18 @@ def pose_rows(
     out_J: np.ndarray,
     out_rate: np.ndarray,
     out_error: np.ndarray,
+) -> int: ...
+def pad_contacts(
+    geom: np.ndarray,
+    pair_pad: np.ndarray,
+    efc_address: np.ndarray,
+    dim: np.ndarray,
+    efc_force: np.ndarray,
+    frame: np.ndarray,
+    pos: np.ndarray,
+    forces: np.ndarray | None,
+    out: np.ndarray,
+) -> None: ...
+def depth_cloud(
+    depth: np.ndarray, camera: np.ndarray, box: np.ndarray, focus: np.ndarray | None, out: np.ndarray
 ) -> int: ...

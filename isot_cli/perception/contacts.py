@@ -7,14 +7,13 @@ from typing import NamedTuple
 import mujoco
 import numpy as np
 
+from isot_cli.control import _qp
+
 
 class PadContact(NamedTuple):
     normal: float  #: normal force [N]
     tangential: np.ndarray  #: tangential force, base frame (3,) [N]
     centroid: np.ndarray | None  #: force-weighted contact point, base frame [m]
-
-
-_AXES = np.arange(3)
 
 
 class GraspContacts:
@@ -33,48 +32,39 @@ class GraspContacts:
             (pad_of[:, None] >= 0) & on_body[None, :],
             pad_of[:, None],
             np.where((pad_of[None, :] >= 0) & on_body[:, None], pad_of[None, :], -1),
-        )
+        ).astype(np.int32)
         self._elliptic = model.opt.cone == mujoco.mjtCone.mjCONE_ELLIPTIC
 
-    def _forces(self, data: mujoco.MjData, contact, selected: np.ndarray) -> np.ndarray:
-        """(normal, tangent 1, tangent 2) force [N] of each ``selected`` contact in its contact frame, as
-        ``mj_contactForce`` gives them: with elliptic cones its copy of the contact's constraint forces, read here
-        for all contacts at once (zero for a contact without constraint rows and beyond its ``dim``). ``contact``:
-        ``data.contact``, read once by the caller."""
-        if not self._elliptic:
-            forces = np.empty((len(selected), 6))
-            for row, i in zip(forces, selected):
-                mujoco.mj_contactForce(self.model, data, int(i), row)
-            return forces[:, :3]
-        address, dim = contact.efc_address[selected], contact.dim[selected]
-        taken = (address[:, None] >= 0) & (_AXES < dim[:, None])
-        return np.where(taken, data.efc_force[np.where(taken, address[:, None] + _AXES, 0)], 0.0)
+    def contact_forces(self, data: mujoco.MjData) -> np.ndarray:
+        """(normal, tangent 1, tangent 2) force [N] of every contact in its contact frame, by ``mj_contactForce``
+        (ncon x 3)."""
+        forces = np.empty((data.ncon, 6))
+        for i, row in enumerate(forces):
+            mujoco.mj_contactForce(self.model, data, i, row)
+        return np.ascontiguousarray(forces[:, :3])
 
     def measure(self, data: mujoco.MjData) -> list[PadContact]:
-        pads = len(self.pads)
+        """Per pad: the normal forces of its contacts with the body summed, their tangential forces in the base
+        frame summed, and the normal-force-weighted centroid of their positions (None without normal force).
+        Compiled (``_qp.pad_contacts``): with elliptic cones it reads the contact forces from their constraint rows
+        as ``mj_contactForce`` does, with pyramidal ones it is given :meth:`contact_forces`."""
         if not data.ncon:
-            return [PadContact(0.0, np.zeros(3), None) for _ in range(pads)]
+            return [PadContact(0.0, np.zeros(3), None) for _ in self.pads]
         contact = data.contact  # a new view object at each access
-        geom = contact.geom
-        pad = self._pair_pad[geom[:, 0], geom[:, 1]]
-        selected = np.flatnonzero(pad >= 0)
-        if len(selected) == 0:
-            return [PadContact(0.0, np.zeros(3), None) for _ in range(pads)]
-        forces = self._forces(data, contact, selected)
-        frame = contact.frame[selected]  # rows: normal, tangent 1, tangent 2
-        tangential = forces[:, 1:2] * frame[:, 3:6] + forces[:, 2:3] * frame[:, 6:9]
-        weighted = forces[:, :1] * contact.pos[selected]
-        pad = pad[selected]
-        out = []
-        for k in range(pads):
-            mine = pad == k
-            normal = float(forces[mine, 0].sum())
-            out.append(
-                PadContact(
-                    normal, tangential[mine].sum(axis=0), weighted[mine].sum(axis=0) / normal if normal > 1e-9 else None
-                )
-            )
-        return out
+        forces = None if self._elliptic else self.contact_forces(data)
+        out = np.empty((len(self.pads), _qp.PAD_COLUMNS))
+        _qp.pad_contacts(
+            contact.geom,
+            self._pair_pad,
+            contact.efc_address,
+            contact.dim,
+            data.efc_force,
+            contact.frame,
+            contact.pos,
+            forces,
+            out,
+        )
+        return [PadContact(float(row[0]), row[1:4], row[4:7] / row[0] if row[0] > 1e-9 else None) for row in out]
 
 
 def slip_ratio(contacts: list[PadContact]) -> float:

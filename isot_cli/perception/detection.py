@@ -5,7 +5,9 @@ Stages of :meth:`ObjectDetector.detect` (their wall time accumulates in :attr:`O
 ``cloud``
     every valid pixel deprojected (Eq. 40) and moved to the robot base frame, Eq. 11
     :math:`P_o^b = T_e^b T_c^e P_o^c` (the camera pose already composes the hand pose and the hand-eye offset), then
-    cropped to the workspace box, to ``max_depth`` and optionally to a ball around a focus point.
+    cropped to the workspace box, to ``max_depth`` and optionally to a ball around a focus point; compiled
+    (``_qp.depth_cloud``: :func:`~isot_cli.perception.camera.depth_image_points` and
+    :func:`~isot_cli.perception.camera.to_base` in one pass).
 ``filter``
     Open3D voxel down-sampling and statistical outlier removal.
 ``ransac``
@@ -66,9 +68,10 @@ from sklearn.preprocessing import StandardScaler
 from sklearn.svm import SVC
 
 from isot_cli.config.experiment import DetectorSettings
+from isot_cli.control import _qp
 from isot_cli.errors import IsotError
 from isot_cli.perception import models
-from isot_cli.perception.camera import CameraPose, Intrinsics, depth_image_points, project, to_base, to_camera
+from isot_cli.perception.camera import CameraPose, Intrinsics, project, to_camera
 from isot_cli.perception.object_library import object_class
 
 #: D2 histogram bin edges [m].
@@ -139,9 +142,13 @@ class SVMProbabilities:
     than the arithmetic for a few clusters.
 
     One-vs-one decision of classes :math:`i < j`: :math:`f_{ij}(x) = \sum_{s \in S_i \cup S_j} c_{ij,s}
-    \exp(-\gamma\|x - s\|^2) + b_{ij}`; the ovr score of class k adds its votes and
-    :math:`\sigma_k / (3(|\sigma_k| + 1))`, :math:`\sigma_k` the sum of its signed confidences; then
-    :math:`p_k \propto 1 / (1 + e^{a_k o_k + b_k})`."""
+    \exp(-\gamma\|x - s\|^2) + b_{ij}`, evaluated per class block (each support vector's kernel times its
+    libsvm dual coefficients, summed over its class: a pair reads two blocks, 1/12 of a dense pair matrix); the ovr
+    score of class k adds its votes and :math:`\sigma_k / (3(|\sigma_k| + 1))`, :math:`\sigma_k` the sum of its
+    signed confidences; then :math:`p_k \propto 1 / (1 + e^{a_k o_k + b_k})`."""
+
+    #: The layout of :meth:`arrays` (part of the fitted-model cache's key).
+    LAYOUT = 2
 
     def __init__(self, pipeline: Pipeline):
         scaler, calibrated = pipeline.steps[0][1], pipeline.steps[-1][1]
@@ -153,15 +160,15 @@ class SVMProbabilities:
         self.support_norms = np.einsum("ij,ij->i", self.support, self.support)
         self.gamma = float(svm._gamma)
         n = len(svm.classes_)
-        starts = np.concatenate([[0], np.cumsum(svm.n_support_)])
-        pairs = [(i, j) for i in range(n) for j in range(i + 1, n)]
-        weights = np.zeros((len(pairs), len(self.support)))
-        first, second = np.zeros((len(pairs), n)), np.zeros((len(pairs), n))
-        for p, (i, j) in enumerate(pairs):  # libsvm's layout of the dual coefficients
-            weights[p, starts[i] : starts[i + 1]] = svm.dual_coef_[j - 1, starts[i] : starts[i + 1]]
-            weights[p, starts[j] : starts[j + 1]] = svm.dual_coef_[i, starts[j] : starts[j + 1]]
-            first[p, i] = second[p, j] = 1.0
-        self.weights, self.intercept = weights.T.copy(), svm.intercept_
+        if np.any(svm.n_support_ == 0):
+            raise DetectorError("a detector class has no support vectors: retrain with `isot train detector`")
+        self.coefficients = np.ascontiguousarray(svm.dual_coef_.T)  # (S, n - 1), libsvm's layout
+        self.block_starts = np.concatenate([[0], np.cumsum(svm.n_support_)[:-1]])  # each class's first vector
+        self.pair_first, self.pair_second = np.triu_indices(n, 1)  # the one-vs-one pairs i < j, libsvm's order
+        self.intercept = svm.intercept_
+        first, second = np.zeros((len(self.pair_first), n)), np.zeros((len(self.pair_first), n))
+        first[np.arange(len(first)), self.pair_first] = 1.0
+        second[np.arange(len(second)), self.pair_second] = 1.0
         self.first, self.second, self.signed = first, second, first - second
         self.a = np.array([c.a_ for c in member.calibrators])
         self.b = np.array([c.b_ for c in member.calibrators])
@@ -174,7 +181,10 @@ class SVMProbabilities:
         "support",
         "support_norms",
         "gamma",
-        "weights",
+        "coefficients",
+        "block_starts",
+        "pair_first",
+        "pair_second",
         "intercept",
         "first",
         "second",
@@ -199,7 +209,11 @@ class SVMProbabilities:
         """Class probabilities (N, classes) of feature rows (N, F)."""
         x = (np.atleast_2d(features) - self.mean) / self.scale
         squared = np.einsum("ij,ij->i", x, x)[:, None] + self.support_norms[None] - 2.0 * x @ self.support.T
-        decision = np.exp(-self.gamma * np.maximum(squared, 0.0)) @ self.weights + self.intercept  # one-vs-one
+        kernel = np.exp(-self.gamma * np.maximum(squared, 0.0))  # (N, S)
+        # per class block: sum over the class's vectors of kernel x dual coefficients, (N, classes, classes - 1)
+        blocks = np.add.reduceat(kernel[:, :, None] * self.coefficients[None], self.block_starts, axis=1)
+        i, j = self.pair_first, self.pair_second
+        decision = blocks[:, i, j - 1] + blocks[:, j, i] + self.intercept  # one-vs-one, libsvm's pairing
         confidence = decision @ self.signed
         ovr = (decision >= 0) @ self.first + (decision < 0) @ self.second + confidence / (3 * (np.abs(confidence) + 1))
         probability = 1.0 / (1.0 + np.exp(self.a * ovr + self.b))
@@ -258,7 +272,7 @@ def load_classifier(path: Path | None = None) -> DetectorModel:
             )
         names = tuple(str(n) for n in data["class_names"])
         feature_params = dict(zip((str(k) for k in data["param_names"]), data["param_values"].tolist()))
-        cache = models.fitted_cache("detector", path, sklearn.__version__)
+        cache = models.fitted_cache("detector", path, f"{sklearn.__version__} layout {SVMProbabilities.LAYOUT}")
         cached = models.read_cache(cache)
         if cached is not None:
             return DetectorModel(None, names, feature_params, SVMProbabilities.from_arrays(cached))
@@ -269,11 +283,19 @@ def load_classifier(path: Path | None = None) -> DetectorModel:
     return DetectorModel(pipeline, names, feature_params, probabilities)
 
 
-def principal_axes(points: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
-    """Centroid (3,), covariance eigenvalues descending (3,) and eigenvectors as columns (3, 3)."""
+class Axes(NamedTuple):
+    """The principal axes of a point cluster (PCA)."""
+
+    centroid: np.ndarray  #: (3,) [m]
+    values: np.ndarray  #: (3,) covariance eigenvalues, descending [m^2]
+    vectors: np.ndarray  #: (3, 3) their unit eigenvectors as columns
+
+
+def principal_axes(points: np.ndarray) -> Axes:
+    """Centroid, covariance eigenvalues descending and their eigenvectors as columns."""
     centroid = points.mean(axis=0)
     values, vectors = np.linalg.eigh(np.cov((points - centroid).T))
-    return centroid, np.maximum(values[::-1], 0.0), vectors[:, ::-1]
+    return Axes(centroid, np.maximum(values[::-1], 0.0), vectors[:, ::-1])
 
 
 def surface_normals(points: np.ndarray, camera: np.ndarray, params: DetectionParams) -> o3d.geometry.PointCloud:
@@ -284,21 +306,24 @@ def surface_normals(points: np.ndarray, camera: np.ndarray, params: DetectionPar
     return cloud
 
 
-def cluster_shape(points: np.ndarray) -> Shape:
-    """Centroid, principal axis (z >= 0), extents and top of a cluster. The principal axis is only meaningful for an
-    elongated cluster (say :math:`e_1 > 1.5\\,e_2`); a squat one (a nut seen with a stub of its bolt) has none."""
-    centroid, _, vectors = principal_axes(points)
+def cluster_shape(points: np.ndarray, axes: Axes | None = None) -> Shape:
+    """Centroid, principal axis (z >= 0), extents and top of a cluster (``axes``: its :func:`principal_axes`, if
+    known). The principal axis is only meaningful for an elongated cluster (say :math:`e_1 > 1.5\\,e_2`); a squat one
+    (a nut seen with a stub of its bolt) has none."""
+    centroid, _, vectors = axes or principal_axes(points)
     extent = np.ptp((points - centroid) @ vectors, axis=0)
     axis = vectors[:, 0] if vectors[2, 0] >= 0 else -vectors[:, 0]
     along = (points - centroid) @ axis
     return Shape(centroid, axis, extent, centroid + along.max() * axis)
 
 
-def cluster_features(points: np.ndarray, k: Intrinsics, pose: CameraPose, params: DetectionParams) -> np.ndarray:
+def cluster_features(
+    points: np.ndarray, k: Intrinsics, pose: CameraPose, params: DetectionParams, axes: Axes | None = None
+) -> np.ndarray:
     """The 78 shape features (module docstring) of a base-frame cluster (N, 3) [m] seen by a camera ``k`` at
-    ``pose``."""
+    ``pose`` (``axes``: its :func:`principal_axes`, if known)."""
     camera, focal = pose.translation, k.fy
-    centroid, values, vectors = principal_axes(points)
+    centroid, values, vectors = axes or principal_axes(points)
     extent = np.ptp((points - centroid) @ vectors, axis=0)
     l1 = max(values[0], 1e-12)
     view = centroid - camera
@@ -422,6 +447,7 @@ class ObjectDetector:
                 )
         self.params = params
         self.classifier = classifier
+        self._box = np.concatenate([params.crop_min, params.crop_max]).astype(float)  # the workspace crop [m]
         self.stage_seconds = dict.fromkeys(self.STAGES, 0.0)  #: accumulated wall time per stage [s]
         self.frames = 0  #: frames processed
 
@@ -443,11 +469,11 @@ class ObjectDetector:
         p = self.params
         self.frames += 1
         start = time.perf_counter()
-        points = to_base(pose, depth_image_points(k, depth, p.max_depth))
-        inside = np.all((points >= p.crop_min) & (points <= p.crop_max), axis=1)
-        if focus is not None:
-            inside &= ((points - focus) ** 2).sum(axis=1) <= p.focus_radius**2
-        cloud = o3d.geometry.PointCloud(o3d.utility.Vector3dVector(points[inside]))
+        camera = np.concatenate([[k.fx, k.fy, k.cx, k.cy, p.max_depth], pose.rotation.ravel(), pose.translation])
+        ball = None if focus is None else np.append(focus, p.focus_radius)
+        points = np.empty((depth.size, 3))
+        count = _qp.depth_cloud(np.ascontiguousarray(depth, dtype=np.float32), camera, self._box, ball, points)
+        cloud = o3d.geometry.PointCloud(o3d.utility.Vector3dVector(points[:count]))
         start = self._lap("cloud", start)
         cloud = cloud.voxel_down_sample(p.voxel_size)
         if len(cloud.points) > p.outlier_neighbors:
@@ -499,11 +525,12 @@ class ObjectDetector:
         detections = []
         if clusters:
             camera = pose.translation
-            features = np.array([cluster_features(c, k, pose, self.params) for c in clusters])
+            axes = [principal_axes(c) for c in clusters]
+            features = np.array([cluster_features(c, k, pose, self.params, a) for c, a in zip(clusters, axes)])
             labels, scores = classify(self.classifier.probabilities or self.classifier.pipeline, features)
-            for points, index, score in zip(clusters, labels, scores):
+            for points, cluster_axes, index, score in zip(clusters, axes, labels, scores):
                 label = self.classifier.class_names[int(index)]
-                shape = cluster_shape(points)
+                shape = cluster_shape(points, cluster_axes)
                 detections.append(
                     Detection(
                         label,
