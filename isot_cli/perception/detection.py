@@ -344,7 +344,8 @@ def cluster_features(
     along = (points - centroid) @ vectors[:, 0]
     radial = np.linalg.norm((points - centroid) @ vectors[:, 1:], axis=1)
     bins = np.minimum(((along - along.min()) / max(np.ptp(along), 1e-9) * PROFILE_BINS).astype(int), PROFILE_BINS - 1)
-    profile = np.array([radial[bins == b].max(initial=0.0) for b in range(PROFILE_BINS)])
+    profile = np.zeros(PROFILE_BINS)
+    np.maximum.at(profile, bins, radial)  # each slice's largest distance from the axis (0 for an empty one)
     if profile[: PROFILE_BINS // 2].sum() < profile[PROFILE_BINS // 2 :].sum():
         profile = profile[::-1]  # the wider end first: independent of the axis' sign
     pixels = project(k, to_camera(pose, points))
