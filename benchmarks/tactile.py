@@ -24,7 +24,7 @@ from isot_cli import constants as C
 from isot_cli.models.scene import load_scene, reset_home
 from isot_cli.perception.tactile import TactilePerception, load_tactile_model
 from isot_cli.perception.tactile_training import OBJECTS, SETTLE_STEPS, Grasp
-from isot_cli.trial.collab import sensor_timing
+from isot_cli.trial.plan import sensor_timing
 from isot_cli.trial.runner import load_task
 
 TASK = C.TASKS_DIR / "bolt_nut.yaml"
@@ -35,7 +35,7 @@ SQUEEZE = 0.004  #: commanded opening below the box's half width [m]
 def bench_scene_step(ticks: int) -> np.ndarray:
     """(a) Step durations [us] of the trial scene."""
     task = load_task(TASK)
-    model = load_scene(task.scene, timing=sensor_timing(task)).model
+    model = load_scene(task.scene, timing=sensor_timing(task.perception)).model
     data = mujoco.MjData(model)
     reset_home(model, data)
     samples = np.empty(ticks)

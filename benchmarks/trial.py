@@ -7,14 +7,21 @@ agents) is inside ``wall_s`` and reported as ``trial_setup_s``. Physics is every
 stack solve (``StackController.command``), perception is the pipelines' stages (tracking: depth + keypoints;
 detection: render, then point cloud to SVM; tactile: features + MLP, at the control rate in grasp and manipulate),
 the rest is the ground-truth instrument, the state machine, the leader's script and logging. A bare ``mj_step``
-loop on the same scene, run in the same process, gives the physics-only baseline. Prints, last, one JSON line.
+loop on the same scene, run in the same process, gives the physics-only baseline. One thread per BLAS / OpenMP /
+Mesa pool, as in isot's trial workers (``engine.limit_threads``; a variable already set is kept). Prints, last, one
+JSON line.
 """
 
+# ruff: noqa: E402  (the thread pools are limited before the libraries are imported)
 from __future__ import annotations
 
 import argparse
 import json
 import time
+
+from isot_cli.trial.engine import limit_threads
+
+limit_threads()  # one core, as isot's trial workers run: set before numpy, Open3D and Mesa start their pools
 
 import mujoco
 
