@@ -1,5 +1,6 @@
 """Build hook (the project's metadata is in pyproject.toml): ship the bundled library inside the wheel, and compile
-the control tick's QP solver (``isot_cli/control/_qp.c``, plain C against Python's headers, no other library).
+the compiled kernels (``isot_cli/_kernels.c``: the control tick's QP solver and the other per-tick and per-frame
+arithmetic, plain C against Python's headers, no other library).
 
 The library - ``robots/``, ``scenes/``, ``stacks/``, ``tasks/`` and ``sweeps/`` - stays at the repository's top
 level for editing; building a wheel copies it into the package as ``isot_cli/library/``, where
@@ -35,17 +36,17 @@ class BuildWithLibrary(build_py):
                 self.copy_file(str(path), str(destination))
 
 
-QP_SOURCE = "isot_cli/control/_qp.c"
-#: The compiled module carries its source's hash (``_qp.SOURCE_SHA256``): a test catches a stale build.
-QP_SOURCE_SHA256 = hashlib.sha256((ROOT / QP_SOURCE).read_bytes()).hexdigest()
+KERNELS_SOURCE = "isot_cli/_kernels.c"
+#: The compiled module carries its source's hash (``_kernels.SOURCE_SHA256``): a test catches a stale build.
+KERNELS_SOURCE_SHA256 = hashlib.sha256((ROOT / KERNELS_SOURCE).read_bytes()).hexdigest()
 
 setup(
     cmdclass={"build_py": BuildWithLibrary},
     ext_modules=[
         Extension(
-            "isot_cli.control._qp",
-            [QP_SOURCE],
-            define_macros=[("SOURCE_SHA256", f'"{QP_SOURCE_SHA256}"')],
+            "isot_cli._kernels",
+            [KERNELS_SOURCE],
+            define_macros=[("SOURCE_SHA256", f'"{KERNELS_SOURCE_SHA256}"')],
             extra_compile_args=["-O2"],
         )
     ],

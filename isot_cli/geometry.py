@@ -7,7 +7,7 @@ from typing import NamedTuple
 import mujoco
 import numpy as np
 
-from isot_cli.control import _qp
+from isot_cli import _kernels
 
 
 def quat_to_matrix(quat: np.ndarray) -> np.ndarray:
@@ -36,13 +36,13 @@ class Capsules(NamedTuple):
 def segment_closest_points(p1, q1, p2, q2) -> tuple[np.ndarray, np.ndarray]:
     """Closest points between segments [p1, q1] and [p2, q2] (Ericson, Real-Time Collision Detection, 5.1.9),
     vectorized: every argument is (..., 3) (broadcast together) and the result is two (..., 3) arrays. Degenerate
-    segments (points) and parallel segments are handled as in Ericson. Compiled (``_qp.closest_points``, the
+    segments (points) and parallel segments are handled as in Ericson. Compiled (``_kernels.closest_points``, the
     function the human-distance constraint's geometry uses)."""
     arrays = np.broadcast_arrays(*(np.asarray(v, dtype=float) for v in (p1, q1, p2, q2)))
     shape = arrays[0].shape
     start1, end1, start2, end2 = (np.ascontiguousarray(v.reshape(-1, 3)) for v in arrays)
     first, second = np.empty_like(start1), np.empty_like(start1)
-    _qp.closest_points(start1, end1, start2, end2, first, second)
+    _kernels.closest_points(start1, end1, start2, end2, first, second)
     return first.reshape(shape), second.reshape(shape)
 
 

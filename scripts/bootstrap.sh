@@ -31,7 +31,7 @@ python3 -c 'import sys; sys.exit(sys.version_info < (3, 11))' || { echo "bootstr
 
 # Virtual environment with the package (editable: the bundled robots/, scenes/, stacks/ are read in place; the C
 # module is built in place, and rebuilt when its source changes).
-stamp=".venv/.isot-installed-$(cat pyproject.toml setup.py isot_cli/control/_qp.c | sha256sum | cut -c1-16)"
+stamp=".venv/.isot-installed-$(cat pyproject.toml setup.py isot_cli/_kernels.c | sha256sum | cut -c1-16)"
 if [ ! -f "$stamp" ]; then
   [ -x .venv/bin/python ] || python3 -m venv .venv
   .venv/bin/python -m pip install --quiet --upgrade pip

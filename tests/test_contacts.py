@@ -2,8 +2,8 @@ import mujoco
 import numpy as np
 import pytest
 
+from isot_cli import _kernels
 from isot_cli import constants as C
-from isot_cli.control import _qp
 from isot_cli.models.scene import load_scene, reset_home
 from isot_cli.perception.contacts import GraspContacts
 
@@ -23,8 +23,8 @@ def test_contact_forces_are_mujocos_own_for_every_contact():
     contact = data.contact
     arguments = (contact.efc_address, contact.dim, data.efc_force, contact.frame, contact.pos)
     read, given = np.empty((2, 7)), np.empty((2, 7))
-    _qp.pad_contacts(contact.geom, contacts._pair_pad, *arguments, None, read)
-    _qp.pad_contacts(contact.geom, contacts._pair_pad, *arguments, forces, given)
+    _kernels.pad_contacts(contact.geom, contacts._pair_pad, *arguments, None, read)
+    _kernels.pad_contacts(contact.geom, contacts._pair_pad, *arguments, forces, given)
     assert np.array_equal(read, given)
     pad = contacts._pair_pad[contact.geom[:, 0], contact.geom[:, 1]]
     for k, measured in enumerate(contacts.measure(data)):

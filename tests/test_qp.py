@@ -1,10 +1,7 @@
-import hashlib
-from pathlib import Path
-
 import numpy as np
 import pytest
 
-from isot_cli.control import _qp
+from isot_cli import _kernels
 from isot_cli.control.constraints import InequalityRows
 from isot_cli.control.qp import (
     Equality,
@@ -162,7 +159,7 @@ def test_compiled_solver_matches_eiquadprog(rng):
         x0 = 0.1 * rng.normal(size=n)
         h = G @ x0 + rng.exponential(0.05, size=len(G))
         x = np.empty(n)
-        assert _qp.solve(A, b, 1e-6, G, h, x) == _qp.SOLVED
+        assert _kernels.solve(A, b, 1e-6, G, h, x) == _kernels.SOLVED
         np.testing.assert_allclose(x, eiquadprog(A, b, 1e-6, G, h), atol=1e-7)
         assert (G @ x <= h + 1e-9).all()
         active += int((G @ x > h - 1e-9).sum())
@@ -173,29 +170,32 @@ def test_compiled_solver_without_constraints_is_the_least_squares(rng):
     for m in (3, 7, 9):
         A, b = rng.normal(size=(m, N)), rng.normal(size=m)
         x = np.empty(N)
-        assert _qp.solve(A, b, 1e-3, None, None, x) == _qp.SOLVED
+        assert _kernels.solve(A, b, 1e-3, None, None, x) == _kernels.SOLVED
         np.testing.assert_allclose(x, np.linalg.solve(A.T @ A + 1e-3 * np.eye(N), A.T @ b), rtol=1e-10)
 
 
 def test_compiled_solver_reports_infeasible_and_solve_raises():
     G, h = np.array([[1.0], [-1.0]]), np.array([-1.0, -1.0])  # x <= -1 and x >= 1
     x = np.empty(1)
-    assert _qp.solve(np.ones((1, 1)), np.zeros(1), 1e-6, G, h, x) == _qp.INFEASIBLE
+    assert _kernels.solve(np.ones((1, 1)), np.zeros(1), 1e-6, G, h, x) == _kernels.INFEASIBLE
     with pytest.raises(InfeasibleError):
         solve(build_weighted(1, [], [Equality("t", np.ones((1, 1)), np.zeros(1), 1.0)], InequalityBlock(G, h), 1e-6))
-    assert _qp.solve(np.zeros((1, 2)), np.zeros(1), 0.0, np.ones((1, 2)), -np.ones(1), np.empty(2)) == _qp.NOT_CONVEX
+    assert (
+        _kernels.solve(np.zeros((1, 2)), np.zeros(1), 0.0, np.ones((1, 2)), -np.ones(1), np.empty(2))
+        == _kernels.NOT_CONVEX
+    )
 
 
 def test_compiled_solver_rejects_arrays_it_cannot_read(rng):
     A, b, x = rng.normal(size=(3, 8)), rng.normal(size=3), np.empty(4)
     with pytest.raises(ValueError, match="C-contiguous"):
-        _qp.solve(A[:, ::2], b, 1e-6, None, None, x)  # strided
+        _kernels.solve(A[:, ::2], b, 1e-6, None, None, x)  # strided
     with pytest.raises(ValueError, match="b must have A's rows"):
-        _qp.solve(np.ascontiguousarray(A[:, :4]), b[:2], 1e-6, None, None, x)
+        _kernels.solve(np.ascontiguousarray(A[:, :4]), b[:2], 1e-6, None, None, x)
     with pytest.raises(ValueError, match="x: 1 to"):
-        _qp.solve(None, None, 1e-6, None, None, np.empty(_qp.MAX_N + 1))
+        _kernels.solve(None, None, 1e-6, None, None, np.empty(_kernels.MAX_N + 1))
     with pytest.raises(ValueError, match="x: expected"):
-        _qp.solve(None, None, 1e-6, None, None, np.empty(4, np.float32))
+        _kernels.solve(None, None, 1e-6, None, None, np.empty(4, np.float32))
 
 
 def test_compiled_levels_equal_the_cascade_by_eiquadprog(rng):
@@ -236,14 +236,7 @@ def test_compiled_levels_equal_the_cascade_by_eiquadprog(rng):
 def test_compiled_solver_never_returns_a_non_finite_solution():
     x = np.empty(2)
     A, b, G, h = np.eye(2), np.ones(2), np.eye(2), np.zeros(2)
-    assert _qp.solve(A, np.array([np.nan, 1.0]), 1e-6, G, h, x) == _qp.NOT_CONVEX
-    assert _qp.solve(A, b, 1e-6, G, np.array([0.0, np.nan]), x) == _qp.INFEASIBLE
+    assert _kernels.solve(A, np.array([np.nan, 1.0]), 1e-6, G, h, x) == _kernels.NOT_CONVEX
+    assert _kernels.solve(A, b, 1e-6, G, np.array([0.0, np.nan]), x) == _kernels.INFEASIBLE
     with pytest.raises(InfeasibleError):  # and eiquadprog, the fallback, says so
         solve(build_weighted(2, [], [Equality("t", A, np.array([np.nan, 1.0]), 1.0)], InequalityBlock(G, h), 1e-6))
-
-
-def test_the_compiled_module_is_built_from_this_source():
-    source = Path(_qp.__file__).with_name("_qp.c")
-    assert _qp.SOURCE_SHA256 == hashlib.sha256(source.read_bytes()).hexdigest(), (
-        "isot_cli/control/_qp.c changed since the module was built: pip install -e . (or scripts/bootstrap.sh)"
-    )

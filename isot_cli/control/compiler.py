@@ -6,6 +6,7 @@ from typing import NamedTuple
 
 import numpy as np
 
+from isot_cli import _kernels
 from isot_cli import constants as C
 from isot_cli.config.source import did_you_mean
 from isot_cli.config.stack import (
@@ -16,7 +17,7 @@ from isot_cli.config.stack import (
     StackSpec,
     VelocityLimitsSpec,
 )
-from isot_cli.control import _qp, qp
+from isot_cli.control import qp
 from isot_cli.control.constraints import (
     CONSTRAINT_TYPES,
     BoxConstraint,
@@ -125,7 +126,7 @@ class CompiledStack:
         return out
 
     def _box(self, config: Configuration, dt: float, history: CommandHistory) -> Box | None:
-        r"""The intersection of the box constraints, or None without any, compiled (``_qp.joint_box``: the
+        r"""The intersection of the box constraints, or None without any, compiled (``_kernels.joint_box``: the
         constraints' :meth:`~BoxConstraint.ceiling` operation for operation, bit for bit).
 
         The dynamic bounds (acceleration, jerk) around the last command always leave room (the last command met
@@ -136,7 +137,7 @@ class CompiledStack:
             return None
         n = config.n
         bounds, ceiling = np.empty((2, n)), np.empty(2 * n)
-        _qp.joint_box(config.q, history.velocity, history.acceleration, dt, self._box_parameters, bounds, ceiling)
+        _kernels.joint_box(config.q, history.velocity, history.acceleration, dt, self._box_parameters, bounds, ceiling)
         return Box(bounds[0], bounds[1], ceiling)
 
     def inequalities(self, config: Configuration, dt: float, history: CommandHistory) -> list[qp.Inequality]:

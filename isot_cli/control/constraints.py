@@ -9,6 +9,7 @@ from typing import NamedTuple
 
 import numpy as np
 
+from isot_cli import _kernels
 from isot_cli import constants as C
 from isot_cli.config.stack import (
     AccelerationLimitsSpec,
@@ -18,7 +19,6 @@ from isot_cli.config.stack import (
     SelfCollisionSpec,
     VelocityLimitsSpec,
 )
-from isot_cli.control import _qp
 from isot_cli.control.kinematics import Configuration, RobotKinematics, robot_mj_model
 from isot_cli.geometry import Capsules, geom_capsule
 
@@ -194,12 +194,12 @@ class JerkLimitsConstraint(BoxConstraint):
 
 
 #: Every stack's box constraints (the compiler completes a stack's own with the robot's), in the order
-#: ``_qp.joint_box`` intersects them: the state bounds, then the dynamic ones.
+#: ``_kernels.joint_box`` intersects them: the state bounds, then the dynamic ones.
 BOX_TYPES = (JointLimitsConstraint, VelocityLimitsConstraint, AccelerationLimitsConstraint, JerkLimitsConstraint)
 
 
 def box_parameters(boxes: Sequence[BoxConstraint]) -> np.ndarray | None:
-    r"""The parameters of a stack's joint box for its compiled evaluation (``_qp.joint_box``: the rows of its
+    r"""The parameters of a stack's joint box for its compiled evaluation (``_kernels.joint_box``: the rows of its
     ``BoxParameter``), or None without box constraints. ``boxes`` are the four :data:`BOX_TYPES`, once each."""
     if not boxes:
         return None
@@ -221,7 +221,7 @@ def box_parameters(boxes: Sequence[BoxConstraint]) -> np.ndarray | None:
             jerk.limit,
         ]
     )
-    assert len(parameters) == _qp.BOX_ROWS, "the rows of _qp.c's BoxParameter"
+    assert len(parameters) == _kernels.BOX_ROWS, "the rows of _kernels.c's BoxParameter"
     return parameters
 
 
@@ -260,7 +260,7 @@ class DistanceModel:
 
     def damper(self, q: np.ndarray, activation: float, margin: float, gain: float) -> InequalityRows | None:
         r"""The velocity-damper rows of the pairs within ``activation`` at ``q`` (one tick older each call), compiled
-        (``_qp.damper``): :math:`\dot d \ge \min(-\gamma (d - m), 0)` with :math:`\gamma` = ``gain`` [1/s] and
+        (``_kernels.damper``): :math:`\dot d \ge \min(-\gamma (d - m), 0)` with :math:`\gamma` = ``gain`` [1/s] and
         :math:`m` = ``margin`` [m] (Faverjon & Tournassoud 1987). Inside the margin the bound is 0: the pair may not
         get closer, but no escape speed is demanded, so that :math:`\dot q = 0` stays feasible and the QP never
         becomes infeasible because of a distance."""
@@ -268,7 +268,7 @@ class DistanceModel:
         if len(self.distances) == 0 or self.q0 is None:
             return None
         rows, bound = np.empty_like(self.rows), np.empty_like(self.distances)
-        active = _qp.damper(self.rows, self.distances, q, self.q0, activation, margin, gain, rows, bound)
+        active = _kernels.damper(self.rows, self.distances, q, self.q0, activation, margin, gain, rows, bound)
         if active == 0:
             return None
         return InequalityRows(rows[:active], bound[:active], _NO_UPPER, lower_only=True)
@@ -336,7 +336,7 @@ class CapsulePairs(NamedTuple):
     distance: np.ndarray  #: (P,) surface distance [m] (< 0: overlapping)
 
 
-#: Columns of a ``_qp.capsule_pairs`` row.
+#: Columns of a ``_kernels.capsule_pairs`` row.
 _PAIR_CAPSULE, _PAIR_BODY, _PAIR_OBSTACLE, _PAIR_POINT, _PAIR_OTHER, _PAIR_NORMAL, _PAIR_DISTANCE = 0, 1, 2, 3, 6, 9, 12
 
 
@@ -349,9 +349,9 @@ class HumanDistanceConstraint(Constraint):
 
     The human capsules are given by :meth:`set_obstacles` (from the simulator's ground truth, or from perception);
     nothing is active until then. The geometry is evaluated at each new set of capsules and every
-    :data:`GEOMETRY_PERIOD` ticks, every pair at once and compiled (``_qp.capsule_pairs``, ``_qp.distance_rows``):
-    bounding spheres first, then the exact segment distance of the pairs whose spheres are close;
-    :class:`DistanceModel` in between.
+    :data:`GEOMETRY_PERIOD` ticks, every pair at once and compiled (``_kernels.capsule_pairs``,
+    ``_kernels.distance_rows``): bounding spheres first, then the exact segment distance of the pairs whose spheres
+    are close; :class:`DistanceModel` in between.
     """
 
     name = "human_distance"
@@ -369,14 +369,14 @@ class HumanDistanceConstraint(Constraint):
         radius = np.array([radius for *_, radius in capsules])
         bound = 0.5 * np.linalg.norm(end - start, axis=1) + radius  # bounding spheres
         body_of = [self.bodies.index(body) for body, *_ in capsules]
-        #: (C, _qp.CAPSULE_COLUMNS): body index, local start and end [m], radius [m], bounding-sphere radius [m]
+        #: (C, _kernels.CAPSULE_COLUMNS): body index, local start and end [m], radius [m], bounding-sphere radius [m]
         self._capsules = np.column_stack([body_of, start, end, radius, bound])
         self._frames = np.empty((len(self.bodies), 12))  # each body's rotation (row-major) and position
         self._jacobians = np.empty((6 * len(self.bodies), robot.n))
         self._origins = np.empty((len(self.bodies), 3))
         self.obstacles: Capsules | None = None
-        self._obstacles = np.empty((0, _qp.OBSTACLE_COLUMNS))
-        self._pairs = np.empty((0, _qp.PAIR_COLUMNS))
+        self._obstacles = np.empty((0, _kernels.OBSTACLE_COLUMNS))
+        self._pairs = np.empty((0, _kernels.PAIR_COLUMNS))
         self._kept: tuple[tuple[str, ...], np.ndarray] | None = None  # (bodies, which of them are human_links)
         self.model = DistanceModel(period=GEOMETRY_PERIOD)
 
@@ -403,16 +403,16 @@ class HumanDistanceConstraint(Constraint):
         bound = 0.5 * np.sqrt(np.einsum("ki,ki->k", end - start, end - start)) + radius
         self._obstacles = np.column_stack([start, end, radius, bound])
         if len(self._pairs) < len(self._capsules) * len(start):
-            self._pairs = np.empty((len(self._capsules) * len(start), _qp.PAIR_COLUMNS))
+            self._pairs = np.empty((len(self._capsules) * len(start), _kernels.PAIR_COLUMNS))
 
     def _closest(self, config: Configuration, within: float, max_distance: float) -> np.ndarray:
-        """The ``_qp.capsule_pairs`` rows of the pairs whose bounding spheres are at most ``within`` [m] apart and
+        """The ``_kernels.capsule_pairs`` rows of the pairs whose bounding spheres are at most ``within`` [m] apart and
         whose surfaces at most ``max_distance`` [m]."""
         for b, body in enumerate(self.bodies):
             pose = config.pose(body)
             self._frames[b, :9] = pose.rotation.ravel()
             self._frames[b, 9:] = pose.position
-        count = _qp.capsule_pairs(self._frames, self._capsules, self._obstacles, within, max_distance, self._pairs)
+        count = _kernels.capsule_pairs(self._frames, self._capsules, self._obstacles, within, max_distance, self._pairs)
         return self._pairs[:count]
 
     def closest(self, config: Configuration, within: float = np.inf) -> CapsulePairs | None:
@@ -443,7 +443,7 @@ class HumanDistanceConstraint(Constraint):
             self._jacobians[6 * b : 6 * b + 6] = config.jacobian(self.bodies[b])
             self._origins[b] = config.pose(self.bodies[b]).position
         rows = np.empty((len(pairs), config.n))
-        _qp.distance_rows(pairs, self._jacobians, self._origins, rows)
+        _kernels.distance_rows(pairs, self._jacobians, self._origins, rows)
         return rows, pairs[:, _PAIR_DISTANCE].copy()
 
     def rows(self, config: Configuration, dt: float, history: CommandHistory) -> InequalityRows | None:

@@ -11,7 +11,7 @@ Building (:func:`build_weighted`, :func:`build_level`) assembles a :class:`QP` o
   hard at every level, so the higher levels' optimal task rates are preserved exactly.
 
 Every QP here is strictly convex (the regularization), so its solution is unique. :func:`solve` hands it to the
-compiled solver (``_qp.c``): the minimizer of the least squares in closed form first (one small linear system),
+compiled solver (``_kernels.c``): the minimizer of the least squares in closed form first (one small linear system),
 which *is* the QP's solution when it satisfies every inequality; otherwise the dual active-set method of Goldfarb
 and Idnani, eiquadprog's algorithm, in one C call. When that finds no solution (an infeasible QP, or a soft
 inequality that must be relaxed by its slack) PlaCo's ``Problem`` (eiquadprog) solves it or reports why not.
@@ -27,7 +27,7 @@ from typing import NamedTuple
 import numpy as np
 import placo
 
-from isot_cli.control import _qp
+from isot_cli import _kernels
 from isot_cli.control.constraints import InequalityRows
 from isot_cli.errors import InfeasibleError
 
@@ -229,7 +229,7 @@ def _compiled(qp: QP) -> np.ndarray | None:
     A, block = qp.cost_matrix, qp.inequalities
     A = None if A is None else np.ascontiguousarray(A)
     G, h = (None, None) if block is None else (np.ascontiguousarray(block.matrix), block.bound)
-    return x if _qp.solve(A, qp.cost_target, qp.regularization, G, h, x) == _qp.SOLVED else None
+    return x if _kernels.solve(A, qp.cost_target, qp.regularization, G, h, x) == _kernels.SOLVED else None
 
 
 def _expression(matrix: np.ndarray, offset: np.ndarray) -> placo.Expression:
@@ -312,12 +312,12 @@ def null_space(matrix: np.ndarray, tolerance: float = 1e-9, within: np.ndarray |
     r"""Orthonormal basis (columns) of the null space of ``matrix``: the last columns of Q in the QR factorization
     with column pivoting of its transpose, past its rank (the diagonal of R above ``tolerance`` x max(1, its
     first entry)). With ``within`` (n x f, orthonormal columns), the null space of ``matrix`` inside that span,
-    :math:`Z\,\mathrm{null}(M Z)`. Compiled (``_qp.null_within``)."""
+    :math:`Z\,\mathrm{null}(M Z)`. Compiled (``_kernels.null_within``)."""
     rows, cols = matrix.shape
     if rows == 0:
         return np.eye(cols) if within is None else within
     out = np.empty(cols * cols)
-    nullity = _qp.null_within(np.ascontiguousarray(matrix), within, tolerance, out)
+    nullity = _kernels.null_within(np.ascontiguousarray(matrix), within, tolerance, out)
     return out[: cols * nullity].reshape(cols, nullity)
 
 
@@ -382,8 +382,10 @@ def _solve_level(
     out = np.empty(len(base))
     G, h = (None, None) if block is None else (np.ascontiguousarray(block.matrix), block.bound)
     relax = depth * FEASIBILITY_TOLERANCE
-    status = _qp.level(np.ascontiguousarray(J), v, base, basis, regularization, G, h, FEASIBILITY_TOLERANCE, relax, out)
-    if status == _qp.SOLVED:
+    status = _kernels.level(
+        np.ascontiguousarray(J), v, base, basis, regularization, G, h, FEASIBILITY_TOLERANCE, relax, out
+    )
+    if status == _kernels.SOLVED:
         return out
     reduced = build_level(base, basis, [Equality("level", J, v, 1.0)], None, regularization, workspace, depth)
     z = _solve_placo(reduced._replace(inequalities=level_inequalities(block, base, basis, depth)), workspace)

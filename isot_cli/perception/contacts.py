@@ -7,7 +7,7 @@ from typing import NamedTuple
 import mujoco
 import numpy as np
 
-from isot_cli.control import _qp
+from isot_cli import _kernels
 
 
 class PadContact(NamedTuple):
@@ -46,14 +46,14 @@ class GraspContacts:
     def measure(self, data: mujoco.MjData) -> list[PadContact]:
         """Per pad: the normal forces of its contacts with the body summed, their tangential forces in the base
         frame summed, and the normal-force-weighted centroid of their positions (None without normal force).
-        Compiled (``_qp.pad_contacts``): with elliptic cones it reads the contact forces from their constraint rows
+        Compiled (``_kernels.pad_contacts``): with elliptic cones it reads the contact forces from their constraint rows
         as ``mj_contactForce`` does, with pyramidal ones it is given :meth:`contact_forces`."""
         if not data.ncon:
             return [PadContact(0.0, np.zeros(3), None) for _ in self.pads]
         contact = data.contact  # a new view object at each access
         forces = None if self._elliptic else self.contact_forces(data)
-        out = np.empty((len(self.pads), _qp.PAD_COLUMNS))
-        _qp.pad_contacts(
+        out = np.empty((len(self.pads), _kernels.PAD_COLUMNS))
+        _kernels.pad_contacts(
             contact.geom,
             self._pair_pad,
             contact.efc_address,

@@ -6,7 +6,7 @@ Stages of :meth:`ObjectDetector.detect` (their wall time accumulates in :attr:`O
     every valid pixel deprojected (Eq. 40) and moved to the robot base frame, Eq. 11
     :math:`P_o^b = T_e^b T_c^e P_o^c` (the camera pose already composes the hand pose and the hand-eye offset), then
     cropped to the workspace box, to ``max_depth`` and optionally to a ball around a focus point; compiled
-    (``_qp.depth_cloud``: :func:`~isot_cli.perception.camera.depth_image_points` and
+    (``_kernels.depth_cloud``: :func:`~isot_cli.perception.camera.depth_image_points` and
     :func:`~isot_cli.perception.camera.to_base` in one pass).
 ``filter``
     Open3D voxel down-sampling and statistical outlier removal.
@@ -67,8 +67,8 @@ from sklearn.pipeline import Pipeline, make_pipeline
 from sklearn.preprocessing import StandardScaler
 from sklearn.svm import SVC
 
+from isot_cli import _kernels
 from isot_cli.config.experiment import DetectorSettings
-from isot_cli.control import _qp
 from isot_cli.errors import IsotError
 from isot_cli.perception import models
 from isot_cli.perception.camera import CameraPose, Intrinsics, project, to_camera
@@ -473,7 +473,7 @@ class ObjectDetector:
         camera = np.concatenate([[k.fx, k.fy, k.cx, k.cy, p.max_depth], pose.rotation.ravel(), pose.translation])
         ball = None if focus is None else np.append(focus, p.focus_radius)
         points = np.empty((depth.size, 3))
-        count = _qp.depth_cloud(np.ascontiguousarray(depth, dtype=np.float32), camera, self._box, ball, points)
+        count = _kernels.depth_cloud(np.ascontiguousarray(depth, dtype=np.float32), camera, self._box, ball, points)
         cloud = o3d.geometry.PointCloud(o3d.utility.Vector3dVector(points[:count]))
         start = self._lap("cloud", start)
         cloud = cloud.voxel_down_sample(p.voxel_size)

@@ -32,8 +32,8 @@ from typing import NamedTuple
 import mujoco
 import numpy as np
 
+from isot_cli import _kernels
 from isot_cli import constants as C
-from isot_cli.control import _qp
 from isot_cli.errors import IsotError
 from isot_cli.geometry import quat_to_matrix
 from isot_cli.perception import models as trained
@@ -229,12 +229,12 @@ class TactileEstimate(NamedTuple):
     tangential: np.ndarray  #: tangential part of f^b, base frame (3,) [N]
 
 
-#: The force map's hidden-layer activations (scikit-learn's names) and their codes in ``_qp.tactile``.
+#: The force map's hidden-layer activations (scikit-learn's names) and their codes in ``_kernels.tactile``.
 ACTIVATIONS = {
-    "identity": _qp.ACTIVATION_IDENTITY,
-    "relu": _qp.ACTIVATION_RELU,
-    "tanh": _qp.ACTIVATION_TANH,
-    "logistic": _qp.ACTIVATION_LOGISTIC,
+    "identity": _kernels.ACTIVATION_IDENTITY,
+    "relu": _kernels.ACTIVATION_RELU,
+    "tanh": _kernels.ACTIVATION_TANH,
+    "logistic": _kernels.ACTIVATION_LOGISTIC,
 }
 
 #: Sensor frame axes as columns in the compiled plate geom frame: x_s = geom y, y_s = geom z, z_s = geom x.
@@ -265,7 +265,7 @@ class TactilePerception:
         self.skin = SkinDeflection(model, marker_sensors, surfaces=surface_geoms, mesh=mesh)
         self._geoms = np.array([model.geom(g).id for g in surface_geoms])
         skin = self.skin
-        #: ``_qp.tactile``'s arguments between the readings and ``out``: the skin model and the force map
+        #: ``_kernels.tactile``'s arguments between the readings and ``out``: the skin model and the force map
         self._parameters = (
             np.ascontiguousarray(skin.pinv.T),
             skin.q,
@@ -287,9 +287,9 @@ class TactilePerception:
         :meth:`SkinDeflection.read`, the force map (of :func:`force_features`) less its output for an undeformed
         skin, the shear magnitudes signed by D and the normal force clipped at 0, and :math:`f^b = R_s^b f^s` from
         the surface geoms' orientations (:meth:`sensor_rotations`), whose normal part is :math:`f_z` along the
-        geom's x. Compiled (``_qp.tactile``)."""
-        out = np.empty((len(self._geoms), _qp.TACTILE_COLUMNS))
-        _qp.tactile(self.skin.depths(data), data.geom_xmat[self._geoms], *self._parameters, out)
+        geom's x. Compiled (``_kernels.tactile``)."""
+        out = np.empty((len(self._geoms), _kernels.TACTILE_COLUMNS))
+        _kernels.tactile(self.skin.depths(data), data.geom_xmat[self._geoms], *self._parameters, out)
         return [TactileEstimate(row[0:3], row[3:6], row[6:9], float(row[5]), row[9:12]) for row in out]
 
 

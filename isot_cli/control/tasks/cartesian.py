@@ -5,8 +5,8 @@ from __future__ import annotations
 import mujoco
 import numpy as np
 
+from isot_cli import _kernels
 from isot_cli.config.stack import CartesianSpec, OrientationSpec, PositionSpec
-from isot_cli.control import _qp
 from isot_cli.control.kinematics import Configuration, RobotKinematics
 from isot_cli.control.tasks.base import Task, TaskRows
 from isot_cli.geometry import matrix_to_quat, quat_to_matrix
@@ -81,7 +81,7 @@ class _Reference:
         self._twist = np.concatenate([self._displacement, omega])  # the twist per unit of ds/dt
         goal = [self.goal_position, self.goal_quat, self._goal_rotation.ravel(), _ZERO_TWIST]
         self._goal_state = np.concatenate(goal)  # the state() of a held reference
-        self._state = np.empty(_qp.REFERENCE_COLUMNS)
+        self._state = np.empty(_kernels.REFERENCE_COLUMNS)
 
     def at(self, t: float) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
         """Reference position [m], unit quaternion, its rotation matrix and base-frame twist [v; omega] ([m/s],
@@ -96,7 +96,7 @@ class _Reference:
         return self.start_position + s * self._displacement, quat, quat_to_matrix(quat), s_dot * self._twist
 
     def state(self, t: float) -> np.ndarray:
-        """:meth:`at` packed as ``_qp.pose_rows`` reads it: position, quaternion, rotation (row-major) and twist
+        """:meth:`at` packed as ``_kernels.pose_rows`` reads it: position, quaternion, rotation (row-major) and twist
         (valid until the next call)."""
         if self.duration <= 0.0 or t >= self.t0 + self.duration:
             return self._goal_state
@@ -153,11 +153,11 @@ class PoseTask(Task):
         return self.reference.goal_position, self.reference.goal_rotation
 
     def rows(self, config: Configuration, t: float) -> TaskRows:
-        """Compiled (``_qp.pose_rows``, which states the rows): the masked error, its Jacobian rows and the
+        """Compiled (``_kernels.pose_rows``, which states the rows): the masked error, its Jacobian rows and the
         capped rate."""
         pose = config.pose(self.frame)
         J, rate, error = np.empty((self._dim, config.n)), np.empty(self._dim), np.empty(self._dim)
-        _qp.pose_rows(
+        _kernels.pose_rows(
             pose.position,
             pose.rotation,
             config.jacobian(self.frame),

@@ -1,4 +1,4 @@
-"""The control tick's kernels, compiled (``_qp.c``; its header comment documents each function)."""
+"""isot's compiled kernels (``_kernels.c``; its header comment documents each function)."""
 
 import numpy as np
 

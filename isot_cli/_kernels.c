@@ -1,5 +1,5 @@
-/* The control tick's compiled kernels (isot_cli.control._qp): its dense QP in one call, and the numbers the QP is
-   built from that are plain arithmetic.
+/* isot's compiled kernels (isot_cli._kernels): the control tick's dense QP in one call, and the rest of the tick's
+   and the perception frames' plain arithmetic that numpy would spread over many small calls.
 
    solve(A, b, rho, G, h, x) -> status: the minimizer x of ||A x - b||^2 + rho ||x||^2 subject to G x <= h, by the
    dual active-set method of Goldfarb and Idnani (1983), the algorithm of eiquadprog (PlaCo's solver): the
@@ -1389,14 +1389,14 @@ static PyMethodDef methods[] = {
 
 static struct PyModuleDef module = {
     PyModuleDef_HEAD_INIT,
-    .m_name = "_qp",
-    .m_doc = "The control tick's kernels: the QP solver (Goldfarb-Idnani), null spaces, a lexicographic level, the "
-              "joint box, the distance constraints' geometry and dampers.",
+    .m_name = "_kernels",
+    .m_doc = "isot's compiled kernels: the QP solver (Goldfarb-Idnani), null spaces, a lexicographic level, the joint "
+              "box, the distance constraints, pose-task rows, the tactile estimate, the pads' contacts, the depth cloud.",
     .m_size = -1,
     .m_methods = methods,
 };
 
-PyMODINIT_FUNC PyInit__qp(void) {
+PyMODINIT_FUNC PyInit__kernels(void) {
     PyObject *mod = PyModule_Create(&module);
     if (mod == NULL) return NULL;
     if (PyModule_AddIntConstant(mod, "SOLVED", SOLVED) < 0 || PyModule_AddIntConstant(mod, "INFEASIBLE", INFEASIBLE) < 0 ||
