@@ -31,11 +31,11 @@
    into out1 and out2 (N x 3), by Ericson's algorithm (Real-Time Collision Detection, 5.1.9), degenerate (a point)
    and parallel segments included.
 
-   capsule_pairs(frames, capsules, obstacles, within, max_distance, out) -> k: the robot capsules' segments in the
+   capsule_pairs(frames, capsules, obstacles, within, out) -> k: the robot capsules' segments in the
    base frame (frames: B x 12, each body's rotation row-major then its position; capsules: C x CAPSULE_COLUMNS,
    body, local start, local end, radius, bounding-sphere radius) against the obstacles' (H x OBSTACLE_COLUMNS: start,
-   end, radius, bounding-sphere radius): the pairs whose bounding spheres are at most `within` apart and whose
-   surfaces are at most `max_distance` apart, in row-major (capsule, obstacle) order, into the first k rows of out
+   end, radius, bounding-sphere radius): the pairs whose bounding spheres, and then whose surfaces, are at most
+   `within` apart, in row-major (capsule, obstacle) order, into the first k rows of out
    (C*H x PAIR_COLUMNS: capsule, body, obstacle, closest point on the capsule's segment, on the obstacle's, unit
    normal from the first to the second (+z when they meet), surface distance; closest points as closest_points).
 
@@ -595,7 +595,6 @@ enum {
     PAIR_COLUMNS = 13
 };
 
-static double dot3(const double *a, const double *b) { return a[0] * b[0] + a[1] * b[1] + a[2] * b[2]; }
 static double clip01(double x) { return x < 0.0 ? 0.0 : (x > 1.0 ? 1.0 : x); }
 
 /* Ericson's closest points c1 on [p1, q1] and c2 on [p2, q2], degenerate and parallel segments included */
@@ -607,7 +606,7 @@ static void closest_points(const double *p1, const double *q1, const double *p2,
         d2[i] = q2[i] - p2[i];
         r[i] = p1[i] - p2[i];
     }
-    double a = dot3(d1, d1), e = dot3(d2, d2), f = dot3(d2, r), c = dot3(d1, r), b = dot3(d1, d2);
+    double a = dot(3, d1, d1), e = dot(3, d2, d2), f = dot(3, d2, r), c = dot(3, d1, r), b = dot(3, d1, d2);
     int point1 = a <= 1e-12, point2 = e <= 1e-12;
     double safe_a = point1 ? 1.0 : a, safe_e = point2 ? 1.0 : e, denom = a * e - b * b;
     double s = denom > 1e-12 ? clip01((b * f - c * e) / denom) : 0.0, t = (b * s + f) / safe_e;
@@ -630,7 +629,7 @@ static void closest_points(const double *p1, const double *q1, const double *p2,
 }
 
 static int capsule_pairs(int B, const double *frames, int C, const double *capsules, int H, const double *obstacles,
-                         double within, double max_distance, double *out) {
+                         double within, double *out) {
     int k = 0;
     for (int ci = 0; ci < C; ci++) {
         const double *capsule = capsules + (size_t)ci * CAPSULE_COLUMNS;
@@ -639,8 +638,8 @@ static int capsule_pairs(int B, const double *frames, int C, const double *capsu
         const double *R = frames + (size_t)body * 12, *position = R + 9;
         double start[3], end[3], centre[3];
         for (int i = 0; i < 3; i++) {
-            start[i] = position[i] + dot3(R + 3 * i, capsule + CAPSULE_START);
-            end[i] = position[i] + dot3(R + 3 * i, capsule + CAPSULE_END);
+            start[i] = position[i] + dot(3, R + 3 * i, capsule + CAPSULE_START);
+            end[i] = position[i] + dot(3, R + 3 * i, capsule + CAPSULE_END);
             centre[i] = 0.5 * (start[i] + end[i]);
         }
         for (int hi = 0; hi < H; hi++) {
@@ -648,13 +647,13 @@ static int capsule_pairs(int B, const double *frames, int C, const double *capsu
             double offset[3];
             for (int i = 0; i < 3; i++)
                 offset[i] = 0.5 * (obstacle[OBSTACLE_START + i] + obstacle[OBSTACLE_END + i]) - centre[i];
-            if (!(sqrt(dot3(offset, offset)) - capsule[CAPSULE_BOUND] - obstacle[OBSTACLE_BOUND] <= within)) continue;
+            if (!(sqrt(dot(3, offset, offset)) - capsule[CAPSULE_BOUND] - obstacle[OBSTACLE_BOUND] <= within)) continue;
             double *pair = out + (size_t)k * PAIR_COLUMNS, *point = pair + PAIR_POINT, *other = pair + PAIR_OTHER;
             closest_points(start, end, obstacle + OBSTACLE_START, obstacle + OBSTACLE_END, point, other);
             double direction[3] = {other[0] - point[0], other[1] - point[1], other[2] - point[2]};
-            double norm = sqrt(dot3(direction, direction));
+            double norm = sqrt(dot(3, direction, direction));
             double distance = norm - capsule[CAPSULE_RADIUS] - obstacle[OBSTACLE_RADIUS];
-            if (!(distance <= max_distance)) continue;
+            if (!(distance <= within)) continue;
             for (int i = 0; i < 3; i++) pair[PAIR_NORMAL + i] = norm > 1e-9 ? direction[i] / norm : (i == 2);
             pair[PAIR_CAPSULE] = ci;
             pair[PAIR_BODY] = body;
@@ -856,7 +855,7 @@ static int depth_cloud(int height, int width, const float *depth, const double *
             }
             if (inside && focus) {
                 double offset[3] = {p[0] - focus[0], p[1] - focus[1], p[2] - focus[2]};
-                inside = dot3(offset, offset) <= squared_radius;
+                inside = dot(3, offset, offset) <= squared_radius;
             }
             k += inside;
         }
@@ -1128,16 +1127,16 @@ done:
 
 static PyObject *py_capsule_pairs(PyObject *self, PyObject *const *args, Py_ssize_t nargs) {
     (void)self;
-    if (!expect_args(nargs, 6, "capsule_pairs(frames, capsules, obstacles, within, max_distance, out)")) return NULL;
+    if (!expect_args(nargs, 5, "capsule_pairs(frames, capsules, obstacles, within, out)")) return NULL;
     Py_buffer vframes = {0}, vcapsules = {0}, vobstacles = {0}, vout = {0};
     Py_buffer *const views[] = {&vframes, &vcapsules, &vobstacles, &vout};
     PyObject *result = NULL;
-    double within = PyFloat_AsDouble(args[3]), max_distance = PyFloat_AsDouble(args[4]);
-    if (PyErr_Occurred()) return NULL;
+    double within = PyFloat_AsDouble(args[3]);
+    if (within == -1.0 && PyErr_Occurred()) return NULL;
     if (!get_matrix(args[0], &vframes, 0, 2, 12, "frames") ||
         !get_matrix(args[1], &vcapsules, 0, 2, CAPSULE_COLUMNS, "capsules") ||
         !get_matrix(args[2], &vobstacles, 0, 2, OBSTACLE_COLUMNS, "obstacles") ||
-        !get_matrix(args[5], &vout, 1, 2, PAIR_COLUMNS, "out"))
+        !get_matrix(args[4], &vout, 1, 2, PAIR_COLUMNS, "out"))
         goto done;
     Py_ssize_t B = rows_of(&vframes), C = rows_of(&vcapsules), H = rows_of(&vobstacles);
     if (!vframes.obj || !vcapsules.obj || !vobstacles.obj || rows_of(&vout) < C * H) {
@@ -1145,8 +1144,7 @@ static PyObject *py_capsule_pairs(PyObject *self, PyObject *const *args, Py_ssiz
                                           "out (at least C*H x 13)");
         goto done;
     }
-    int k = capsule_pairs((int)B, vframes.buf, (int)C, vcapsules.buf, (int)H, vobstacles.buf, within, max_distance,
-                          vout.buf);
+    int k = capsule_pairs((int)B, vframes.buf, (int)C, vcapsules.buf, (int)H, vobstacles.buf, within, vout.buf);
     if (k < 0)
         PyErr_SetString(PyExc_ValueError, "capsules: a body index outside frames");
     else
@@ -1368,7 +1366,7 @@ static PyMethodDef methods[] = {
     {"closest_points", (PyCFunction)(void (*)(void))py_closest_points, METH_FASTCALL,
      "closest_points(p1, q1, p2, q2, out1, out2): the closest points of segments [p1, q1], [p2, q2] (N x 3 each)."},
     {"capsule_pairs", (PyCFunction)(void (*)(void))py_capsule_pairs, METH_FASTCALL,
-     "capsule_pairs(frames, capsules, obstacles, within, max_distance, out) -> k: robot capsule / obstacle pairs."},
+     "capsule_pairs(frames, capsules, obstacles, within, out) -> k: robot capsule / obstacle pairs."},
     {"distance_rows", (PyCFunction)(void (*)(void))py_distance_rows, METH_FASTCALL,
      "distance_rows(pairs, jacobians, origins, rows): the pairs' distance rate rows into rows (k x n)."},
     {"damper", (PyCFunction)(void (*)(void))py_damper, METH_FASTCALL,

@@ -101,7 +101,7 @@ def closest_human_distance(tmp_path, robot, guard: bool) -> float:
     for _ in range(3000):
         loop.tick()
         probe.set_obstacles(humans(data))
-        closest = min(closest, float(probe.closest(loop.configuration()).distance.min()))
+        closest = min(closest, float(probe.geometry(loop.configuration())[1].min(initial=np.inf)))
     return closest
 
 

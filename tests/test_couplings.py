@@ -52,6 +52,7 @@ def test_the_welds_rows_are_found_again_when_another_equality_switches():
     assert before < fit.eq
     cap, marker = model.body("cap").id, model.body("marker").id
     data.xfrc_applied[cap, 2], data.xfrc_applied[marker, 2] = 3.0, -3.0
+    firsts = set()
     for i in range(400):
         data.eq_active[before] = (i // 100) % 2 == 0  # off and on every 0.1 s
         mujoco.mj_step(model, data)
@@ -60,4 +61,6 @@ def test_the_welds_rows_are_found_again_when_another_equality_switches():
         )
         axis = data.xmat[fit.body].reshape(3, 3)[:, 2]
         assert fit.axial_force(data) == abs(float(data.efc_force[rows[:3]] @ axis))
+        firsts.add(int(rows[0]))
+    assert len(firsts) == 2  # the weld's rows did move
     assert fit.axial_force(data) > 2.0  # the fit carries the pull

@@ -265,8 +265,9 @@ class DistanceModel:
         get closer, but no escape speed is demanded, so that :math:`\dot q = 0` stays feasible and the QP never
         becomes infeasible because of a distance."""
         self.age += 1
-        if len(self.distances) == 0 or self.q0 is None:
+        if len(self.distances) == 0:
             return None
+        assert self.q0 is not None, "update() sets q0 with the distances"
         rows, bound = np.empty_like(self.rows), np.empty_like(self.distances)
         active = _kernels.damper(self.rows, self.distances, q, self.q0, activation, margin, gain, rows, bound)
         if active == 0:
@@ -326,18 +327,8 @@ def robot_capsules(bodies: tuple[str, ...]) -> list[tuple[str, np.ndarray, np.nd
     ]
 
 
-class CapsulePairs(NamedTuple):
-    """Closest points of robot capsule / obstacle pairs."""
-
-    robot: np.ndarray  #: (P,) index of the robot capsule
-    obstacle: np.ndarray  #: (P,) index of the obstacle
-    point_robot: np.ndarray  #: (P, 3) closest point on the robot capsule's segment [m]
-    point_obstacle: np.ndarray  #: (P, 3) closest point on the obstacle's segment [m]
-    distance: np.ndarray  #: (P,) surface distance [m] (< 0: overlapping)
-
-
-#: Columns of a ``_kernels.capsule_pairs`` row.
-_PAIR_CAPSULE, _PAIR_BODY, _PAIR_OBSTACLE, _PAIR_POINT, _PAIR_OTHER, _PAIR_NORMAL, _PAIR_DISTANCE = 0, 1, 2, 3, 6, 9, 12
+#: Columns of a ``_kernels.capsule_pairs`` row that Python reads: the robot body's index and the surface distance.
+_PAIR_BODY, _PAIR_DISTANCE = 1, 12
 
 
 class HumanDistanceConstraint(Constraint):
@@ -376,7 +367,7 @@ class HumanDistanceConstraint(Constraint):
         self._origins = np.empty((len(self.bodies), 3))
         self.obstacles: Capsules | None = None
         self._obstacles = np.empty((0, _kernels.OBSTACLE_COLUMNS))
-        self._pairs = np.empty((0, _kernels.PAIR_COLUMNS))
+        self._rows = np.empty((0, _kernels.PAIR_COLUMNS))  # capsule_pairs' output
         self._kept: tuple[tuple[str, ...], np.ndarray] | None = None  # (bodies, which of them are human_links)
         self.model = DistanceModel(period=GEOMETRY_PERIOD)
 
@@ -402,34 +393,18 @@ class HumanDistanceConstraint(Constraint):
         self.obstacles = Capsules(start, end, radius, tuple(b for b, k in zip(obstacles.bodies, kept) if k))
         bound = 0.5 * np.sqrt(np.einsum("ki,ki->k", end - start, end - start)) + radius
         self._obstacles = np.column_stack([start, end, radius, bound])
-        if len(self._pairs) < len(self._capsules) * len(start):
-            self._pairs = np.empty((len(self._capsules) * len(start), _kernels.PAIR_COLUMNS))
+        if len(self._rows) < len(self._capsules) * len(start):
+            self._rows = np.empty((len(self._capsules) * len(start), _kernels.PAIR_COLUMNS))
 
-    def _closest(self, config: Configuration, within: float, max_distance: float) -> np.ndarray:
-        """The ``_kernels.capsule_pairs`` rows of the pairs whose bounding spheres are at most ``within`` [m] apart and
-        whose surfaces at most ``max_distance`` [m]."""
+    def _pairs(self, config: Configuration, within: float) -> np.ndarray:
+        """The ``_kernels.capsule_pairs`` rows of the pairs whose bounding spheres and surfaces are at most ``within``
+        [m] apart."""
         for b, body in enumerate(self.bodies):
             pose = config.pose(body)
             self._frames[b, :9] = pose.rotation.ravel()
             self._frames[b, 9:] = pose.position
-        count = _kernels.capsule_pairs(self._frames, self._capsules, self._obstacles, within, max_distance, self._pairs)
-        return self._pairs[:count]
-
-    def closest(self, config: Configuration, within: float = np.inf) -> CapsulePairs | None:
-        """The pairs whose bounding spheres are less than ``within`` [m] apart, with their exact closest points
-        and surface distance; None without obstacles or candidates."""
-        if self.obstacles is None:
-            return None
-        pairs = self._closest(config, within, np.inf)
-        if len(pairs) == 0:
-            return None
-        return CapsulePairs(
-            pairs[:, _PAIR_CAPSULE].astype(int),
-            pairs[:, _PAIR_OBSTACLE].astype(int),
-            pairs[:, _PAIR_POINT : _PAIR_POINT + 3].copy(),
-            pairs[:, _PAIR_OTHER : _PAIR_OTHER + 3].copy(),
-            pairs[:, _PAIR_DISTANCE].copy(),
-        )
+        count = _kernels.capsule_pairs(self._frames, self._capsules, self._obstacles, within, self._rows)
+        return self._rows[:count]
 
     def geometry(self, config: Configuration) -> tuple[np.ndarray, np.ndarray]:
         r"""Rows (k, n) and distances (k,) [m] of the pairs within ``activation`` + TRACKING_MARGIN, exact:
@@ -438,7 +413,7 @@ class HumanDistanceConstraint(Constraint):
         if self.obstacles is None:
             return np.zeros((0, config.n)), np.zeros(0)
         track = self.activation + TRACKING_MARGIN
-        pairs = self._closest(config, track, track)
+        pairs = self._pairs(config, track)
         for b in np.unique(pairs[:, _PAIR_BODY]).astype(int):
             self._jacobians[6 * b : 6 * b + 6] = config.jacobian(self.bodies[b])
             self._origins[b] = config.pose(self.bodies[b]).position

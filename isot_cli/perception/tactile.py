@@ -208,8 +208,8 @@ class SkinDeflection:
         return self(data.sensordata[self._idx])
 
     def depths(self, data: mujoco.MjData) -> np.ndarray:
-        """The marker taxel depths (pads, n) [m]."""
-        return data.sensordata[self._idx].copy()
+        """The marker taxel depths (pads, n) [m] (a copy: indexed by an array)."""
+        return data.sensordata[self._idx]
 
 
 def force_features(deformation: np.ndarray) -> np.ndarray:

@@ -47,6 +47,7 @@ class _Reference:
     What does not depend on time is computed when the motion is set."""
 
     def __init__(self) -> None:
+        self._state = np.empty(_kernels.REFERENCE_COLUMNS)  # state()'s buffer while the reference moves
         self.hold(np.zeros(3), np.eye(3), 0.0)
 
     @property
@@ -81,7 +82,6 @@ class _Reference:
         self._twist = np.concatenate([self._displacement, omega])  # the twist per unit of ds/dt
         goal = [self.goal_position, self.goal_quat, self._goal_rotation.ravel(), _ZERO_TWIST]
         self._goal_state = np.concatenate(goal)  # the state() of a held reference
-        self._state = np.empty(_kernels.REFERENCE_COLUMNS)
 
     def at(self, t: float) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
         """Reference position [m], unit quaternion, its rotation matrix and base-frame twist [v; omega] ([m/s],
