@@ -120,3 +120,6 @@ transitions:
   - {from: manipulate, to: release, cause: open palm, when: [{signal: leader_open_palm, above: 0.5, for: 0.2}]}
   - {from: release, to: home, cause: leader back at home, when: [{signal: leader_at_home, above: 0.5, for: 0.3}]}
 timeout: 40.0
+# Table I reads the follower's wrist from the simulator (truth) or, as the paper does, through the skeleton-tracking
+# chain above (tracker); the report shows both either way (docs/metrics.md, "Where the data comes from").
+metrics: {source: truth}

@@ -71,3 +71,28 @@ def test_one_colour_per_state_across_runs():
     )
     assert list(colours) == ["home", "pregrasp", "grasp", "release"]
     assert len(set(colours.values())) == 4
+
+
+def test_the_measurement_section_sets_both_sources_and_their_verdicts_side_by_side():
+    from isot_cli.metrics.measurement import MeasurementChain
+    from isot_cli.metrics.run import run_metrics
+    from isot_cli.report.markdown import CHAIN_ROWS, _measurement_section
+    from tests.test_measurement import chain
+    from tests.test_metrics import synthetic_trial
+
+    def summary(shift, seed):
+        trials = [synthetic_trial(k, shift=(shift * k, 0.0, 0.0)) for k in range(4)]
+        noisy = MeasurementChain("truth", chain(pixel_noise=0.5, depth_noise=0.004), seed)
+        return run_metrics(trials, False, None, noisy)
+
+    runs = {
+        ("HRC", "bolt_nut"): (None, {}, summary(0.001, 1), []),
+        ("HHC", "bolt_nut"): (None, {}, summary(0.02, 2), []),
+    }
+    lines = _measurement_section(runs)
+    table = [line for line in lines if line.startswith("| ") and "truth → tracker" in line]
+    assert len(table) == len(CHAIN_ROWS) and all(line.count(" → ") == 3 for line in table)  # label + 2 runs
+    verdicts = [line for line in lines if "| Task 1 |" in line]
+    assert len(verdicts) == 4  # the four claims that read the wrist, for the one task with both conditions
+    assert all(line.split("|")[3].strip() and line.split("|")[4].strip() for line in verdicts)
+    assert _measurement_section({("HRC", "bolt_nut"): (None, {}, {"summary": {}}, [])}) == []

@@ -363,6 +363,16 @@ class LogSpec(StrictModel):
     )
 
 
+class MetricsSpec(StrictModel):
+    """Where the Table I values read the follower's wrist from (docs/metrics.md, "Where the data comes from")."""
+
+    source: Literal["truth", "tracker"] = Field(
+        "truth",
+        description="truth: the simulator's wrist; tracker: the wrist through the task's skeleton-tracking chain "
+        "(the paper's measurement); the other source is reported beside it",
+    )
+
+
 class TaskFile(FileModel):
     name: str
     label: str = ""
@@ -376,6 +386,7 @@ class TaskFile(FileModel):
     transitions: list[TransitionSpec] = Field(min_length=1)
     timeout: float = Field(40.0, gt=0, description="a trial fails when it has not ended by then [s]")
     log: LogSpec = LogSpec()
+    metrics: MetricsSpec = MetricsSpec()
 
     @property
     def kinds(self) -> dict[str, StateKind]:

@@ -10,6 +10,7 @@ from collections.abc import Mapping, Sequence
 
 import numpy as np
 
+from isot_cli.metrics.measurement import SOURCES, MeasurementChain, with_source
 from isot_cli.metrics.perception import perception_metrics, summarize_perception
 from isot_cli.metrics.table1 import VALUES, Kinds, summarize, trial_metrics, wrist_path
 
@@ -21,15 +22,63 @@ TABLE_KEYS = ("trials", "failures", "approach_frame", "posture_repeatability_r")
 )
 
 
+#: The Table I values read from the follower's wrist: the ones the measurement chain moves.
+WRIST_VALUES = (
+    "approach_dr_mean_m",
+    "approach_dr_std_m",
+    "approach_dtheta_mean_rad",
+    "approach_dtheta_std_rad",
+    "latency_s",
+    "motion_s",
+    "posture_deviation_pct",
+    "repeatability_C",
+)
+
+
 def run_metrics(
-    trials: Sequence[tuple[dict, Mapping[str, np.ndarray]]], pipeline: bool, kinds: Kinds | None = None
+    trials: Sequence[tuple[dict, Mapping[str, np.ndarray]]],
+    pipeline: bool,
+    kinds: Kinds | None = None,
+    chain: MeasurementChain | None = None,
 ) -> dict:
     """``metrics.json``'s content, ``{"summary", "trials"}``, from the trials' ``(trial_NNNN.json content, time
     series)`` (an empty time series for a trial that raised); the perception errors only for trials that perceived
     through the pipelines (the oracle's estimates are the truth). ``kinds``: the task's state kinds by name
-    (:attr:`~isot_cli.config.experiment.TaskFile.kinds`; ``None``: each name is its kind)."""
+    (:attr:`~isot_cli.config.experiment.TaskFile.kinds`; ``None``: each name is its kind). ``chain``: the run's
+    measurement chain (:func:`~isot_cli.metrics.measurement.chain_from_manifest`): the Table I values come from its
+    source, and the summary's ``wrist_by_source`` gives the wrist-based values from both sources; without one, from
+    the truth alone."""
+    ordered = sorted(trials, key=lambda trial: trial[0]["index"])
+    sources = SOURCES if chain is not None else ("truth",)
+    by_source = {source: _source_metrics(ordered, pipeline, kinds, chain, source) for source in sources}
+    rows, summary = by_source[chain.source if chain is not None else "truth"]
+    extra: dict = {"approach_frame": APPROACH_FRAME}
+    if chain is not None:
+        extra["metrics_source"] = chain.source
+        extra["wrist_by_source"] = {
+            source: {key + suffix: other[key + suffix] for key in WRIST_VALUES for suffix in ("", "_ci95")}
+            for source, (_, other) in by_source.items()
+        }
+    return {
+        "summary": summary
+        | summarize_perception(rows)
+        | extra
+        | summarize_limits(rows)
+        | {"failure_taxonomy": failure_taxonomy(rows)},
+        "trials": rows,
+    }
+
+
+def _source_metrics(
+    trials: Sequence[tuple[dict, Mapping[str, np.ndarray]]],
+    pipeline: bool,
+    kinds: Kinds | None,
+    chain: MeasurementChain | None,
+    source: str,
+) -> tuple[list[dict], dict]:
+    """The per-trial rows and the Table I summary with the wrist read from ``source``."""
     rows, paths = [], []
-    for meta, log in sorted(trials, key=lambda trial: trial[0]["index"]):
+    for meta, log in trials:
         row = {
             "index": meta["index"],
             "success": meta["success"],
@@ -39,20 +88,15 @@ def run_metrics(
         if meta.get("limits") is not None:
             row["limits"] = meta["limits"]
         if log:
+            if source == "tracker" and chain is not None:
+                log = with_source(log, chain, meta["index"])
             row |= trial_metrics(log, meta["events"], meta["transitions"], kinds)
             row |= perception_metrics(log) if pipeline else {}
             path = wrist_path(log, meta["events"]) if meta["success"] else None
             if path is not None:
                 paths.append(path)
         rows.append(row)
-    return {
-        "summary": summarize(rows, paths)
-        | summarize_perception(rows)
-        | {"approach_frame": APPROACH_FRAME}
-        | summarize_limits(rows)
-        | {"failure_taxonomy": failure_taxonomy(rows)},
-        "trials": rows,
-    }
+    return rows, summarize(rows, paths)
 
 
 #: (pattern of a trial's failure, its class in the taxonomy; groups fill the class's braces).
@@ -109,8 +153,11 @@ def summarize_limits(rows: Sequence[dict]) -> dict:
 
 
 def table_cell(summary: Mapping) -> dict:
-    """One condition and task of ``table.json``: the Table I values with their n and 95 % intervals."""
-    return {key: summary[key] for key in TABLE_KEYS}
+    """One condition and task of ``table.json``: the Table I values with their n and 95 % intervals (and, for a run
+    with a measurement chain, its source and the wrist-based values from both sources)."""
+    return {key: summary[key] for key in TABLE_KEYS} | {
+        key: summary[key] for key in ("metrics_source", "wrist_by_source") if key in summary
+    }
 
 
 def table_text(table: Mapping) -> str:

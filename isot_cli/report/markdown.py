@@ -8,6 +8,7 @@ from pathlib import Path
 
 from isot_cli import environment
 from isot_cli.metrics.findings import CLAIMS, SIMILAR_MARGIN, trials_to_resolve, verdict
+from isot_cli.metrics.run import WRIST_VALUES
 from isot_cli.metrics.table1 import LAG_PARTS, ONE_FINDING, WINDOWS
 from isot_cli.perception import models as trained
 from isot_cli.report.figures import RunData, figure_jobs, shown_trial
@@ -149,6 +150,58 @@ def _findings(runs: dict) -> list[str]:
                 f"| {claim.text} | {TASK_LABELS[task]} | {paper} | {ours} | {decided} | "
                 f"{'—' if needed is None else needed} |"
             )
+    return lines + [""]
+
+
+#: The wrist-based Table I values beside each other by source: (summary key, label, digits).
+CHAIN_ROWS = (
+    ("approach_dr_mean_m", "approach Δr (m)", 4),
+    ("approach_dtheta_mean_rad", "approach Δθ (rad)", 4),
+    ("latency_s", "latency (s)", 2),
+    ("motion_s", "motion (s)", 2),
+    ("posture_deviation_pct", "posture deviation (%)", 2),
+    ("repeatability_C", "C", 3),
+)
+
+
+def _measurement_section(runs: dict) -> list[str]:
+    """The wrist-based values from the simulator's truth and through the tracking chain, per run, and the verdicts
+    of the claims that rest on them under each source; nothing for runs recorded without the chain."""
+    chained = {key: v[2]["summary"] for key, v in runs.items() if "wrist_by_source" in v[2]["summary"]}
+    if not chained:
+        return []
+    source = next(iter(chained.values()))["metrics_source"]
+    lines = [
+        "## Where the data comes from: truth and the tracking chain",
+        "",
+        "The paper computes its metrics from the skeleton tracker's data. Each wrist-based value, mean [95 % "
+        "interval], read from the simulator's wrist (*truth*) and through the task's tracking chain (*tracker*: "
+        "the tracking camera's pixel and depth noise, rate, delay and low-pass; docs/metrics.md). Table I above "
+        f"uses *{source}*.",
+        "",
+        "| value | " + " | ".join(f"{c} {TASK_LABELS.get(t, t)}" for c, t in chained) + " |",
+        "|---|" + "---|" * len(chained),
+    ]
+    for key, label, digits in CHAIN_ROWS:
+        cells = [
+            f"{_ci(summary['wrist_by_source']['truth'], key, digits)} → "
+            f"{_ci(summary['wrist_by_source']['tracker'], key, digits)}"
+            for summary in chained.values()
+        ]
+        lines.append(f"| {label}: truth → tracker | " + " | ".join(cells) + " |")
+    verdicts = []
+    for claim in CLAIMS:
+        if not all(key in WRIST_VALUES for key in claim.keys):
+            continue
+        for task in TASK_LABELS:
+            if ("HRC", task) in chained and ("HHC", task) in chained:
+                by = [chained[(c, task)]["wrist_by_source"] for c in ("HRC", "HHC")]
+                verdicts.append(
+                    f"| {claim.text} | {TASK_LABELS[task]} | {verdict(claim, by[0]['truth'], by[1]['truth'])} | "
+                    f"{verdict(claim, by[0]['tracker'], by[1]['tracker'])} |"
+                )
+    if verdicts:
+        lines += ["", "| claim | task | reproduced (truth) | reproduced (tracker) |", "|---|---|---|---|", *verdicts]
     return lines + [""]
 
 
@@ -349,6 +402,7 @@ def render(directory: Path) -> str:
         "",
     ]
     lines += _findings(runs)
+    lines += _measurement_section(runs)
     lines += [
         "## Success and failures",
         "",

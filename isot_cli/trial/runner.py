@@ -25,6 +25,7 @@ from isot_cli.config.overrides import validate_overridden
 from isot_cli.config.references import resolve_task, sha256, task_references
 from isot_cli.config.source import load_yaml
 from isot_cli.errors import InputError, Problem
+from isot_cli.metrics.measurement import MeasurementChain, camera_entry, chain_from_manifest
 from isot_cli.metrics.run import run_metrics
 from isot_cli.metrics.table1 import Kinds, state_kinds
 from isot_cli.trial.engine import Finished, TrialJob, run_jobs
@@ -102,6 +103,7 @@ def _manifest(run: RunSpec) -> dict:
         "files": task.resolved,
         **environment.record(),
         "replay": manifest_entry(plan),
+        "tracking_camera": camera_entry(plan.scene.load().model),
     }
 
 
@@ -146,7 +148,8 @@ def run_all(runs: list[RunSpec], jobs: int | None = None, progress: Callable[[in
     for run in runs:
         key = str(run.out)
         done = sorted(results[key], key=lambda r: r.index)
-        metrics = metrics_from_results(done, pipeline=run.plan.pipeline, kinds=run.plan.task.kinds)
+        chain = chain_from_manifest(json.loads(json.dumps(manifests[key])))
+        metrics = metrics_from_results(done, run.plan.pipeline, run.plan.task.kinds, chain)
         (run.out / "metrics.json").write_text(metrics_text(metrics))
         timing = {
             "wall_time_s": time.perf_counter() - started,
@@ -200,11 +203,13 @@ def _write_trial(out: Path, result) -> None:
     stem.with_suffix(".json").write_text(json.dumps(_trial_record(result), indent=2) + "\n")
 
 
-def metrics_from_results(results, pipeline: bool = True, kinds: Kinds | None = None) -> dict:
+def metrics_from_results(
+    results, pipeline: bool = True, kinds: Kinds | None = None, chain: MeasurementChain | None = None
+) -> dict:
     """``metrics.json``'s content from the trials as they were written (events rounded as in trial_NNNN.json), so
     that :func:`recompute_metrics` gives the same bytes (``kinds``: the task's state kinds, which the manifest's
-    ``config`` records)."""
-    return run_metrics([(_trial_record(r), r.log) for r in results], pipeline, kinds)
+    ``config`` records; ``chain``: the run's measurement chain, from its manifest)."""
+    return run_metrics([(_trial_record(r), r.log) for r in results], pipeline, kinds, chain)
 
 
 def metrics_text(metrics: dict) -> str:
@@ -242,6 +247,7 @@ def recompute_metrics(directory: Path) -> dict:
         load_trials(directory),
         pipeline=manifest["perception"] == "pipeline",
         kinds=state_kinds(manifest.get("config")),
+        chain=chain_from_manifest(manifest),
     )
 
 
