@@ -141,7 +141,9 @@ def test_the_pipeline_detects_only_in_the_states_it_is_active_in(task):
     """``detection.active: [pregrasp, grasp]`` in the bolt task: in home nothing is rendered and nothing is
     published; each state localizes afresh."""
     assert list(task.perception.detection.active) == ["pregrasp", "grasp"]
-    task = load_task(C.TASKS_DIR / "bolt_nut.yaml", ["perception.detection.focus_on_wrist=false"])  # no leader
+    task = load_task(
+        C.TASKS_DIR / "bolt_nut.yaml", ["perception.detection.focus_on_wrist=false", "perception.realism=ideal"]
+    )  # no leader
     model = copy.deepcopy(load_scene(task.scene, timing=sensor_timing(task.perception)).model)
     data = scene_data(model, task, in_view=True)
     leader = Leader(model, data, task.leader, task.object, draw_leader(task.leader, np.random.default_rng(0)))

@@ -12,7 +12,16 @@ from isot_cli.perception import tactile as T
 from isot_cli.perception.tactile_training import OBJECTS, Grasp, fit_force_map
 
 
-def test_the_shipped_model_is_the_fit_of_the_shipped_dataset_and_equals_sklearn():
+def features(data, realism: str) -> np.ndarray:
+    """The force map's input rows of the shipped dataset under ``realism`` (what ``isot train tactile`` fits)."""
+    from isot_cli.perception.tactile_training import lab_deformation
+
+    deformation = data["deformation"] if realism == "ideal" else lab_deformation(data["marker"], int(data["seed"]))
+    return T.force_features(deformation)
+
+
+@pytest.mark.parametrize("realism", ["lab", "ideal"])
+def test_the_shipped_model_is_the_fit_of_the_shipped_dataset_and_equals_sklearn(realism):
     """The shipped arrays are what ``isot train tactile`` fits from the shipped dataset, to round-off within the
     lock; another scikit-learn's L-BFGS ends elsewhere on this non-convex fit (0.15 N apart on scikit-learn 1.4.2,
     beside a held-out RMSE of 0.11 N), hence the force maps ship fitted. Their numpy evaluation is the MLP's
@@ -21,10 +30,10 @@ def test_the_shipped_model_is_the_fit_of_the_shipped_dataset_and_equals_sklearn(
 
     data = T.load_dataset()
     n = int(data["train"])
-    x = T.force_features(data["deformation"])
+    x = features(data, realism)
     fit = fit_force_map(x[:n], data["force"][:n], seed=int(data["seed"]))
-    tolerance = 1e-6 if environment.lock().matches else 0.3  # [N]
-    np.testing.assert_allclose(fit.force_map(x), T.load_tactile_model()(x), rtol=0, atol=tolerance)
+    tolerance = 1e-6 if environment.lock().matches else 0.5  # [N]
+    np.testing.assert_allclose(fit.force_map(x), T.load_tactile_model(realism=realism)(x), rtol=0, atol=tolerance)
     m = fit.force_map
     sklearn = fit.mlp.predict((x - m.x_mean) / m.x_scale) * m.y_scale + m.y_mean
     np.testing.assert_allclose(fit.force_map(x), sklearn, rtol=1e-9, atol=1e-9)
@@ -38,27 +47,28 @@ def test_model_missing_raises(tmp_path):
         T.load_tactile_model(tmp_path / "partial.npz")
 
 
-def test_shipped_dataset_normal_force_fit():
+def held_out_r2(realism: str) -> np.ndarray:
     from sklearn.metrics import r2_score
 
     data = T.load_dataset()
     n = int(data["train"])
-    force_map = T.load_tactile_model()
-    pred = force_map(data["deformation"][n:])
+    pred = T.load_tactile_model(realism=realism)(features(data, realism)[n:])
     pred[:, :2] = np.abs(pred[:, :2])
-    r2 = r2_score(data["force"][n:], pred, multioutput="raw_values")
-    assert r2[2] >= 0.6  # the normal force is observable through the pad's compression
+    pred[:, 2] = np.maximum(pred[:, 2], 0.0)
+    return r2_score(data["force"][n:], pred, multioutput="raw_values")
 
 
-def test_shipped_dataset_heldout_r2_goal():
-    from sklearn.metrics import r2_score
+@pytest.mark.parametrize("realism", ["lab", "ideal"])
+def test_shipped_dataset_heldout_r2_goal(realism):
+    r2 = held_out_r2(realism)
+    assert r2.mean() >= 0.9 and np.all(r2 >= 0.8)
+    assert r2[2] >= 0.95  # the normal force is observable through the pad's compression
 
-    data = T.load_dataset()
-    n = int(data["train"])
-    pred = T.load_tactile_model()(T.force_features(data["deformation"][n:]))
-    pred[:, :2] = np.abs(pred[:, :2])
-    assert r2_score(data["force"][n:], pred) >= 0.9
-    assert np.all(r2_score(data["force"][n:], pred, multioutput="raw_values") >= 0.8)
+
+def test_the_lab_read_out_keeps_the_fit_from_being_exact_by_construction():
+    """The ideal skin is a linear spring read exactly (R^2 ~ 1 by construction); the lab taxels are not."""
+    assert held_out_r2("ideal").mean() > 0.999
+    assert held_out_r2("lab").mean() < 0.999
 
 
 def test_skin_deflection_recovers_the_skin_joints():

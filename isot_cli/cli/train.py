@@ -46,14 +46,21 @@ def tactile(
     train_samples: Annotated[int, typer.Option(min=10, help="training grasps")] = 100,
     test_samples: Annotated[int, typer.Option(min=5, help="held-out grasps")] = 20,
     refit: RefitOption = False,
+    realism: Annotated[
+        str, typer.Option(help="lab: read the taxels through their errors (docs/sensing.md); ideal: exactly")
+    ] = "lab",
 ) -> None:
     """Grasp objects in simulation, fit the tactile force map f = Neural(D_x, D_y, D_z) (MLP, 5 hidden neurons)
-    against ``mj_contactForce`` labels, write it (plain arrays) and report its held-out R^2 and RMSE [N]."""
+    against ``mj_contactForce`` labels, write it (plain arrays) and report its held-out R^2, RMSE [N] and RMSE as
+    % of full scale."""
     from isot_cli.perception.tactile_training import train_tactile
 
     with error_edge():
-        result = train_tactile(out, seed=seed, train_samples=train_samples, test_samples=test_samples, refit=refit)
-    _finish(out / trained.TACTILE_SUMMARY, result)
+        _, summary_name = trained.tactile_files(realism)
+        result = train_tactile(
+            out, seed=seed, train_samples=train_samples, test_samples=test_samples, refit=refit, realism=realism
+        )
+    _finish(out / summary_name, result)
 
 
 def _finish(summary_path: Path, result: trained.TrainingResult) -> None:

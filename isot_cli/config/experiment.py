@@ -7,6 +7,7 @@ from typing import Annotated, ClassVar, Literal
 
 from pydantic import Field, model_validator
 
+from isot_cli.config.sensing import SensorErrors
 from isot_cli.config.source import did_you_mean
 from isot_cli.config.validation import FileModel, StrictModel
 from isot_cli.signals import HUMAN_SIGNALS, SIGNALS
@@ -237,8 +238,12 @@ class TrackingSpec(StrictModel):
 
     rate: float = Field(5.0, gt=0, le=100, description="frame rate: the sensors' interval is 1 / rate [Hz]")
     delay: float = Field(0.1, ge=0, le=1, description="processing latency: the camprojection sensors' delay [s]")
-    pixel_noise: float = Field(0.5, ge=0, description="SD of the keypoint pixel coordinates [px]")
-    depth_noise: float = Field(0.004, ge=0, description="SD of the depth reading [m]")
+    pixel_noise: float = Field(
+        0.5, ge=0, description="realism ideal: SD of the keypoint pixel coordinates (lab: errors.keypoints) [px]"
+    )
+    depth_noise: float = Field(
+        0.004, ge=0, description="realism ideal: SD of the depth reading (lab: errors.depth.tracking) [m]"
+    )
     depth_window: int = Field(
         2, ge=0, le=10, description="depth at a keypoint: median over this many pixels around it [px]"
     )
@@ -301,7 +306,9 @@ class DetectionSpec(DetectorSettings):
 
     rate: float = Field(25.0, gt=0, le=100, description="frame rate [Hz]")
     delay: float = Field(0.04, ge=0, le=1, description="processing latency from capture to signal [s]")
-    depth_noise: float = Field(0.001, ge=0, description="SD of the depth reading [m]")
+    depth_noise: float = Field(
+        0.001, ge=0, description="realism ideal: SD of the depth reading (lab: errors.depth.detection) [m]"
+    )
     object_class: str | None = Field(
         None,
         description="the detector class of the task object (required in "
@@ -344,6 +351,12 @@ class PerceptionSpec(StrictModel):
         "pipeline",
         description="pipeline (the paper's cameras and tactile sensors) or ground_truth (oracle: simulator state)",
     )
+    realism: Literal["lab", "ideal"] = Field(
+        "ideal",
+        description="lab: the sensors' error models (perception.errors, docs/sensing.md); ideal (the ablation): "
+        "Gaussian pixel and depth noise only, exact tactile readings, perfect calibration",
+    )
+    errors: SensorErrors = SensorErrors()
     tracking: TrackingSpec = TrackingSpec()
     detection: DetectionSpec = DetectionSpec()
     tactile: TactileSpec = TactileSpec()

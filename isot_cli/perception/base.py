@@ -43,5 +43,8 @@ class Perception(Protocol):
     def tracked_wrist(self) -> np.ndarray:
         """The leader's wrist as the tracking pipeline estimates it, base frame [m]; NaN without tracking."""
 
+    def log_arrays(self) -> dict[str, np.ndarray]:
+        """What the perception adds to the trial log at the trial's end (docs/logs.md); empty for most."""
+
     def close(self) -> None:
         """Release what the perception holds (renderers); the trial calls it once at its end."""

@@ -60,6 +60,10 @@ class GroundTruthPerception:
     def tracked_wrist(self) -> np.ndarray:
         return np.full(3, np.nan)
 
+    def log_arrays(self) -> dict[str, np.ndarray]:
+        """Nothing: the oracle's readings are the truth the log already holds."""
+        return {}
+
     def close(self) -> None:
         """Nothing to release."""
 

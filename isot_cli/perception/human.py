@@ -78,6 +78,9 @@ class HumanPerception:
     def tracked_wrist(self) -> np.ndarray:
         return self.truth.tracked_wrist()
 
+    def log_arrays(self) -> dict[str, np.ndarray]:
+        return {}
+
     def close(self) -> None:
         self.truth.close()
 

@@ -41,6 +41,11 @@ FIT = "fit"
 #: The last training run's summary (the printed JSON line), read by the report.
 DETECTOR_SUMMARY = "detector_summary.json"
 TACTILE_SUMMARY = "tactile_summary.json"
+#: ``realism`` -> (the tactile model's file, its summary's): the lab model reads the taxels through their errors.
+TACTILE_FILES = {
+    "lab": (TACTILE_MODEL, TACTILE_SUMMARY),
+    "ideal": ("tactile_model_ideal.npz", "tactile_summary_ideal.json"),
+}
 DETECTOR_CONFUSION = "detector_confusion.png"
 #: The datasets' kinds: file name -> the command that makes it.
 DATASETS = {DETECTOR_DATASET: "isot train detector", TACTILE_DATASET: "isot train tactile"}
@@ -222,3 +227,11 @@ def stale(path: Path, generator: str | None = None) -> str | None:
         return f"records no model hashes (made before datasets recorded them); regenerate with {generator}"
     clauses = differences(made, current(generator))
     return f"{'; '.join(clauses)}; regenerate with {generator}" if clauses else None
+
+
+def tactile_files(realism: str) -> tuple[str, str]:
+    """The tactile model's and its summary's file names under ``realism`` (``lab`` or ``ideal``)."""
+    try:
+        return TACTILE_FILES[realism]
+    except KeyError:
+        raise TrainingError(f"unknown realism {realism!r} (valid: {', '.join(TACTILE_FILES)})") from None

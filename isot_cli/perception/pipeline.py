@@ -36,8 +36,11 @@ from isot_cli.perception.detection import (
     object_axis,
 )
 from isot_cli.perception.ground_truth import GroundTruthPerception
+from isot_cli.perception.sensor_errors.calibration import NO_OFFSET, PoseOffset, draw_offset
+from isot_cli.perception.sensor_errors.depth import DepthErrorModel
+from isot_cli.perception.sensor_errors.keypoints import KeypointErrorModel
 from isot_cli.perception.tactile import TactileEstimate, TactilePerception, load_tactile_model, slip_ratio
-from isot_cli.perception.tracking import SkeletonTracker, gestures
+from isot_cli.perception.tracking import SkeletonTracker, TrackerErrors, gestures
 
 #: Pipeline stages whose cost the trial benchmark reports.
 STAGES = ("tracking", "detection_render", "detection", "tactile")
@@ -87,8 +90,17 @@ class DetectionStage:
     """Renders the eye-in-hand depth image at ``rate``, runs the detector, and publishes the task object's
     sighting ``delay`` after the capture."""
 
-    def __init__(self, model: mujoco.MjModel, spec: DetectionSpec, rng: np.random.Generator):
-        self.spec, self.rng = spec, rng
+    def __init__(
+        self,
+        model: mujoco.MjModel,
+        spec: DetectionSpec,
+        rng: np.random.Generator,
+        depth_errors: DepthErrorModel | None = None,
+        hand_eye: PoseOffset = NO_OFFSET,
+    ):
+        """``depth_errors``, ``hand_eye``: the camera's error model and calibration error under ``realism: lab``
+        (None: Gaussian ``depth_noise`` and the true pose)."""
+        self.spec, self.rng, self.depth_errors, self.hand_eye = spec, rng, depth_errors, hand_eye
         classifier = load_classifier()
         if spec.object_class not in classifier.class_names:
             raise InputError(
@@ -124,16 +136,19 @@ class DetectionStage:
         if abs(t - k * self.period) < 0.5 * self.timestep:
             start = time.perf_counter()
             depth = self.camera.render(data)
-            if self.spec.depth_noise > 0:
+            if self.depth_errors is not None:
+                depth = self.depth_errors.image(depth, self.rng)
+            elif self.spec.depth_noise > 0:
                 depth = depth + self.rng.normal(0.0, self.spec.depth_noise, depth.shape).astype(depth.dtype)
             middle = time.perf_counter()
             focus = focus if self.spec.focus_on_wrist and focus is not None and np.all(np.isfinite(focus)) else None
-            detections = self.detector.detect(depth, self.camera.intrinsics, self.camera.pose(data), focus=focus)
+            pose = self.hand_eye.apply(self.camera.pose(data))  # as calibrated
+            detections = self.detector.detect(depth, self.camera.intrinsics, pose, focus=focus)
             assert self.spec.object_class is not None, "a detector class: checked on construction"
             found = locate(detections, self.spec.object_class, self.spec.min_score)
             self.seconds["detection_render"] += middle - start
             self.seconds["detection"] += time.perf_counter() - middle
-            camera = self.camera.pose(data).translation
+            camera = pose.translation
             self.queue.append(
                 (t + self.spec.delay, None if found is None else object_sighting(found, detections, camera, self.spec))
             )
@@ -158,13 +173,42 @@ class PipelinePerception:
         side: str,
         truth: GroundTruthPerception,
         rng: np.random.Generator,
+        error_rng: np.random.Generator | None = None,
     ):
         """``spec``: the task's ``perception``; ``side``: the leader's active arm (``r`` or ``l``), the one
-        tracked; ``rng``: the stream of every pipeline's noise."""
+        tracked; ``rng``: the stream of every pipeline's noise; ``error_rng``: the stream of the lab error models
+        (``realism: lab``; the calibration errors are drawn from it first)."""
         self.spec, self.truth, self.side = spec, truth, side
-        self.tracker = SkeletonTracker(model, spec.tracking, rng)
-        self.detection = DetectionStage(model, spec.detection, rng)
-        self.tactile = TactilePerception(model, force_map=load_tactile_model())
+        lab = spec.realism == "lab"
+        if lab:
+            errors = spec.errors
+            streams = (error_rng if error_rng is not None else np.random.default_rng()).spawn(4)
+            calibration = errors.calibration
+            self.hand_eye = draw_offset(calibration.hand_eye, calibration.scale, streams[0])
+            self.extrinsic = draw_offset(calibration.tracking_extrinsic, calibration.scale, streams[0])
+            tracking_camera = DepthCamera(model, C.TRACKING_CAMERA).intrinsics
+            detection_camera = DepthCamera(model, C.DETECTION_CAMERA).intrinsics
+            tracker_errors = TrackerErrors(
+                KeypointErrorModel(errors.keypoints, streams[1]),
+                DepthErrorModel(errors.depth.tracking, tracking_camera),
+                self.extrinsic,
+            )
+            self.tracker = SkeletonTracker(model, spec.tracking, streams[1], errors=tracker_errors)
+            self.detection = DetectionStage(
+                model,
+                spec.detection,
+                streams[2],
+                DepthErrorModel(errors.depth.detection, detection_camera),
+                self.hand_eye,
+            )
+            self.tactile = TactilePerception(
+                model, force_map=load_tactile_model(), taxel_errors=errors.tactile, rng=streams[3]
+            )
+        else:
+            self.hand_eye = self.extrinsic = NO_OFFSET
+            self.tracker = SkeletonTracker(model, spec.tracking, rng)
+            self.detection = DetectionStage(model, spec.detection, rng)
+            self.tactile = TactilePerception(model, force_map=load_tactile_model(realism="ideal"))
         self.wrist_home: np.ndarray | None = None
         self._seconds = {"tracking": 0.0, "tactile": 0.0}
         self.state: str | None = None  # the state of the last signals
@@ -244,6 +288,24 @@ class PipelinePerception:
                 "slip_ratio": np.nan,
                 "grip_force": 0.0,
             }
+        return out
+
+    def log_arrays(self) -> dict[str, np.ndarray]:
+        """The trial log's sensing record: the calibration errors drawn (translation [m], rotation vector [rad])
+        and, under ``realism: lab``, each tracking frame's true and reported keypoint pixels [px] and person scale
+        [px] (docs/logs.md)."""
+        out = {
+            "calibration_hand_eye": self.hand_eye.as_array(),
+            "calibration_tracking": self.extrinsic.as_array(),
+        }
+        frames = self.tracker.frames
+        n = len(C.COCO18_KEYPOINTS)
+        out |= {
+            "keypoints_t": np.array([f.time for f in frames]),
+            "keypoints_true_px": np.array([f.truth for f in frames]).reshape(-1, n, 2),
+            "keypoints_measured_px": np.array([f.measured for f in frames]).reshape(-1, n, 2),
+            "keypoints_scale_px": np.array([f.scale for f in frames]),
+        }
         return out
 
     def close(self) -> None:

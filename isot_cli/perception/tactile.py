@@ -34,10 +34,12 @@ import mujoco
 import numpy as np
 
 from isot_cli import constants as C
+from isot_cli.config.sensing import TaxelErrors
 from isot_cli.errors import IsotError
 from isot_cli.geometry import quat_to_matrix
 from isot_cli.kernels import kernels
 from isot_cli.perception import models as trained
+from isot_cli.perception.sensor_errors.taxels import TaxelErrorModel
 
 #: Friction coefficient of the paper's grasp stability criterion.
 MU = 0.75
@@ -107,10 +109,11 @@ def load_dataset(path=None) -> dict:
 
 
 @functools.lru_cache(maxsize=4)
-def load_tactile_model(path: Path | None = None) -> TactileForceMap:
-    """The shipped force map (``isot_cli/perception/data/tactile_model.npz``), or the one at ``path``, read once
-    per process; nothing is fitted at run time."""
-    path = trained.DEFAULT_DIR / trained.TACTILE_MODEL if path is None else Path(path)
+def load_tactile_model(path: Path | None = None, realism: str = "lab") -> TactileForceMap:
+    """The shipped force map fitted under ``realism`` (``isot_cli/perception/data/tactile_model.npz`` for ``lab``,
+    ``tactile_model_ideal.npz`` for ``ideal``), or the one at ``path``, read once per process; nothing is fitted at
+    run time."""
+    path = trained.DEFAULT_DIR / trained.tactile_files(realism)[0] if path is None else Path(path)
     if not path.is_file():
         raise TactileModelMissing(f"no tactile model at {path}; run `isot train tactile` to fit it")
     with np.load(path, allow_pickle=False) as data:
@@ -175,6 +178,16 @@ class SkinDeflection:
         self.side = np.array(side)  # (pads,)
         self.transform = np.stack(transform)  # (pads, 3, 3)
         self._transform_t = np.ascontiguousarray(self.transform.transpose(0, 2, 1))
+
+    def rest_depths(self) -> np.ndarray:
+        """The marker taxel depths (pads, n) [m] of the undeformed skins."""
+        c = self.rest[:, None, :]
+        gap = np.sqrt(
+            (self.v0 - c[..., 0]) ** 2
+            + (self.taxels[None, :, 0] - c[..., 1]) ** 2
+            + (self.taxels[None, :, 1] - c[..., 2]) ** 2
+        )
+        return self.radius - gap
 
     def centres(self, depths: np.ndarray) -> np.ndarray:
         """Sphere centres [m] in the plate geom frame from marker depths (..., pads, n) -> (..., pads, 3)."""
@@ -243,7 +256,11 @@ class TactilePerception:
         force_map: TactileForceMap | None = None,
         mesh: str = C.TACTILE_MESH,
         marker_sensors=C.MARKER_SENSORS,
+        taxel_errors: TaxelErrors | None = None,
+        rng: np.random.Generator | None = None,
     ):
+        """``taxel_errors``: read the marker taxels through these errors (``realism: lab``; ``rng`` draws their
+        noise), or exactly (None)."""
         self.model = model
         self.force_map = load_tactile_model() if force_map is None else force_map
         for name in sensor_names:
@@ -253,6 +270,16 @@ class TactilePerception:
                     f"tactile sensor {name!r} has {model.sensor_dim[model.sensor(name).id]} values, expected {n}"
                 )
         self.skin = SkinDeflection(model, marker_sensors, surfaces=surface_geoms, mesh=mesh)
+        self.taxels = (
+            None
+            if taxel_errors is None
+            else TaxelErrorModel(
+                taxel_errors,
+                self.skin.taxels,
+                self.skin.rest_depths(),
+                rng if rng is not None else np.random.default_rng(),
+            )
+        )
         self._geoms = np.array([model.geom(g).id for g in surface_geoms])
         skin = self.skin
         #: ``_kernels.tactile``'s arguments between the readings and ``out``: the skin model and the force map
@@ -279,7 +306,10 @@ class TactilePerception:
         the surface geoms' orientations (:meth:`sensor_rotations`), whose normal part is :math:`f_z` along the
         geom's x. Compiled (``_kernels.tactile``)."""
         out = np.empty((len(self._geoms), kernels.TACTILE_COLUMNS))
-        kernels.tactile(self.skin.depths(data), data.geom_xmat[self._geoms], *self._parameters, out)
+        depths = self.skin.depths(data)
+        if self.taxels is not None:
+            depths = self.taxels.read(depths, data.time)
+        kernels.tactile(depths, data.geom_xmat[self._geoms], *self._parameters, out)
         return [TactileEstimate(row[0:3], row[3:6], row[6:9], float(row[5]), row[9:12]) for row in out]
 
 

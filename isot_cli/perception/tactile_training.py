@@ -28,9 +28,11 @@ from sklearn.exceptions import ConvergenceWarning
 from sklearn.neural_network import MLPRegressor
 
 from isot_cli import constants as C
+from isot_cli.config.sensing import TaxelErrors
 from isot_cli.models.scene import add_compliant_skin, add_tactile_pads, reset_home
 from isot_cli.perception import models as trained
 from isot_cli.perception.contacts import GraspContacts
+from isot_cli.perception.sensor_errors.taxels import TaxelErrorModel
 from isot_cli.perception.tactile import SENSOR_IN_GEOM, SkinDeflection, TactileForceMap, force_features, load_dataset
 
 G = mujoco.mjtGeom
@@ -339,15 +341,35 @@ def _dataset_arrays(raw: dict, train_samples: int, seed: int) -> dict[str, np.nd
     }
 
 
+#: The seed stream of the taxel read-out errors of the training rows.
+TAXEL_STREAM = 7
+#: The time from the tare (the grasp's start) to a row's reading: settle, ramp and hold [s].
+GRASP_SECONDS = (SETTLE_STEPS + RAMP_STEPS + HOLD_STEPS) * 0.001
+
+
+def lab_deformation(markers: np.ndarray, seed: int, spec: TaxelErrors | None = None) -> np.ndarray:
+    """The skin deflection D (rows, 3) of the dataset's marker taxel depths (rows, n), pad rows in pairs, read
+    through the taxel errors (:class:`~isot_cli.perception.sensor_errors.taxels.TaxelErrorModel`): loaded from the
+    rest over one grasp since the tare; deterministic from ``seed``."""
+    skin = SkinDeflection(rig_model(OBJECTS[0]))
+    rng = np.random.default_rng([seed, TAXEL_STREAM])
+    model = TaxelErrorModel(spec or TaxelErrors(), skin.taxels, skin.rest_depths(), rng)
+    pairs = markers.reshape(-1, 2, markers.shape[-1])
+    return skin(model.read_loaded(pairs, GRASP_SECONDS)).reshape(-1, 3)
+
+
 def train_tactile(
     out: Path = trained.DEFAULT_DIR,
     seed: int = 0,
     train_samples: int = 100,
     test_samples: int = 20,
     refit: bool = False,
+    realism: str = "lab",
 ) -> trained.TrainingResult:
     """Collect ``train_samples + test_samples`` grasps (unless ``refit``: the dataset in ``out``), fit on the
-    first, evaluate on the held-out ones; write ``tactile_dataset.npz``, ``tactile_model.npz`` and the parity plot."""
+    first, evaluate on the held-out ones; write ``tactile_dataset.npz``, the model and the parity plot. ``realism``:
+    ``lab`` reads the taxels through their errors (``tactile_model.npz``), ``ideal`` exactly
+    (``tactile_model_ideal.npz``)."""
     from sklearn.metrics import mean_squared_error, r2_score
 
     out = Path(out)
@@ -366,10 +388,14 @@ def train_tactile(
             **arrays,
             **{trained.PROVENANCE: trained.provenance_entry(record)},
         )
-    deformation, force, n = arrays["deformation"], arrays["force"], int(arrays["train"])
+    force, n = arrays["force"], int(arrays["train"])
+    deformation = arrays["deformation"] if realism == "ideal" else lab_deformation(arrays["marker"], seed)
     force_map = fit_force_map(force_features(deformation[:n]), force[:n], seed=seed).force_map
-    model_file = out / trained.TACTILE_MODEL
-    fit_record = trained.fit_record(dataset)
+    model_name, summary_name = trained.tactile_files(realism)
+    model_file = out / model_name
+    fit_record = trained.fit_record(dataset) | {"realism": realism}
+    if realism == "lab":
+        fit_record["taxel_errors"] = TaxelErrors().model_dump()
     write_force_map(model_file, force_map, fit_record)
     pred = force_map(force_features(deformation[n:]))
     pred[:, :2] = np.abs(pred[:, :2])
@@ -377,10 +403,15 @@ def train_tactile(
     truth = force[n:]
     per = r2_score(truth, pred, multioutput="raw_values")
     rmse = np.sqrt(mean_squared_error(truth, pred, multioutput="raw_values"))
+    full_scale = float(np.abs(force).max())
+    rmse_all = float(np.sqrt(np.mean((truth - pred) ** 2)))
     summary = {
         "model": "tactile",
+        "realism": realism,
         "r2": round(float(per.mean()), 4),
-        "rmse_n": round(float(np.sqrt(np.mean((truth - pred) ** 2))), 4),
+        "rmse_n": round(rmse_all, 4),
+        "full_scale_n": round(full_scale, 2),
+        "rmse_pct_fs": round(100.0 * rmse_all / full_scale, 2),
         "r2_fx": round(float(per[0]), 4),
         "r2_fy": round(float(per[1]), 4),
         "r2_fz": round(float(per[2]), 4),
@@ -397,8 +428,9 @@ def train_tactile(
     }
     files = [dataset, model_file]
     try:
-        _parity_plot(out / "tactile_parity.png", truth, pred)
-        files.append(out / "tactile_parity.png")
+        parity = out / summary_name.replace("summary", "parity").replace(".json", ".png")
+        _parity_plot(parity, truth, pred)
+        files.append(parity)
     except ImportError:
         pass
     return trained.TrainingResult(summary, files)

@@ -32,6 +32,9 @@ from isot_cli import constants as C
 from isot_cli.config.experiment import TrackingSpec
 from isot_cli.models.scene import keypoint_sensor
 from isot_cli.perception.camera import CameraPose, DepthCamera, deproject, project, to_base, to_camera
+from isot_cli.perception.sensor_errors.calibration import PoseOffset
+from isot_cli.perception.sensor_errors.depth import DepthErrorModel
+from isot_cli.perception.sensor_errors.keypoints import KeypointErrorModel
 
 #: Parent of each keypoint in the COCO-18 skeleton (the neck is the root).
 PARENT = {
@@ -68,16 +71,43 @@ class SkeletonFrame(NamedTuple):
 class Capture(NamedTuple):
     """What the camera saw at a frame instant, waiting for its delayed keypoint pixels."""
 
-    pose: CameraPose  #: the camera's pose
-    pixel_noise: np.ndarray  #: (18, 2) [px]
+    pose: CameraPose  #: the camera's pose as calibrated (the true one under ``realism: ideal``)
+    pixel_noise: np.ndarray  #: (18, 2) the detector's displacement of each keypoint [px]
     depth: np.ndarray  #: (18,) median depth of each keypoint's window, NaN outside the image [m]
+
+
+class TrackerErrors(NamedTuple):
+    """The tracking chain's error models under ``realism: lab`` (:mod:`isot_cli.perception.sensor_errors`)."""
+
+    keypoints: KeypointErrorModel  #: the 2-D detector's errors (in place of ``pixel_noise``)
+    depth: DepthErrorModel  #: the depth camera's (in place of ``depth_noise``)
+    extrinsic: PoseOffset  #: the camera's calibration error
+
+
+class KeypointFrame(NamedTuple):
+    """One frame's true and reported keypoint pixels (the trial log's ``keypoints_*``)."""
+
+    time: float  #: capture time [s]
+    truth: np.ndarray  #: (18, 2) [px]
+    measured: np.ndarray  #: (18, 2) [px]
+    scale: float  #: the person's scale s [px]
 
 
 class SkeletonTracker:
     """Tracks the leader's keypoints; ``keypoints`` holds the filtered estimates (base frame [m])."""
 
-    def __init__(self, model: mujoco.MjModel, spec: TrackingSpec, rng: np.random.Generator, prefix: str = C.LEADER):
-        self.model, self.spec, self.rng = model, spec, rng
+    def __init__(
+        self,
+        model: mujoco.MjModel,
+        spec: TrackingSpec,
+        rng: np.random.Generator,
+        prefix: str = C.LEADER,
+        errors: TrackerErrors | None = None,
+    ):
+        """``errors``: the lab error models (None: ``realism: ideal``, Gaussian ``pixel_noise`` and
+        ``depth_noise``)."""
+        self.model, self.spec, self.rng, self.errors = model, spec, rng, errors
+        self.frames: list[KeypointFrame] = []
         self.camera = DepthCamera(model, C.TRACKING_CAMERA)
         self.sensor_adr = np.array(
             [model.sensor_adr[model.sensor(keypoint_sensor(prefix, k)).id] for k in C.COCO18_KEYPOINTS]
@@ -106,8 +136,14 @@ class SkeletonTracker:
         if k in self.captures or abs(data.time - k * self.period) > 0.5 * self.timestep:
             return False
         intr, pose = self.camera.intrinsics, self.camera.pose(data)
-        noise = self.rng.normal(0.0, self.spec.pixel_noise, (len(self.sites), 2))
-        corner = np.floor(project(intr, to_camera(pose, data.site_xpos[self.sites])) + noise).astype(int)
+        truth = project(intr, to_camera(pose, data.site_xpos[self.sites]))
+        if self.errors is None:
+            noise = self.rng.normal(0.0, self.spec.pixel_noise, (len(self.sites), 2))
+        else:
+            reading = self.errors.keypoints.read(truth)
+            noise = reading.pixels - truth
+            self.frames.append(KeypointFrame(k * self.period, truth, reading.pixels, reading.scale))
+        corner = np.floor(truth + noise).astype(int)
         pixels = corner[:, None, :] + self._window[None]  # (18, 25, 2)
         inside = (
             (pixels[..., 0] >= 0)
@@ -117,10 +153,12 @@ class SkeletonTracker:
         )
         window = np.full(inside.shape, np.nan)
         window[inside] = self.camera.depth_at(data, pixels[inside][:, 0], pixels[inside][:, 1])
+        if self.errors is not None:
+            window[inside] = self.errors.depth.values(window[inside], self.rng)
         centre = (corner[:, 0] >= 0) & (corner[:, 0] < intr.width) & (corner[:, 1] >= 0) & (corner[:, 1] < intr.height)
         depth = np.full(len(corner), np.nan)
         depth[centre] = np.nanmedian(window[centre], axis=1)
-        self.captures[k] = Capture(pose, noise, depth)
+        self.captures[k] = Capture(pose if self.errors is None else self.errors.extrinsic.apply(pose), noise, depth)
         return True
 
     def update(self, data: mujoco.MjData) -> SkeletonFrame | None:
@@ -143,7 +181,8 @@ class SkeletonTracker:
         """Eq. 40 and 41 for every keypoint from its (noisy) pixel [px] and window depth [m], with depth noise, the
         limb radius, the depth band and the bone check."""
         spec, k = self.spec, self.camera.intrinsics
-        p_d = depth + self.rng.normal(0.0, spec.depth_noise, depth.shape) + spec.surface_offset
+        noise = self.rng.normal(0.0, spec.depth_noise, depth.shape) if self.errors is None else 0.0
+        p_d = depth + noise + spec.surface_offset
         in_band = np.isfinite(p_d) & (p_d > spec.depth_band[0]) & (p_d < spec.depth_band[1])
         measured = np.full((len(p_d), 3), np.nan)
         measured[in_band] = to_base(pose, deproject(k, pixels[in_band], p_d[in_band]))

@@ -205,6 +205,11 @@ def _measurement_section(runs: dict) -> list[str]:
     return lines + [""]
 
 
+def run_realism(manifest: dict) -> str:
+    """The sensing profile a run was made under (runs recorded before the profiles had today's ``ideal``)."""
+    return manifest.get("config", {}).get("perception", {}).get("realism", "ideal")
+
+
 def _perception_section(directory: Path, runs: dict, oracle: dict) -> list[str]:
     """Detector and tactile-map accuracy (the last training runs), tracking and localization errors against the
     simulator's truth, the states each pipeline ran in, and the ablation: HRC rows with the ground-truth oracle."""
@@ -212,7 +217,9 @@ def _perception_section(directory: Path, runs: dict, oracle: dict) -> list[str]:
     if not pipeline:
         return []
     lines = ["## Perception", ""]
-    detector, tactile = (trained.DEFAULT_DIR / trained.DETECTOR_SUMMARY, trained.DEFAULT_DIR / trained.TACTILE_SUMMARY)
+    realism = run_realism(next(iter(pipeline.values()))[1])
+    detector = trained.DEFAULT_DIR / trained.DETECTOR_SUMMARY
+    tactile = trained.DEFAULT_DIR / trained.tactile_files(realism)[1]
     if detector.exists():
         d = json.loads(detector.read_text())
         lines.append(
@@ -228,8 +235,10 @@ def _perception_section(directory: Path, runs: dict, oracle: dict) -> list[str]:
         t = json.loads(tactile.read_text())
         lines.append(
             f"- Tactile force map (MLP, 5 hidden neurons, {t.get('train')} training / {t.get('test')} "
-            f"held-out grasps): R² **{_f(t.get('r2'), 3)}**, RMSE **{_f(t.get('rmse_n'), 2)} N** "
-            f"(per component R²: {_f(t.get('r2_fx'), 2)}, {_f(t.get('r2_fy'), 2)}, "
+            f"held-out grasps, taxels read {'through their lab errors' if realism == 'lab' else 'exactly'}): "
+            f"R² **{_f(t.get('r2'), 3)}**, RMSE **{_f(t.get('rmse_n'), 2)} N**"
+            + (f" ({_f(t['rmse_pct_fs'], 2)} % of full scale)" if t.get("rmse_pct_fs") is not None else "")
+            + f" (per component R²: {_f(t.get('r2_fx'), 2)}, {_f(t.get('r2_fy'), 2)}, "
             f"{_f(t.get('r2_fz'), 2)}; see docs/tactile.md)."
         )
     lines += [

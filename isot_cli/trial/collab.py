@@ -30,7 +30,7 @@ from isot_cli.trial.replay import ReplayRecorder
 
 #: The random streams of a trial, each seeded by (seed, task number, trial index, stream): the leader's draw, the
 #: human follower's motor noise and reactions, the perception pipelines' noise, the human follower's perception.
-LEADER_STREAM, FOLLOWER_STREAM, PERCEPTION_STREAM, HUMAN_PERCEPTION_STREAM = 1, 2, 3, 4
+LEADER_STREAM, FOLLOWER_STREAM, PERCEPTION_STREAM, HUMAN_PERCEPTION_STREAM, SENSOR_ERROR_STREAM = 1, 2, 3, 4, 5
 #: Perception, state machine and log rate [Hz]; control and physics run at 1 kHz.
 SIGNAL_RATE = 100
 #: Signals kept in the trial log.
@@ -130,7 +130,9 @@ def run_trial(plan: TrialPlan, setup: TrialSetup) -> TrialResult:
     if pipeline:
         from isot_cli.perception.pipeline import PipelinePerception  # imports Open3D and scikit-learn
 
-        pipelines = PipelinePerception(model, task.perception, task.leader.side, truth, stream(PERCEPTION_STREAM))
+        pipelines = PipelinePerception(
+            model, task.perception, task.leader.side, truth, stream(PERCEPTION_STREAM), stream(SENSOR_ERROR_STREAM)
+        )
         perception, pad_forces = pipelines, pipelines.pad_forces
     elif human:
         perception = HumanPerception(truth, task.human_follower.perception, stream(HUMAN_PERCEPTION_STREAM))
@@ -223,7 +225,7 @@ def run_trial(plan: TrialPlan, setup: TrialSetup) -> TrialResult:
         failure,
         events,
         transitions,
-        recorder.arrays() | replay.arrays(),
+        recorder.arrays() | replay.arrays() | perception.log_arrays(),
         time.perf_counter() - wall,
         dict(perception.seconds),
         limits=limits,
