@@ -12,11 +12,14 @@ perception:                # the paper's three pipelines; mode: ground_truth is 
     depth_noise: 0.004     # [m], a RealSense D435 at about 1 m
     surface_offset: 0.035  # joint centre behind the visible limb surface [m]
     depth_band: [0.3, 3.0] # [m]
-    cutoff: 2.0            # [Hz]; an assumption, not cited (docs/tasks.md#timing-sources)
-    bone_tolerance: 0.3
-    hold_rise: 0.15        # [m]
+    cutoff: 0.5            # [Hz] at rest; the One Euro filter (Casiez 2012) opens it with speed (docs/sensing.md)
+    speed_gain: 3.0        # [Hz per m/s]: about 3.5 Hz at 1 m/s, an open palm's raise
+    median_frames: 3       # a 2-D detector's isolated outlier does not pass
+    bone_tolerance: 0.6    # keypoint errors of a few cm on both ends of a 0.25 m forearm (docs/sensing.md)
+    hold_rise: 0.12        # [m]; the leader raises the wrist 0.2 m
     palm_above_shoulder: -0.15  # [m]: open palm with the wrist at most 0.15 m below the shoulder
-    home_radius: 0.04      # [m]
+    home_radius: 0.08      # [m]: twice the filtered wrist's median error under realism lab
+    hysteresis: 0.04       # [m]: a gesture seen holds until 4 cm past its threshold
     active: all
   detection:               # eye-in-hand object detection (paper III-C)
     rate: 25.0             # [Hz] (paper)

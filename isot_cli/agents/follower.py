@@ -30,6 +30,8 @@ CLOSE_TIME = 1.0
 REOPEN_TIME = 0.3
 #: Lowest lift: the object is raised at least this much above its grasp height [m].
 MIN_LIFT = 0.03
+#: The highest lift above the grasp: what the leader's yielding arm follows at the hold-up pose [m].
+MAX_LIFT = 0.08
 #: Finger (pinch) clearance beyond the object's half width while approaching it [m].
 APPROACH_CLEARANCE = 0.012
 #: Fingers closed this far inside the object's half width hold nothing: the grasp failed [m].
@@ -137,9 +139,10 @@ def pregrasp_goal(spec: StateSpec, signals: Mapping[str, float]) -> PregraspGoal
 
 
 def lift_height(spec: StateSpec, wrist_height: float | None, z: float) -> float:
-    """How high a manipulate state ``spec`` lifts the hand: ``lift_factor`` x |Z_w| (``wrist_height``), and at
-    least MIN_LIFT above its height ``z`` at the grasp [m]."""
-    return max(spec.lift_factor * (wrist_height or 0.0), z + MIN_LIFT)
+    """How high a manipulate state ``spec`` lifts the hand: ``lift_factor`` x |Z_w| (``wrist_height``), at least
+    MIN_LIFT and at most MAX_LIFT above its height ``z`` at the grasp [m] (an estimate of |Z_w| that is too high
+    must not lift the object out of the leader's hand)."""
+    return min(max(spec.lift_factor * (wrist_height or 0.0), z + MIN_LIFT), z + MAX_LIFT)
 
 
 def approach_opening(width: float) -> float:

@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import collections
 from collections.abc import Callable, Mapping, Sequence
 
 import mujoco
@@ -34,6 +35,15 @@ from isot_cli.models.humans import HumanCapsules
 #: The hand counts as at its target within these [m], and the posture within [rad].
 POSITION_TOLERANCE = 0.01
 POSTURE_TOLERANCE = 0.05
+#: After its reference has ended, a hand that moved less than SETTLED_DISTANCE over the last SETTLED_TIME is at
+#: its target too: as close as its stack lets it get to a goal out of reach (a goal made from a noisy wrist
+#: estimate) [m], [s].
+SETTLED_DISTANCE = 0.002
+SETTLED_TIME = 0.5
+#: A pregrasp hand re-aims when the goal from the current wrist estimate is this far from its goal [m]; the move
+#: takes this share of the state's move_time [-].
+REAIM_DISTANCE = 0.05
+REAIM_SHARE = 0.5
 #: The two pads' contact forces, measured on the simulator's state (the grip-force task's input).
 PadForces = Callable[[mujoco.MjData], Sequence[PadForce]]
 #: A grasp outside the friction cone this long after closing is re-seated once, its fingers opened to the
@@ -95,6 +105,7 @@ class RobotFollower:
         self.lift_goal: np.ndarray | None = None  # where manipulate lifts the object to, per grasp [m]
         self.withdrawals = 0  # returns from pregrasp to home without the object
         self.aborted: str | None = None  #: why the follower gave up (the trial's failure), once it has
+        self._recent: collections.deque[tuple[float, np.ndarray]] = collections.deque()  # (t, hand position)
 
     # -- logged state ----------------------------------------------------------------------------------------------
     @property
@@ -132,8 +143,20 @@ class RobotFollower:
         task = _ee(stack)
         reference_done = t >= task.reference.t0 + task.reference.duration
         config = self.loop.configuration()
-        close = float(np.linalg.norm(config.pose(task.frame).position - self.goal)) < POSITION_TOLERANCE
-        return reference_done and close and self.spec.kind != "grasp"
+        position = config.pose(task.frame).position
+        close = float(np.linalg.norm(position - self.goal)) < POSITION_TOLERANCE
+        return reference_done and (close or self._settled(t, position)) and self.spec.kind != "grasp"
+
+    def _settled(self, t: float, position: np.ndarray) -> bool:
+        """The hand has moved less than SETTLED_DISTANCE over the last SETTLED_TIME (one sample per call)."""
+        recent = self._recent
+        recent.append((t, position.copy()))
+        while recent and recent[0][0] < t - SETTLED_TIME - 1e-9:
+            recent.popleft()
+        if t - recent[0][0] < SETTLED_TIME - 0.02:
+            return False
+        points = np.array([p for _, p in recent])
+        return float(np.linalg.norm(points - position, axis=1).max()) < SETTLED_DISTANCE
 
     def grasp_failed(self) -> bool:
         """The fingers have been closing for CLOSE_TIME and closed on nothing."""
@@ -147,6 +170,7 @@ class RobotFollower:
         self._count_attempt(self.spec, spec, signals)
         self.spec, self.phase, self.phase_time = spec, "", self.data.time
         self.reseated = False
+        self._recent.clear()
         stack = self.stacks[spec.stack]
         config = self.loop.configuration()
         self.controller.activate(stack, config, self.data.time)
@@ -184,8 +208,11 @@ class RobotFollower:
             self.goal = tcp.position.copy()
 
     def update(self, signals: Mapping[str, float]) -> None:
-        """State logic at the signal rate (grasp: approach, descend, close; once the object sits between both
-        pads, re-seat the grasp once if it is outside the friction cone)."""
+        """State logic at the signal rate (pregrasp: re-aim over the leader's wrist as its estimate settles; grasp:
+        approach, descend, close; once the object sits between both pads, re-seat the grasp once if it is outside
+        the friction cone)."""
+        if self.spec is not None and self.spec.kind == "pregrasp":
+            self._reaim(signals)
         if self.spec is None or self.spec.kind != "grasp":
             return
         stack = self.controller.active
@@ -256,14 +283,32 @@ class RobotFollower:
 
     def _move(self, task: Task | None, position: np.ndarray, rotation: np.ndarray | None, duration: float) -> None:
         assert isinstance(task, PoseTask), "the states that move the hand have a pose task 'ee'"
+        self._recent.clear()  # a new move: the hand settles anew
         task.set_target(
             self.loop.configuration(), self.data.time, position=position, rotation=rotation, duration=duration
         )
 
+    def _reaim(self, signals: Mapping[str, float]) -> None:
+        """Once the hand has reached its pregrasp goal, move it again when the goal made from the current wrist
+        estimate lies more than REAIM_DISTANCE away (the estimate the goal was made from was off)."""
+        stack = self.controller.active
+        if stack is None or self.goal is None or not np.isfinite(signals["leader_wrist_z"]):
+            return
+        ee = _ee(stack)
+        if self.data.time < ee.reference.t0 + ee.reference.duration:
+            return
+        assert self.spec is not None, "called in a pregrasp state"
+        wrist_height, goal = pregrasp_goal(self.spec, signals)
+        if float(np.linalg.norm(goal - self.goal)) > REAIM_DISTANCE:
+            self.wrist_height, self.goal = wrist_height, goal
+            self._move(ee, goal, None, REAIM_SHARE * self.spec.move_time)
+
     def _arrived(self, task: PoseTask) -> bool:
+        """The reference has ended and the hand is at the goal, or has settled as close as it gets."""
         done = self.data.time >= task.reference.t0 + task.reference.duration
         position = self.loop.configuration().pose(task.frame).position
-        return done and float(np.linalg.norm(position - self.goal)) < POSITION_TOLERANCE
+        close = float(np.linalg.norm(position - self.goal)) < POSITION_TOLERANCE
+        return done and close
 
 
 def _ee(stack: CompiledStack) -> PoseTask:

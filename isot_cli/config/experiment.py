@@ -253,7 +253,22 @@ class TrackingSpec(StrictModel):
     depth_band: tuple[float, float] = Field(
         (0.3, 3.0), description="band-pass on depth: keypoints whose depth is outside [near, far] are rejected [m]"
     )
-    cutoff: float = Field(2.0, gt=0, description="first-order low-pass on the accepted keypoints [Hz]")
+    cutoff: float = Field(
+        2.0, gt=0, description="the keypoints' low-pass at rest (the One Euro filter's minimum cutoff) [Hz]"
+    )
+    speed_gain: float = Field(
+        0.0, ge=0, description="the One Euro filter's cutoff grows by this per m/s of keypoint speed [Hz s/m]"
+    )
+    speed_cutoff: float = Field(1.0, gt=0, description="the One Euro filter's low-pass on the speed [Hz]")
+    calibration_frames: int = Field(
+        3, ge=1, description="the bone lengths are the median of this many first frames (the leader at home) [-]"
+    )
+    median_frames: int = Field(
+        3, ge=1, description="each keypoint: median of its last this many accepted measurements, then the low-pass [-]"
+    )
+    depth_gate: float = Field(
+        0.15, gt=0, description="a keypoint's depth: its window's depths within this of the predicted one [m]"
+    )
     bone_tolerance: float = Field(
         0.3,
         gt=0,
@@ -265,6 +280,9 @@ class TrackingSpec(StrictModel):
         -0.15, description="open palm: wrist higher than this above the shoulder (negative: below it) [m]"
     )
     home_radius: float = Field(0.04, gt=0, description="at home: wrist within this of its calibrated home [m]")
+    hysteresis: float = Field(
+        0.0, ge=0, description="a gesture seen holds until its threshold is passed by this the other way [m]"
+    )
     active: ActiveStates = Field("all", description="states that run the pipeline ('all' or a list)")
 
 

@@ -40,7 +40,7 @@ from isot_cli.perception.sensor_errors.calibration import NO_OFFSET, PoseOffset,
 from isot_cli.perception.sensor_errors.depth import DepthErrorModel
 from isot_cli.perception.sensor_errors.keypoints import KeypointErrorModel
 from isot_cli.perception.tactile import TactileEstimate, TactilePerception, load_tactile_model, slip_ratio
-from isot_cli.perception.tracking import SkeletonTracker, TrackerErrors, gestures
+from isot_cli.perception.tracking import Gestures, SkeletonTracker, TrackerErrors, gestures
 
 #: Pipeline stages whose cost the trial benchmark reports.
 STAGES = ("tracking", "detection_render", "detection", "tactile")
@@ -210,6 +210,7 @@ class PipelinePerception:
             self.detection = DetectionStage(model, spec.detection, rng)
             self.tactile = TactilePerception(model, force_map=load_tactile_model(realism="ideal"))
         self.wrist_home: np.ndarray | None = None
+        self.gestures: Gestures | None = None  # the last signals' gestures (their hysteresis)
         self._seconds = {"tracking": 0.0, "tactile": 0.0}
         self.state: str | None = None  # the state of the last signals
         self.last_estimates: list[TactileEstimate] | None = None
@@ -246,13 +247,13 @@ class PipelinePerception:
         if active_in(spec.tracking.active, state):
             start = time.perf_counter()
             self.tracker.capture(data)
-            if self.tracker.update(data) is not None and self.wrist_home is None:
+            if self.tracker.update(data) is not None and self.wrist_home is None and self.tracker.calibrated:
                 self.wrist_home = self.tracked_wrist()
             self._seconds["tracking"] += time.perf_counter() - start
         wrist = self.tracked_wrist()
         shoulder = self.tracker.keypoint(f"{self.side}_shoulder")
         home = self.wrist_home if self.wrist_home is not None else np.full(3, np.nan)
-        g = gestures(spec.tracking, wrist, shoulder, home)
+        g = self.gestures = gestures(spec.tracking, wrist, shoulder, home, self.gestures)
         out |= {
             "leader_holding_up": float(g.holding_up),
             "leader_open_palm": float(g.open_palm),

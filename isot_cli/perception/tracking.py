@@ -5,15 +5,18 @@ Per frame, for each of the 18 COCO keypoints of the leader:
 1. the pixel :math:`(I_x, I_y)` is MuJoCo's ``camprojection`` sensor of the keypoint site (periodic at
    ``1 / rate`` and delayed by the processing latency), plus pixel noise;
 2. the depth :math:`p_d` is the tracking camera's depth *at the capture time* around that pixel (median of a
-   small window), ray-cast through those pixels only (:meth:`~isot_cli.perception.camera.DepthCamera.depth_at`:
-   the rendered depth image's values at the pixels the tracker reads) - an occluded keypoint gets the occluder's
-   depth, as with a real depth camera - plus depth noise and the limb radius (a joint centre lies behind the
-   visible surface);
+   small window, of its depths near the keypoint's predicted depth once it has an estimate), ray-cast through
+   those pixels only (:meth:`~isot_cli.perception.camera.DepthCamera.depth_at`: the rendered depth image's values
+   at the pixels the tracker reads) - an occluded keypoint gets the occluder's depth, as with a real depth camera -
+   plus depth noise and the limb radius (a joint centre lies behind the visible surface);
 3. Eq. 40 deprojects it into the camera frame and Eq. 41 maps it to the robot base frame;
 4. the paper's band-pass: a keypoint is accepted only when its depth lies in ``depth_band`` and its bone to the
-   parent keypoint is within ``bone_tolerance`` of the length calibrated on the first frame (this rejects
-   occluded keypoints, whose depth is the occluder's); accepted keypoints pass a first-order low-pass
-   (``cutoff``), rejected ones hold their last estimate.
+   parent keypoint is within ``bone_tolerance`` of the length calibrated on the first ``calibration_frames``
+   frames (their median; this rejects occluded keypoints, whose depth is the occluder's); rejected ones hold their
+   last estimate;
+5. an accepted keypoint passes the median of its last ``median_frames`` measurements and a One Euro filter
+   (``cutoff``, ``speed_gain``, ``speed_cutoff``): what a 2-D detector's jitter, misses and left/right inversions
+   need (docs/sensing.md).
 
 A temporal band-pass on positions would remove the static pose the follower needs, so the band is applied in depth
 (the paper's "region of uncertainty based on the threshold imposed by :math:`p_d`") and the temporal part is the
@@ -23,6 +26,7 @@ low-pass (docs/perception.md).
 from __future__ import annotations
 
 import math
+import warnings
 from typing import NamedTuple
 
 import mujoco
@@ -59,6 +63,11 @@ PARENT = {
 _INDEX = {name: i for i, name in enumerate(C.COCO18_KEYPOINTS)}
 
 
+def _alpha(cutoff: float, period: float) -> float:
+    """The smoothing factor of a first-order low-pass at ``cutoff`` [Hz] sampled every ``period`` [s]."""
+    return 1.0 - math.exp(-2.0 * math.pi * cutoff * period)
+
+
 class SkeletonFrame(NamedTuple):
     """One processed tracking frame."""
 
@@ -73,7 +82,7 @@ class Capture(NamedTuple):
 
     pose: CameraPose  #: the camera's pose as calibrated (the true one under ``realism: ideal``)
     pixel_noise: np.ndarray  #: (18, 2) the detector's displacement of each keypoint [px]
-    depth: np.ndarray  #: (18,) median depth of each keypoint's window, NaN outside the image [m]
+    windows: np.ndarray  #: (18, w) the depths of each keypoint's pixel window, NaN outside the image [m]
 
 
 class TrackerErrors(NamedTuple):
@@ -122,8 +131,10 @@ class SkeletonTracker:
         self.processed = -1
         self.keypoints = np.full((len(C.COCO18_KEYPOINTS), 3), np.nan)
         self.bones: np.ndarray | None = None
+        self._calibration: list[np.ndarray] = []  # the calibration frames' bone lengths
+        self.history: list[list[np.ndarray]] = [[] for _ in C.COCO18_KEYPOINTS]  # accepted measurements, per keypoint
         self.last_frame: SkeletonFrame | None = None
-        self.alpha = 1.0 - math.exp(-2.0 * math.pi * spec.cutoff * self.period)
+        self.speeds = np.zeros((len(C.COCO18_KEYPOINTS), 3))  # the One Euro filter's low-passed speeds [m/s]
 
     def _index(self, t: float) -> int:
         return int(math.floor(t / self.period + 1e-6))
@@ -156,9 +167,8 @@ class SkeletonTracker:
         if self.errors is not None:
             window[inside] = self.errors.depth.values(window[inside], self.rng)
         centre = (corner[:, 0] >= 0) & (corner[:, 0] < intr.width) & (corner[:, 1] >= 0) & (corner[:, 1] < intr.height)
-        depth = np.full(len(corner), np.nan)
-        depth[centre] = np.nanmedian(window[centre], axis=1)
-        self.captures[k] = Capture(pose if self.errors is None else self.errors.extrinsic.apply(pose), noise, depth)
+        window[~centre] = np.nan
+        self.captures[k] = Capture(pose if self.errors is None else self.errors.extrinsic.apply(pose), noise, window)
         return True
 
     def update(self, data: mujoco.MjData) -> SkeletonFrame | None:
@@ -172,14 +182,31 @@ class SkeletonTracker:
         for old in [i for i in self.captures if i < k]:
             del self.captures[old]
         pixels = np.column_stack([data.sensordata[self.sensor_adr], data.sensordata[self.sensor_adr + 1]])
-        frame = self.measure(k * self.period, pixels + seen.pixel_noise, seen.depth, seen.pose)
+        frame = self.measure(k * self.period, pixels + seen.pixel_noise, seen.windows, seen.pose)
         self._filter(frame)
         self.last_frame = frame
         return frame
 
-    def measure(self, capture_time: float, pixels: np.ndarray, depth: np.ndarray, pose) -> SkeletonFrame:
-        """Eq. 40 and 41 for every keypoint from its (noisy) pixel [px] and window depth [m], with depth noise, the
-        limb radius, the depth band and the bone check."""
+    def window_depth(self, windows: np.ndarray, pose: CameraPose) -> np.ndarray:
+        """Each keypoint's depth [m] from its pixel window (18, w): the median of the window's depths within
+        ``depth_gate`` of the depth its current estimate predicts (the visible surface, ``surface_offset`` in front
+        of it); the whole window's median before the first estimate or when none is near."""
+        with warnings.catch_warnings():  # a window wholly outside the image stays NaN
+            warnings.simplefilter("ignore", RuntimeWarning)
+            depth = np.nanmedian(windows, axis=1)
+            predicted = to_camera(pose, np.nan_to_num(self.keypoints, nan=0.0))[:, 2] - self.spec.surface_offset
+            near = np.isfinite(self.keypoints[:, 0])[:, None] & (
+                np.abs(windows - predicted[:, None]) <= self.spec.depth_gate
+            )
+            gated = np.where(near, windows, np.nan)
+            has = near.any(axis=1)
+            depth[has] = np.nanmedian(gated[has], axis=1)
+        return depth
+
+    def measure(self, capture_time: float, pixels: np.ndarray, windows: np.ndarray, pose) -> SkeletonFrame:
+        """Eq. 40 and 41 for every keypoint from its (noisy) pixel [px] and its window's depth
+        (:meth:`window_depth`) [m], with depth noise, the limb radius, the depth band and the bone check."""
+        depth = self.window_depth(windows, pose)
         spec, k = self.spec, self.camera.intrinsics
         noise = self.rng.normal(0.0, spec.depth_noise, depth.shape) if self.errors is None else 0.0
         p_d = depth + noise + spec.surface_offset
@@ -187,8 +214,12 @@ class SkeletonTracker:
         measured = np.full((len(p_d), 3), np.nan)
         measured[in_band] = to_base(pose, deproject(k, pixels[in_band], p_d[in_band]))
         occluded = np.zeros(len(p_d), dtype=bool)
-        if self.bones is None and in_band.any():  # calibration: the first frame (the leader stands at home)
-            self.bones = self._bone_lengths(measured)
+        if self.bones is None and in_band.any():  # calibration: the first frames (the leader stands at home)
+            self._calibration.append(self._bone_lengths(measured))
+            if len(self._calibration) >= spec.calibration_frames:
+                with warnings.catch_warnings():  # a bone never measured stays NaN (unchecked)
+                    warnings.simplefilter("ignore", RuntimeWarning)
+                    self.bones = np.nanmedian(self._calibration, axis=0)
         if self.bones is not None:
             for name, parent in PARENT.items():
                 i, j = _INDEX[name], _INDEX[parent]
@@ -202,6 +233,11 @@ class SkeletonTracker:
                     occluded[i] = True
         return SkeletonFrame(capture_time, measured, in_band & ~occluded, occluded)
 
+    @property
+    def calibrated(self) -> bool:
+        """The bone lengths are calibrated (after ``calibration_frames`` frames)."""
+        return self.bones is not None
+
     def _bone_lengths(self, points: np.ndarray) -> np.ndarray:
         """Bone length to the parent per keypoint; NaN where either end was not measured [m]."""
         lengths = np.full(len(points), np.nan)
@@ -210,10 +246,23 @@ class SkeletonTracker:
         return lengths
 
     def _filter(self, frame: SkeletonFrame) -> None:
-        fresh = frame.accepted & np.isnan(self.keypoints[:, 0])
-        self.keypoints[fresh] = frame.measured[fresh]
-        keep = frame.accepted & ~fresh
-        self.keypoints[keep] += self.alpha * (frame.measured[keep] - self.keypoints[keep])
+        r"""Per accepted keypoint: the median of its last ``median_frames`` accepted measurements (an isolated
+        outlier of the 2-D detector does not pass), then the One Euro filter: a first-order low-pass whose cutoff is
+        ``cutoff + speed_gain |v|``, :math:`v` the keypoint's speed low-passed at ``speed_cutoff`` (smooth at rest,
+        little lag in a fast gesture)."""
+        spec = self.spec
+        for i in np.flatnonzero(frame.accepted):
+            m = frame.measured[i]
+            if np.isnan(self.keypoints[i, 0]):
+                self.keypoints[i], self.history[i] = m, [m]
+                continue
+            self.history[i] = (self.history[i] + [m])[-spec.median_frames :]
+            target = np.median(self.history[i], axis=0)
+            # the One Euro filter (Casiez et al. 2012): its cutoff rises with the low-passed speed
+            speed = (target - self.keypoints[i]) / self.period
+            self.speeds[i] += _alpha(spec.speed_cutoff, self.period) * (speed - self.speeds[i])
+            cutoff = spec.cutoff + spec.speed_gain * float(np.linalg.norm(self.speeds[i]))
+            self.keypoints[i] += _alpha(cutoff, self.period) * (target - self.keypoints[i])
 
     def keypoint(self, name: str) -> np.ndarray:
         """The filtered estimate of keypoint ``name`` (NaN until first seen) [m]."""
@@ -231,13 +280,26 @@ class Gestures(NamedTuple):
     at_home: bool
 
 
-def gestures(spec: TrackingSpec, wrist: np.ndarray, shoulder: np.ndarray, wrist_home: np.ndarray) -> Gestures:
+def gestures(
+    spec: TrackingSpec,
+    wrist: np.ndarray,
+    shoulder: np.ndarray,
+    wrist_home: np.ndarray,
+    previous: Gestures | None = None,
+) -> Gestures:
     """Holding the object up: the wrist raised ``hold_rise`` above its home but below the open-palm height. Open
     palm: the wrist higher than ``palm_above_shoulder`` above the shoulder. At home: the wrist within
-    ``home_radius``."""
+    ``home_radius``. A gesture already seen (``previous``) holds until its margin is passed by ``hysteresis`` the
+    other way, so that estimate noise near a threshold does not make it flicker."""
     if np.isnan(wrist).any() or np.isnan(wrist_home).any():
         return Gestures(False, False, False)
-    palm = bool(wrist[2] > shoulder[2] + spec.palm_above_shoulder) if not np.isnan(shoulder).any() else False
-    raised = bool(wrist[2] > wrist_home[2] + spec.hold_rise)
-    home = bool(np.linalg.norm(wrist - wrist_home) < spec.home_radius)
+    was = previous or Gestures(False, False, False)
+    h = spec.hysteresis
+    palm = (
+        bool(wrist[2] > shoulder[2] + spec.palm_above_shoulder - (h if was.open_palm else 0.0))
+        if not np.isnan(shoulder).any()
+        else False
+    )
+    raised = bool(wrist[2] > wrist_home[2] + spec.hold_rise - (h if was.holding_up else 0.0))
+    home = bool(np.linalg.norm(wrist - wrist_home) < spec.home_radius + (h if was.at_home else 0.0))
     return Gestures(raised and not palm, palm, home)

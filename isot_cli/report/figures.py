@@ -387,7 +387,7 @@ def tracking_figure(directory: Path, key: tuple[str, str], replay: Replay) -> Fi
         tracker.capture(data)
         seen = tracker.captures.pop(k)
         pixels = project(intr, to_camera(seen.pose, data.site_xpos[tracker.sites])) + seen.pixel_noise
-        return tracker.measure(data.time, pixels, seen.depth, seen.pose), pixels, seen.pose
+        return tracker.measure(data.time, pixels, seen.windows, seen.pose), pixels, seen.pose
 
     try:
         first = measure(0.0)[0]  # calibration: the tracker's first frame

@@ -1,8 +1,9 @@
 r"""A 2-D keypoint detector's errors (PoseFix, Moon et al. 2019), in the classes of Ronchi & Perona 2017.
 
 A keypoint's error is measured by its keypoint similarity :math:`ks = \exp(-d^2 / (2 s^2 k_i^2))`, :math:`d` the
-pixel distance to the truth, :math:`s` the person's scale (the square root of the keypoints' bounding-box area
-[px]) and :math:`k_i = 2\sigma_i` from the keypoint's COCO :math:`\sigma_i`. Each frame, each keypoint is
+pixel distance to the truth, :math:`s` the person's scale (the square root of the person's area, estimated from
+the keypoints' bounding box [px]) and :math:`k_i = 2\sigma_i` from the keypoint's COCO :math:`\sigma_i`. Each
+frame, each keypoint is
 
 * *good* (:math:`ks \ge 0.85`), *jitter* (:math:`0.5 \le ks < 0.85`) or *miss* (:math:`ks < 0.5`): displaced in a
   uniform direction by the :math:`d` of a :math:`ks` drawn uniformly in its class's band (a miss's band is
@@ -59,13 +60,19 @@ def distance(ks: np.ndarray) -> np.ndarray:
     return np.sqrt(-2.0 * np.log(ks))
 
 
+#: COCO's scale is the square root of the person's segment area; a standing person's segment covers about half of
+#: the bounding box of its keypoints (an assumption: docs/sensing.md).
+SEGMENT_SHARE = 0.5
+
+
 def person_scale(pixels: np.ndarray) -> float:
-    """:math:`s`: the square root of the area of the bounding box of the keypoints (N, 2) [px]."""
+    """:math:`s`: the square root of the person's area [px], :data:`SEGMENT_SHARE` of the bounding box of the
+    keypoints (N, 2) [px]."""
     finite = pixels[np.all(np.isfinite(pixels), axis=1)]
     if len(finite) < 2:
         return 0.0
     extent = finite.max(axis=0) - finite.min(axis=0)
-    return float(math.sqrt(max(extent[0] * extent[1], 0.0)))
+    return float(math.sqrt(max(SEGMENT_SHARE * extent[0] * extent[1], 0.0)))
 
 
 class KeypointReading(NamedTuple):
