@@ -171,3 +171,28 @@ def test_the_pipeline_detects_only_in_the_states_it_is_active_in(task):
         assert renders == pytest.approx([0.12, 0.16, 0.2, 0.24])
     finally:
         perception.close()
+
+
+def test_under_lab_realism_the_log_records_each_frames_keypoints_and_the_calibration_drawn(task):
+    from isot_cli.perception.sensor_errors.keypoints import classify
+
+    task = load_task(C.TASKS_DIR / "bolt_nut.yaml", ["perception.realism=lab"])
+    model = copy.deepcopy(load_scene(task.scene, timing=sensor_timing(task.perception)).model)
+    data = scene_data(model, task, in_view=False)
+    leader = Leader(model, data, task.leader, task.object, draw_leader(task.leader, np.random.default_rng(0)))
+    truth = GroundTruthPerception(model, data, leader, task.object.grasp_body, task.object.grasp_site)
+    perception = PipelinePerception(
+        model, task.perception, task.leader.side, truth, np.random.default_rng(0), np.random.default_rng(1)
+    )
+    try:
+        for k in range(101):  # 0 ... 1 s at the signal rate
+            data.time = k * 0.01
+            perception.signals(data, "home")
+        log = perception.log_arrays()
+    finally:
+        perception.close()
+    assert log["keypoints_t"] == pytest.approx([0.0, 0.2, 0.4, 0.6, 0.8, 1.0])
+    assert log["keypoints_true_px"].shape == log["keypoints_measured_px"].shape == (6, 18, 2)
+    classes = classify(log["keypoints_measured_px"], log["keypoints_true_px"], log["keypoints_scale_px"][:, None])
+    assert classes.shape == (6, 18) and (classes == 0).mean() > 0.5  # mostly good, recomputable from the log
+    assert np.linalg.norm(log["calibration_hand_eye"][:3]) > 0 and np.linalg.norm(log["calibration_tracking"][3:]) > 0

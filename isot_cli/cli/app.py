@@ -16,6 +16,7 @@ from isot_cli.cli.render import render
 from isot_cli.cli.report import report
 from isot_cli.cli.run import run
 from isot_cli.cli.schema import schema
+from isot_cli.cli.sensors import sensors
 from isot_cli.cli.sweep import sweep
 from isot_cli.cli.train import train_app
 from isot_cli.cli.validate import validate
@@ -56,6 +57,7 @@ app.command()(metrics)
 app.command()(render)
 app.command()(view)
 app.command()(doctor)
+app.command()(sensors)
 app.add_typer(compare_app, name="compare")
 app.add_typer(train_app, name="train")
 

@@ -23,6 +23,7 @@ import numpy.typing as npt
 
 from isot_cli import constants as C
 from isot_cli.config.experiment import DetectionSpec, DetectorSettings, PerceptionSpec
+from isot_cli.config.sensing import CalibrationErrors
 from isot_cli.errors import InputError, Problem
 from isot_cli.perception.camera import DepthCamera
 from isot_cli.perception.detection import (
@@ -44,6 +45,11 @@ from isot_cli.perception.tracking import Gestures, SkeletonTracker, TrackerError
 
 #: Pipeline stages whose cost the trial benchmark reports.
 STAGES = ("tracking", "detection_render", "detection", "tactile")
+
+
+def calibration_errors(spec: CalibrationErrors, rng: np.random.Generator) -> tuple[PoseOffset, PoseOffset]:
+    """A trial's (hand-eye, tracking extrinsic) calibration errors, in that order from ``rng``."""
+    return draw_offset(spec.hand_eye, spec.scale, rng), draw_offset(spec.tracking_extrinsic, spec.scale, rng)
 
 
 def active_in(active, state: str) -> bool:
@@ -183,9 +189,7 @@ class PipelinePerception:
         if lab:
             errors = spec.errors
             streams = (error_rng if error_rng is not None else np.random.default_rng()).spawn(4)
-            calibration = errors.calibration
-            self.hand_eye = draw_offset(calibration.hand_eye, calibration.scale, streams[0])
-            self.extrinsic = draw_offset(calibration.tracking_extrinsic, calibration.scale, streams[0])
+            self.hand_eye, self.extrinsic = calibration_errors(errors.calibration, streams[0])
             tracking_camera = DepthCamera(model, C.TRACKING_CAMERA).intrinsics
             detection_camera = DepthCamera(model, C.DETECTION_CAMERA).intrinsics
             tracker_errors = TrackerErrors(

@@ -106,6 +106,11 @@ def ground_truth_instrument(
     return GroundTruthPerception(model, data, leader, obj.grasp_body, obj.grasp_site, pad_bodies=pads, **view)
 
 
+def trial_stream(setup: TrialSetup, number: int) -> np.random.Generator:
+    """The trial's random stream ``number`` (LEADER_STREAM, ..., SENSOR_ERROR_STREAM)."""
+    return np.random.default_rng(list(setup.seed) + [number])
+
+
 def run_trial(plan: TrialPlan, setup: TrialSetup) -> TrialResult:
     """One trial of ``plan``: the follower - the Panda under the plan's stacks ("hrc", compiled first if they are
     not yet) or a second person ("hhc") - follows the leader through the task's state machine. Trial k sees the
@@ -121,7 +126,7 @@ def run_trial(plan: TrialPlan, setup: TrialSetup) -> TrialResult:
     place_objects(model, data, task.object, setup.object_offset)
 
     def stream(number: int) -> np.random.Generator:
-        return np.random.default_rng(list(setup.seed) + [number])
+        return trial_stream(setup, number)
 
     leader = Leader(model, data, task.leader, task.object, draw_leader(task.leader, stream(LEADER_STREAM)))
     truth = ground_truth_instrument(model, data, leader, task.object, human)

@@ -41,7 +41,7 @@ class DepthErrorModel:
         self.spec, self.k = spec, k
         self.scale = spec.scale
 
-    def sigma_z(self, z: np.ndarray, theta: np.ndarray | float = 0.0) -> np.ndarray:
+    def sigma_z(self, z: np.ndarray | float, theta: np.ndarray | float = 0.0) -> np.ndarray:
         """The axial SD [m] at range ``z`` [m] and surface angle ``theta`` [rad], before ``scale``."""
         z = np.asarray(z, dtype=float)
         s = self.spec

@@ -120,7 +120,7 @@ class KeypointErrorModel:
         return KeypointReading(pixels, self.classes.copy(), s)
 
 
-def classify(measured: np.ndarray, truth: np.ndarray, scale: float) -> np.ndarray:
+def classify(measured: np.ndarray, truth: np.ndarray, scale: float | np.ndarray) -> np.ndarray:
     """Ronchi & Perona's class of each reported keypoint (N, 18, 2) against the truth (N, 18, 2) with the person
     scales (N,): good, jitter, or, below ks 0.5, inversion when within ks 0.5 of its counterpart, else miss."""
     measured, truth = np.asarray(measured, float).reshape(-1, *np.shape(truth)[-2:]), np.asarray(truth, float)

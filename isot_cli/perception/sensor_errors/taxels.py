@@ -29,8 +29,10 @@ from isot_cli.config.sensing import TaxelErrors
 def neighbour_matrix(positions: np.ndarray) -> np.ndarray:
     """(n, n) 0/1: the grid neighbours (at the smallest spacing) of taxels at ``positions`` (n, 2) [m]."""
     gaps = np.linalg.norm(positions[:, None] - positions[None], axis=-1)
+    if not np.any(gaps > 1e-12):
+        return np.zeros_like(gaps)  # a single taxel
     spacing = np.min(gaps[gaps > 1e-12])
-    return ((gaps > 1e-12) & (gaps < 1.5 * spacing)).astype(float)
+    return ((gaps > 1e-12) & (gaps < 1.2 * spacing)).astype(float)  # not the diagonal ones
 
 
 class TaxelErrorModel:
