@@ -17,8 +17,9 @@ perception:                # the paper's three pipelines; mode: ground_truth is 
     median_frames: 3       # a 2-D detector's isolated outlier does not pass
     bone_tolerance: 0.6    # keypoint errors of a few cm on both ends of a 0.25 m forearm (docs/sensing.md)
     hold_rise: 0.12        # [m]; the leader raises the wrist 0.2 m
-    palm_above_shoulder: -0.15  # [m]: open palm with the wrist at most 0.15 m below the shoulder
-    home_radius: 0.08      # [m]: twice the filtered wrist's median error under realism lab
+    palm_above_shoulder: -0.2   # [m]: open palm with the wrist at most 0.2 m below the shoulder (midway between
+                                # the hold-up pose, 0.38 m below, and the open palm, level with it)
+    home_radius: 0.12      # [m]: three times the filtered wrist's median error under realism lab
     hysteresis: 0.04       # [m]: a gesture seen holds until 4 cm past its threshold
     active: all
   detection:               # eye-in-hand object detection (paper III-C)

@@ -159,7 +159,10 @@ class RobotFollower:
         return float(np.linalg.norm(points - position, axis=1).max()) < SETTLED_DISTANCE
 
     def grasp_failed(self) -> bool:
-        """The fingers have been closing for CLOSE_TIME and closed on nothing."""
+        """The fingers have been closing for CLOSE_TIME and closed on nothing, or the hand stalled on its way to
+        the approach point (a joint limit, the human-distance constraint): re-aim from the pregrasp."""
+        if self.phase == "stalled":
+            return True
         return closing_too_long(self.spec, self.phase, self.phase_time, self.data.time) and closed_on_nothing(
             self.data.qpos[self.finger], self.obj.width
         )
@@ -221,6 +224,8 @@ class RobotFollower:
         if self.phase == "reopen" and t - self.phase_time > REOPEN_TIME:
             self._grip(self._closed())
             self.phase, self.phase_time = "closing", t
+        elif self.phase == "approach" and self._stalled(ee):
+            self.phase, self.phase_time = "stalled", t
         elif self.phase == "approach" and self._arrived(ee):
             assert self.grasp_point is not None, "set with the approach"
             self.goal = self.grasp_point.copy()
@@ -302,6 +307,13 @@ class RobotFollower:
         if float(np.linalg.norm(goal - self.goal)) > REAIM_DISTANCE:
             self.wrist_height, self.goal = wrist_height, goal
             self._move(ee, goal, None, REAIM_SHARE * self.spec.move_time)
+
+    def _stalled(self, task: PoseTask) -> bool:
+        """The reference has ended and the hand has settled away from the goal."""
+        done = self.data.time >= task.reference.t0 + task.reference.duration
+        position = self.loop.configuration().pose(task.frame).position
+        far = float(np.linalg.norm(position - self.goal)) >= POSITION_TOLERANCE
+        return done and far and self._settled(self.data.time, position)
 
     def _arrived(self, task: PoseTask) -> bool:
         """The reference has ended and the hand is at the goal, or has settled as close as it gets."""
