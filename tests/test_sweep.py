@@ -60,7 +60,7 @@ def test_bundled_sweeps_validate():
     result = runner.invoke(app, ["validate", str(ROOT / "sweeps")])
     assert result.exit_code == 0, result.output
     assert "latency.yaml (sweep)" in result.output and "task: ../tasks/bolt_nut.yaml" in result.output
-    assert {p.name for p in (ROOT / "sweeps").glob("*.yaml")} == {"latency.yaml", "friction.yaml", "pose_noise.yaml"}
+    assert {p.name for p in (ROOT / "sweeps").glob("*.yaml")} == {"latency.yaml", "friction.yaml", "pose_noise.yaml", "sensing.yaml"}
 
 
 def test_unknown_sweep_key_has_did_you_mean(tmp_path):
