@@ -60,7 +60,12 @@ def test_bundled_sweeps_validate():
     result = runner.invoke(app, ["validate", str(ROOT / "sweeps")])
     assert result.exit_code == 0, result.output
     assert "latency.yaml (sweep)" in result.output and "task: ../tasks/bolt_nut.yaml" in result.output
-    assert {p.name for p in (ROOT / "sweeps").glob("*.yaml")} == {"latency.yaml", "friction.yaml", "pose_noise.yaml", "sensing.yaml"}
+    assert {p.name for p in (ROOT / "sweeps").glob("*.yaml")} == {
+        "latency.yaml",
+        "friction.yaml",
+        "pose_noise.yaml",
+        "sensing.yaml",
+    }
 
 
 def test_unknown_sweep_key_has_did_you_mean(tmp_path):
@@ -319,3 +324,10 @@ def test_ray_backend_gives_the_same_summary(uninterrupted, tmp_path):
     path, whole = uninterrupted
     _sweep(path, tmp_path / "ray", "--backend", "ray", "--jobs", "2")
     assert (tmp_path / "ray" / SUMMARY).read_bytes() == (whole / SUMMARY).read_bytes()
+
+
+def test_a_group_of_keys_set_alike_is_named_by_its_first_on_the_axis():
+    from isot_cli.report.sweep import axis_name
+
+    assert axis_name("timeout") == "timeout"
+    assert axis_name("a.scale, b.scale, c.scale") == "a.scale and 2 more, set alike"

@@ -68,6 +68,12 @@ def _slug(text: str) -> str:
     return re.sub(r"[^A-Za-z0-9]+", "_", text).strip("_")
 
 
+def axis_name(key: str) -> str:
+    """A grid key as an axis label: a group of keys set alike (``a, b, c``) by its first and their count."""
+    keys = [k.strip() for k in key.split(",")]
+    return keys[0] if len(keys) == 1 else f"{keys[0]} and {len(keys) - 1} more, set alike"
+
+
 def _numeric(values: list) -> bool:
     return all(isinstance(v, (int, float)) and not isinstance(v, bool) for v in values)
 
@@ -179,8 +185,8 @@ def write_report(directory: Path) -> Path:
         if len(grid[key]) < 2:
             continue
         _, ticks, series = _grid_series(records, grid, key)
-        name = f"{_slug(key)}.png"
-        _plot(plots / name, key, ticks, series, keys)
+        name = f"{_slug(axis_name(key))}.png"
+        _plot(plots / name, axis_name(key), ticks, series, keys)
         figures.append((f"against `{key}`", name))
     for key in summary["random"]:
         binned = _binned(records, lambda r, key=key: r["draws"][key])
