@@ -182,8 +182,13 @@ class SkeletonTracker:
         for old in [i for i in self.captures if i < k]:
             del self.captures[old]
         pixels = np.column_stack([data.sensordata[self.sensor_adr], data.sensordata[self.sensor_adr + 1]])
+        calibrated = self.calibrated
         frame = self.measure(k * self.period, pixels + seen.pixel_noise, seen.windows, seen.pose)
         self._filter(frame)
+        if self.calibrated and not calibrated:  # the calibration frames' median, not the first frame's reading
+            for i, history in enumerate(self.history):
+                if history:
+                    self.keypoints[i] = np.median(history, axis=0)
         self.last_frame = frame
         return frame
 
