@@ -13,7 +13,8 @@ from isot_cli.metrics.measurement import (
     tracked_wrist,
     with_source,
 )
-from isot_cli.metrics.run import WRIST_VALUES, run_metrics
+from isot_cli.metrics.run import run_metrics
+from isot_cli.metrics.table1 import WRIST_VALUES
 from isot_cli.perception.camera import CameraPose, Intrinsics
 from tests.test_metrics import synthetic_trial
 

@@ -14,10 +14,9 @@ from isot_cli.perception.tactile_training import OBJECTS, Grasp, fit_force_map
 
 def features(data, realism: str) -> np.ndarray:
     """The force map's input rows of the shipped dataset under ``realism`` (what ``isot train tactile`` fits)."""
-    from isot_cli.perception.tactile_training import lab_deformation
+    from isot_cli.perception.tactile_training import read_deformation
 
-    deformation = data["deformation"] if realism == "ideal" else lab_deformation(data["marker"], int(data["seed"]))
-    return T.force_features(deformation)
+    return T.force_features(read_deformation(data, realism))
 
 
 @pytest.mark.parametrize("realism", ["lab", "ideal"])

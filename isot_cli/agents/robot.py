@@ -132,7 +132,6 @@ class RobotFollower:
 
     def at_target(self) -> bool:
         stack = self.controller.active
-        t = self.data.time
         if self.spec is None or stack is None:
             return False
         if self.spec.kind == "home":
@@ -140,12 +139,18 @@ class RobotFollower:
             return (
                 isinstance(task, PostureTask) and float(np.abs(self.loop.q - task.q_target).max()) < POSTURE_TOLERANCE
             )
-        task = _ee(stack)
-        reference_done = t >= task.reference.t0 + task.reference.duration
-        config = self.loop.configuration()
-        position = config.pose(task.frame).position
-        close = float(np.linalg.norm(position - self.goal)) < POSITION_TOLERANCE
-        return reference_done and (close or self._settled(t, position)) and self.spec.kind != "grasp"
+        return self.spec.kind != "grasp" and self._reach(_ee(stack)) is not None
+
+    def _reach(self, task: PoseTask) -> str | None:
+        """Once the hand's reference has ended: ``"arrived"`` at the goal, ``"stalled"`` when it has settled away
+        from it (as close as its stack lets it get); None while it is still on its way."""
+        t = self.data.time
+        if t < task.reference.t0 + task.reference.duration:
+            return None
+        position = self.loop.configuration().pose(task.frame).position
+        if float(np.linalg.norm(position - self.goal)) < POSITION_TOLERANCE:
+            return "arrived"
+        return "stalled" if self._settled(t, position) else None
 
     def _settled(self, t: float, position: np.ndarray) -> bool:
         """The hand has moved less than SETTLED_DISTANCE over the last SETTLED_TIME (one sample per call)."""
@@ -224,14 +229,16 @@ class RobotFollower:
         if self.phase == "reopen" and t - self.phase_time > REOPEN_TIME:
             self._grip(self._closed())
             self.phase, self.phase_time = "closing", t
-        elif self.phase == "approach" and self._stalled(ee):
-            self.phase, self.phase_time = "stalled", t
-        elif self.phase == "approach" and self._arrived(ee):
-            assert self.grasp_point is not None, "set with the approach"
-            self.goal = self.grasp_point.copy()
-            self._move(ee, self.goal, None, DESCENT_SHARE * self.spec.move_time)
-            self.phase, self.phase_time = "descend", t
-        elif self.phase == "descend" and self._arrived(ee):
+        elif self.phase == "approach":
+            reach = self._reach(ee)
+            if reach == "stalled":  # grasp_failed: re-aim from the pregrasp
+                self.phase, self.phase_time = "stalled", t
+            elif reach == "arrived":
+                assert self.grasp_point is not None, "set with the approach"
+                self.goal = self.grasp_point.copy()
+                self._move(ee, self.goal, None, DESCENT_SHARE * self.spec.move_time)
+                self.phase, self.phase_time = "descend", t
+        elif self.phase == "descend" and self._reach(ee) == "arrived":
             self._grip(self._closed())
             self.phase, self.phase_time = "closing", t
         elif (
@@ -307,20 +314,6 @@ class RobotFollower:
         if float(np.linalg.norm(goal - self.goal)) > REAIM_DISTANCE:
             self.wrist_height, self.goal = wrist_height, goal
             self._move(ee, goal, None, REAIM_SHARE * self.spec.move_time)
-
-    def _stalled(self, task: PoseTask) -> bool:
-        """The reference has ended and the hand has settled away from the goal."""
-        done = self.data.time >= task.reference.t0 + task.reference.duration
-        position = self.loop.configuration().pose(task.frame).position
-        far = float(np.linalg.norm(position - self.goal)) >= POSITION_TOLERANCE
-        return done and far and self._settled(self.data.time, position)
-
-    def _arrived(self, task: PoseTask) -> bool:
-        """The reference has ended and the hand is at the goal, or has settled as close as it gets."""
-        done = self.data.time >= task.reference.t0 + task.reference.duration
-        position = self.loop.configuration().pose(task.frame).position
-        close = float(np.linalg.norm(position - self.goal)) < POSITION_TOLERANCE
-        return done and close
 
 
 def _ee(stack: CompiledStack) -> PoseTask:

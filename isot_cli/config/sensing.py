@@ -13,34 +13,39 @@ from isot_cli.config.validation import StrictModel
 Scale = Annotated[float, Field(ge=0, le=10, description="multiplies this model's error magnitudes (0: off) [-]")]
 
 
-class StructuredLightDepth(StrictModel):
+class DepthCameraErrors(StrictModel):
+    """What every depth camera's errors declare: lateral noise, the second view's baseline (its shadows) and the
+    real sensor's focal length (its noise and quantisation), invalid pixels at depth edges."""
+
+    scale: Scale = 1.0
+    lateral_px: float = Field(0.8, ge=0, description="lateral SD at the sensor's resolution [px]")
+    focal_px: float = Field(gt=0, description="the real sensor's focal length at its resolution [px]")
+    baseline: float = Field(gt=0, description="the baseline to the projector or second imager [m]")
+    edge_jump: float = Field(0.02, gt=0, description="pixels next to a depth step larger than this are invalid [m]")
+
+
+class StructuredLightDepth(DepthCameraErrors):
     """Axial noise of a structured-light camera after Nguyen, Izadi & Lovell 2012 (Kinect): :math:`\\sigma_z =
     a + b\\,(z - z_0)^2` plus the grazing-angle term above 60°; lateral noise; disparity quantisation; holes where
     the projector cannot light the surface; invalid pixels at depth edges."""
 
-    scale: Scale = 1.0
+    focal_px: float = Field(580.0, gt=0, description="the real sensor's focal length (Kinect) [px]")
+    baseline: float = Field(0.075, gt=0, description="projector-to-camera baseline (Kinect) [m]")
     axial_base: float = Field(0.0012, ge=0, description="a: axial SD at z_0 [m]")
     axial_quadratic: float = Field(0.0019, ge=0, description="b: axial SD growth [m per m^2]")
     axial_min_range: float = Field(0.4, ge=0, description="z_0: the range of least axial noise [m]")
     angle_term: float = Field(0.0001, ge=0, description="grazing term c/sqrt(z) theta^2/(pi/2 - theta)^2, c [m^1.5]")
-    lateral_px: float = Field(0.8, ge=0, description="lateral SD at the sensor's resolution [px]")
-    focal_px: float = Field(580.0, gt=0, description="the real sensor's focal length (for quantisation) [px]")
-    baseline: float = Field(0.075, gt=0, description="projector-to-camera baseline [m]")
     disparity_step: float = Field(0.125, gt=0, description="disparity quantisation step [px]")
-    edge_jump: float = Field(0.02, gt=0, description="pixels next to a depth step larger than this are invalid [m]")
 
 
-class StereoDepth(StrictModel):
+class StereoDepth(DepthCameraErrors):
     """RMS depth error of an active stereo camera (Intel RealSense D400, Grunnet-Jepsen et al. 2018):
     :math:`z^2 s / (f B)`; lateral noise; depth units; holes where the second imager cannot see; edge pixels."""
 
-    scale: Scale = 1.0
+    focal_px: float = Field(430.0, gt=0, description="f: the real sensor's focal length (D435, 848 x 480) [px]")
+    baseline: float = Field(0.05, gt=0, description="B: the imagers' baseline (D435) [m]")
     subpixel: float = Field(0.08, gt=0, description="s: subpixel RMS of the stereo match [px]")
-    focal_px: float = Field(430.0, gt=0, description="f: the real sensor's focal length at its resolution [px]")
-    baseline: float = Field(0.05, gt=0, description="B: the imagers' baseline [m]")
-    lateral_px: float = Field(0.8, ge=0, description="lateral SD at the sensor's resolution [px]")
     depth_unit: float = Field(0.001, gt=0, description="the depth image's unit (D400 default depth scale) [m]")
-    edge_jump: float = Field(0.02, gt=0, description="pixels next to a depth step larger than this are invalid [m]")
 
 
 class DepthErrors(StrictModel):

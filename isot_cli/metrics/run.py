@@ -12,26 +12,13 @@ import numpy as np
 
 from isot_cli.metrics.measurement import SOURCES, MeasurementChain, with_source
 from isot_cli.metrics.perception import perception_metrics, summarize_perception
-from isot_cli.metrics.table1 import VALUES, Kinds, summarize, trial_metrics, wrist_path
+from isot_cli.metrics.table1 import VALUES, WRIST_VALUES, Kinds, summarize, trial_metrics, wrist_path
 
 #: The frame of the approach adaptation's azimuth, shared by both followers.
 APPROACH_FRAME = "world axes (the Panda's base), shared by both followers"
 #: The keys of a condition and task in ``table.json``.
 TABLE_KEYS = ("trials", "failures", "approach_frame", "posture_repeatability_r") + tuple(
     f"{key}{suffix}" for key in VALUES for suffix in ("", "_n", "_ci95")
-)
-
-
-#: The Table I values read from the follower's wrist: the ones the measurement chain moves.
-WRIST_VALUES = (
-    "approach_dr_mean_m",
-    "approach_dr_std_m",
-    "approach_dtheta_mean_rad",
-    "approach_dtheta_std_rad",
-    "latency_s",
-    "motion_s",
-    "posture_deviation_pct",
-    "repeatability_C",
 )
 
 
@@ -50,8 +37,12 @@ def run_metrics(
     the truth alone."""
     ordered = sorted(trials, key=lambda trial: trial[0]["index"])
     sources = SOURCES if chain is not None else ("truth",)
-    by_source = {source: _source_metrics(ordered, pipeline, kinds, chain, source) for source in sources}
-    rows, summary = by_source[chain.source if chain is not None else "truth"]
+    selected = chain.source if chain is not None else "truth"
+    # the other source only gives the wrist-based values: no perception errors for it
+    by_source = {
+        source: _source_metrics(ordered, pipeline and source == selected, kinds, chain, source) for source in sources
+    }
+    rows, summary = by_source[selected]
     extra: dict = {"approach_frame": APPROACH_FRAME}
     if chain is not None:
         extra["metrics_source"] = chain.source

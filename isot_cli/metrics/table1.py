@@ -68,6 +68,17 @@ VALUES = (
     "posture_deviation_pct",
     "repeatability_C",
 )
+#: The values of VALUES read from the follower's wrist: the ones ``metrics.source: tracker`` moves.
+WRIST_VALUES = (
+    "approach_dr_mean_m",
+    "approach_dr_std_m",
+    "approach_dtheta_mean_rad",
+    "approach_dtheta_std_rad",
+    "latency_s",
+    "motion_s",
+    "posture_deviation_pct",
+    "repeatability_C",
+)
 
 Log = Mapping[str, np.ndarray]
 #: A task's state name -> its kind (``StateSpec.kind``); a name missing from it is its own kind.

@@ -25,7 +25,7 @@ from isot_cli import constants as C
 from isot_cli.config.experiment import DetectionSpec, DetectorSettings, PerceptionSpec
 from isot_cli.config.sensing import CalibrationErrors
 from isot_cli.errors import InputError, Problem
-from isot_cli.perception.camera import DepthCamera
+from isot_cli.perception.camera import DepthCamera, intrinsics
 from isot_cli.perception.detection import (
     Detection,
     ObjectDetector,
@@ -183,15 +183,14 @@ class PipelinePerception:
     ):
         """``spec``: the task's ``perception``; ``side``: the leader's active arm (``r`` or ``l``), the one
         tracked; ``rng``: the stream of every pipeline's noise; ``error_rng``: the stream of the lab error models
-        (``realism: lab``; the calibration errors are drawn from it first)."""
+        (``realism: lab``; the calibration errors are drawn from it first; default: spawned from ``rng``)."""
         self.spec, self.truth, self.side = spec, truth, side
-        lab = spec.realism == "lab"
-        if lab:
+        if spec.realism == "lab":
             errors = spec.errors
-            streams = (error_rng if error_rng is not None else np.random.default_rng()).spawn(4)
+            streams = (error_rng if error_rng is not None else rng).spawn(4)
             self.hand_eye, self.extrinsic = calibration_errors(errors.calibration, streams[0])
-            tracking_camera = DepthCamera(model, C.TRACKING_CAMERA).intrinsics
-            detection_camera = DepthCamera(model, C.DETECTION_CAMERA).intrinsics
+            tracking_camera = intrinsics(model, model.cam(C.TRACKING_CAMERA).id)
+            detection_camera = intrinsics(model, model.cam(C.DETECTION_CAMERA).id)
             tracker_errors = TrackerErrors(
                 KeypointErrorModel(errors.keypoints, streams[1]),
                 DepthErrorModel(errors.depth.tracking, tracking_camera),
@@ -214,7 +213,7 @@ class PipelinePerception:
             self.detection = DetectionStage(model, spec.detection, rng)
             self.tactile = TactilePerception(model, force_map=load_tactile_model(realism="ideal"))
         self.wrist_home: np.ndarray | None = None
-        self.gestures: Gestures | None = None  # the last signals' gestures (their hysteresis)
+        self.last_gestures: Gestures | None = None  # the last signals' gestures (their hysteresis)
         self._seconds = {"tracking": 0.0, "tactile": 0.0}
         self.state: str | None = None  # the state of the last signals
         self.last_estimates: list[TactileEstimate] | None = None
@@ -257,7 +256,7 @@ class PipelinePerception:
         wrist = self.tracked_wrist()
         shoulder = self.tracker.keypoint(f"{self.side}_shoulder")
         home = self.wrist_home if self.wrist_home is not None else np.full(3, np.nan)
-        g = self.gestures = gestures(spec.tracking, wrist, shoulder, home, self.gestures)
+        g = self.last_gestures = gestures(spec.tracking, wrist, shoulder, home, self.last_gestures)
         out |= {
             "leader_holding_up": float(g.holding_up),
             "leader_open_palm": float(g.open_palm),

@@ -277,7 +277,7 @@ class TactilePerception:
                 taxel_errors,
                 self.skin.taxels,
                 self.skin.rest_depths(),
-                rng if rng is not None else np.random.default_rng(),
+                rng if rng is not None else np.random.default_rng(0),
             )
         )
         self._geoms = np.array([model.geom(g).id for g in surface_geoms])

@@ -347,15 +347,21 @@ TAXEL_STREAM = 7
 GRASP_SECONDS = (SETTLE_STEPS + RAMP_STEPS + HOLD_STEPS) * 0.001
 
 
-def lab_deformation(markers: np.ndarray, seed: int, spec: TaxelErrors | None = None) -> np.ndarray:
+def lab_deformation(markers: np.ndarray, seed: int) -> np.ndarray:
     """The skin deflection D (rows, 3) of the dataset's marker taxel depths (rows, n), pad rows in pairs, read
-    through the taxel errors (:class:`~isot_cli.perception.sensor_errors.taxels.TaxelErrorModel`): loaded from the
-    rest over one grasp since the tare; deterministic from ``seed``."""
+    through the default taxel errors (:class:`~isot_cli.perception.sensor_errors.taxels.TaxelErrorModel`): loaded
+    from the rest over one grasp since the tare; deterministic from ``seed``."""
     skin = SkinDeflection(rig_model(OBJECTS[0]))
     rng = np.random.default_rng([seed, TAXEL_STREAM])
-    model = TaxelErrorModel(spec or TaxelErrors(), skin.taxels, skin.rest_depths(), rng)
+    model = TaxelErrorModel(TaxelErrors(), skin.taxels, skin.rest_depths(), rng)
     pairs = markers.reshape(-1, 2, markers.shape[-1])
     return skin(model.read_loaded(pairs, GRASP_SECONDS)).reshape(-1, 3)
+
+
+def read_deformation(arrays: dict[str, np.ndarray], realism: str) -> np.ndarray:
+    """The skin deflection D (rows, 3) of a dataset's rows as the force map of ``realism`` reads it: the exact one
+    (``ideal``), or its marker depths through the taxel errors (``lab``)."""
+    return arrays["deformation"] if realism == "ideal" else lab_deformation(arrays["marker"], int(arrays["seed"]))
 
 
 def train_tactile(
@@ -389,7 +395,7 @@ def train_tactile(
             **{trained.PROVENANCE: trained.provenance_entry(record)},
         )
     force, n = arrays["force"], int(arrays["train"])
-    deformation = arrays["deformation"] if realism == "ideal" else lab_deformation(arrays["marker"], seed)
+    deformation = read_deformation(arrays, realism)
     force_map = fit_force_map(force_features(deformation[:n]), force[:n], seed=seed).force_map
     model_name, summary_name = trained.tactile_files(realism)
     model_file = out / model_name

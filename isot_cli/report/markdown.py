@@ -8,8 +8,7 @@ from pathlib import Path
 
 from isot_cli import environment
 from isot_cli.metrics.findings import CLAIMS, SIMILAR_MARGIN, trials_to_resolve, verdict
-from isot_cli.metrics.run import WRIST_VALUES
-from isot_cli.metrics.table1 import LAG_PARTS, ONE_FINDING, WINDOWS
+from isot_cli.metrics.table1 import LAG_PARTS, ONE_FINDING, WINDOWS, WRIST_VALUES
 from isot_cli.perception import models as trained
 from isot_cli.report.figures import RunData, figure_jobs, shown_trial
 from isot_cli.report.pool import Job, run_jobs

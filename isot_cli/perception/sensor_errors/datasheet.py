@@ -26,10 +26,11 @@ from isot_cli import constants as C
 from isot_cli.config.experiment import TaskFile
 from isot_cli.config.sensing import SensorErrors, StereoDepth
 from isot_cli.perception import models as trained
-from isot_cli.perception.camera import DepthCamera, project, to_camera
+from isot_cli.perception.camera import DepthCamera, Intrinsics, camera_pose, intrinsics, project, to_camera
 from isot_cli.perception.sensor_errors.calibration import draw_offset
 from isot_cli.perception.sensor_errors.depth import DepthErrorModel
 from isot_cli.perception.sensor_errors.keypoints import CLASSES, KeypointErrorModel, classify
+from isot_cli.perception.sensor_errors.taxels import TaxelErrorModel
 
 PROBE_RANGES = (0.5, 1.0)  #: the plane probes' distances [m]
 PROBE_FRAMES = 30  #: frames per plane probe
@@ -58,17 +59,22 @@ def plane_model(model: mujoco.MjModel, camera: str, distance: float) -> mujoco.M
     return spec.compile()
 
 
+def exact_depth(model: mujoco.MjModel, data: mujoco.MjData, camera: str) -> tuple[np.ndarray, Intrinsics]:
+    """The renderer's depth image [m] of ``camera``'s view of ``data``, and the camera's intrinsics."""
+    view = DepthCamera(model, camera)
+    try:
+        return view.render(data), view.intrinsics
+    finally:
+        view.close()
+
+
 def plane_sigma(model: mujoco.MjModel, camera: str, errors, distance: float, rng: np.random.Generator) -> float:
     """The temporal SD [m] of the camera's depth of a plane ``distance`` away: RMS over the valid pixels."""
     probe = plane_model(model, camera, distance)
     data = mujoco.MjData(probe)
     mujoco.mj_forward(probe, data)
-    view = DepthCamera(probe, "probe")
-    try:
-        exact = view.render(data)
-    finally:
-        view.close()
-    noise = DepthErrorModel(errors, view.intrinsics)
+    exact, k = exact_depth(probe, data, "probe")
+    noise = DepthErrorModel(errors, k)
     frames = np.array([noise.image(exact, rng) for _ in range(PROBE_FRAMES)], dtype=float)
     frames[frames <= 0] = np.nan
     return float(np.sqrt(np.nanmean(np.nanvar(frames, axis=0))))
@@ -76,20 +82,16 @@ def plane_sigma(model: mujoco.MjModel, camera: str, errors, distance: float, rng
 
 def hole_share(model: mujoco.MjModel, data: mujoco.MjData, camera: str, errors, rng) -> float:
     """The share of pixels the camera's errors make invalid on its view of the scene ``data``."""
-    view = DepthCamera(model, camera)
-    try:
-        exact = view.render(data)
-    finally:
-        view.close()
-    read = DepthErrorModel(errors, view.intrinsics).image(exact, rng)
+    exact, k = exact_depth(model, data, camera)
+    read = DepthErrorModel(errors, k).image(exact, rng)
     return float(np.mean((read <= 0) & (exact > 0)))
 
 
 def keypoint_rates(model: mujoco.MjModel, data: mujoco.MjData, errors: SensorErrors, rng) -> dict[str, float]:
     """The class rates and the wrist's median pixel error over KEYPOINT_FRAMES frames of the leader at home."""
-    camera = DepthCamera(model, C.TRACKING_CAMERA)
+    camera = model.cam(C.TRACKING_CAMERA).id
     sites = [model.site(C.LEADER + name).id for name in C.COCO18_KEYPOINTS]
-    truth = project(camera.intrinsics, to_camera(camera.pose(data), data.site_xpos[sites]))
+    truth = project(intrinsics(model, camera), to_camera(camera_pose(data, camera), data.site_xpos[sites]))
     detector = KeypointErrorModel(errors.keypoints, rng)
     readings = [detector.read(truth) for _ in range(KEYPOINT_FRAMES)]
     measured = np.array([r.pixels for r in readings])
@@ -105,8 +107,6 @@ def keypoint_rates(model: mujoco.MjModel, data: mujoco.MjData, errors: SensorErr
 def taxel_hysteresis(errors: SensorErrors, span: float = 0.0004, steps: int = 200) -> float:
     """The widest gap [m] between the loading and the unloading reading of one taxel over a cycle of ``span``
     [m] from rest, noise and drift left out (they are characterised apart)."""
-    from isot_cli.perception.sensor_errors.taxels import TaxelErrorModel
-
     quiet = errors.tactile.model_copy(update={"noise_lsb": 0.0, "drift_lsb": 0.0})
     rest = np.full((1, 1), 0.002)
     model = TaxelErrorModel(quiet, np.zeros((1, 2)), rest, np.random.default_rng(0))
@@ -132,7 +132,7 @@ def datasheet(task: TaskFile, seed: int, trial_errors: np.random.Generator) -> l
     figures = []
     for name, camera in CAMERAS.items():
         spec = getattr(errors.depth, name)
-        noise = DepthErrorModel(spec, DepthCamera(model, camera).intrinsics)
+        noise = DepthErrorModel(spec, intrinsics(model, model.cam(camera).id))
         for z in PROBE_RANGES:
             expected = float(noise.sigma_z(z)) * spec.scale
             source = "Grunnet-Jepsen et al. 2018 (D400)" if isinstance(spec, StereoDepth) else "Nguyen et al. 2012"

@@ -99,14 +99,12 @@ class DepthErrorModel:
         hidden[:, :-1] = shifted[:, :-1] > right_min[:, 1:]
         # 3. edges: a step above edge_jump to a 4-neighbour
         jump = np.zeros_like(valid)
-        for axis in (0, 1):
-            step = np.abs(np.diff(safe, axis=axis)) > s.edge_jump / self.scale
-            if axis == 0:
-                jump[1:] |= step
-                jump[:-1] |= step
-            else:
-                jump[:, 1:] |= step
-                jump[:, :-1] |= step
+        down = np.abs(np.diff(safe, axis=0)) > s.edge_jump / self.scale
+        across = np.abs(np.diff(safe, axis=1)) > s.edge_jump / self.scale
+        jump[1:] |= down
+        jump[:-1] |= down
+        jump[:, 1:] |= across
+        jump[:, :-1] |= across
         valid &= ~hidden & ~jump
         # 4. axial noise, with the surface angle from the image's normals for structured light
         theta = self._surface_angle(np.where(valid, z, np.nan)) if isinstance(s, StructuredLightDepth) else 0.0

@@ -46,10 +46,14 @@ class TaxelErrorModel:
         neighbours = neighbour_matrix(positions)
         c = spec.crosstalk * spec.scale
         self.mixing = (np.eye(len(positions)) * (1.0 - c * neighbours.sum(axis=1))[:, None] + c * neighbours).T
+        # the error magnitudes at this scale: half the play [m], the noise SD and drift SD per sqrt(s) [LSB]
+        self.half_play = 0.5 * spec.hysteresis * spec.scale
+        self.noise_sd = spec.noise_lsb * spec.scale
+        self.drift_sd = spec.drift_lsb * spec.scale
         self.play: np.ndarray | None = None  # the hysteresis operator's output (pads, n) [m]
-        self.drift: np.ndarray | None = None  # (pads, n) [LSB]
-        self.time: float | None = None
-        self.tare: np.ndarray | None = None  # the decoded rest reading less the nominal rest (pads, n) [m]
+        self.drift = np.zeros_like(rest)  # (pads, n) [LSB] since the tare
+        self.time: float | None = None  # of the last reading; None before the tare [s]
+        self.tare = np.zeros_like(rest)  # the decoded rest reading less the nominal rest (pads, n) [m]
 
     def voltage(self, d: np.ndarray) -> np.ndarray:
         """The divider's output over the supply [-] at compression ``d`` [m]."""
@@ -62,16 +66,14 @@ class TaxelErrorModel:
         return self.spec.compression_scale * np.maximum(v / (self.spec.divider_ratio * (1.0 - v)) - 1.0, 0.0)
 
     def _hysteresis(self, d: np.ndarray, state: np.ndarray | None) -> np.ndarray:
-        half = 0.5 * self.spec.hysteresis * self.spec.scale
         start = d if state is None else state
-        return np.clip(start, d - half, d + half)
+        return np.clip(start, d - self.half_play, d + self.half_play)
 
     def _adc(self, v: np.ndarray, drift: np.ndarray) -> np.ndarray:
-        s = self.spec
-        noisy = v + (self.rng.normal(0.0, s.noise_lsb * s.scale, v.shape) + drift) / self.levels
-        if s.scale == 0:
+        noisy = v + (self.rng.normal(0.0, self.noise_sd, v.shape) + drift) / self.levels
+        if self.spec.scale == 0:
             return noisy
-        step = s.scale / self.levels
+        step = self.spec.scale / self.levels
         return np.clip(np.round(noisy / step) * step, 0.0, 1.0)
 
     def _decoded(self, play: np.ndarray, drift: np.ndarray) -> np.ndarray:
@@ -82,15 +84,13 @@ class TaxelErrorModel:
         delayed sensor's zeros before its history fills are passed through, not read)."""
         if not np.any(depths > 0):
             return depths
-        if self.drift is None or self.time is None:
-            self.drift, self.time = np.zeros_like(depths), t
-        dt = max(t - self.time, 0.0)
+        first = self.time is None
+        dt = 0.0 if self.time is None else max(t - self.time, 0.0)
         self.time = t
-        sd = self.spec.drift_lsb * self.spec.scale * np.sqrt(dt)
-        self.drift = self.drift + self.rng.normal(0.0, sd, depths.shape)
+        self.drift = self.drift + self.rng.normal(0.0, self.drift_sd * np.sqrt(dt), depths.shape)
         self.play = self._hysteresis(depths, self.play)
         decoded = self._decoded(self.play, self.drift)
-        if self.tare is None:
+        if first:
             self.tare = self._rest_reading(self.play) - self.rest
         return decoded - self.tare
 
@@ -105,5 +105,5 @@ class TaxelErrorModel:
         rest = np.broadcast_to(self.rest, depths.shape)
         tare = self._rest_reading(self.rest) - self.rest
         play = self._hysteresis(depths, rest)
-        drift = self.rng.normal(0.0, self.spec.drift_lsb * self.spec.scale * np.sqrt(elapsed), depths.shape)
+        drift = self.rng.normal(0.0, self.drift_sd * np.sqrt(elapsed), depths.shape)
         return self._decoded(play, drift) - tare
