@@ -9,6 +9,7 @@ levels:
   - tasks:
       - {name: manipulability, type: manipulability, form: paper_eq7, gain: 1.0, weight: 0.1}
       - {name: centering, type: joint_limit_avoidance, gain: 1.0, weight: 0.03}
+      - {name: damping, type: regularization, weight: 0.02}
 grip_force:                # chi_f = R_s^b f_c^s: grip force modulated from the tactile estimate (paper Eq. 12)
   min_force: 15.0          # [N] per pad
   safety: 2.0              # f_n >= 2 |f_t| / mu

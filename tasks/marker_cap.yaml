@@ -16,6 +16,7 @@ perception:                # the paper's three pipelines; mode: ground_truth is 
     speed_gain: 3.0        # [Hz per m/s]: about 3.5 Hz at 1 m/s, an open palm's raise
     median_frames: 3       # a 2-D detector's isolated outlier does not pass
     bone_tolerance: 0.6    # keypoint errors of a few cm on both ends of a 0.25 m forearm (docs/sensing.md)
+    calibration_frames: 5  # the leader stands still at home for the first second (leader.start_delay)
     hold_rise: 0.12        # [m]; the leader raises the wrist 0.2 m
     palm_above_shoulder: -0.2   # [m]: open palm with the wrist at most 0.2 m below the shoulder (midway between
                                 # the hold-up pose, 0.38 m below, and the open palm, level with it)
@@ -41,7 +42,7 @@ object:
   pose_variation: {x: 0.03, y: 0.03, yaw: 0.3}
 leader:
   arm: right
-  start_delay: 0.5
+  start_delay: 1.0        # [s]: the tracker's calibration frames (perception.tracking.calibration_frames)
   reach_time: 1.2
   lift_time: 1.0
   hold_height: 0.12

@@ -185,12 +185,12 @@ def test_a_follower_back_home_without_the_object_once_the_leader_is_done_ends_th
     """A trial drawn as a sweep draws them (seed 11, point 0, trial 37; visual delay 0.4 s; found by a search on
     MuJoCo 4.1, since the physics of 4.0's trial 1 of point 3 no longer loses the nut): the pinch loses the nut,
     the follower withdraws home, the leader has finished. Nothing is left to happen, so the trial fails then with
-    its cause, not at the 40 s timeout."""
+    its cause, not at the 40 s timeout. The search ran with the leader's 0.5 s start delay of the time."""
     seed = int(np.random.SeedSequence([11, 0, 37]).generate_state(1)[0])
     fitts_b = float(np.random.default_rng(seed).uniform(0.08, 0.12))
     task = load_task(
         C.TASKS_DIR / "bolt_nut.yaml",
-        ["human_follower.perception.visual_delay=0.4", f"human_follower.fitts_b={fitts_b!r}"],
+        ["human_follower.perception.visual_delay=0.4", f"human_follower.fitts_b={fitts_b!r}", "leader.start_delay=0.5"],
     )
     result = run_trial(plan_trial(task, "hhc"), trial_setup(task, 37, seed))
     assert not result.success and result.failure_state == "home"

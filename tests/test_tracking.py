@@ -86,11 +86,12 @@ def test_ray_cast_depth_is_the_rendered_depth():
     assert np.median(error) < 1e-4 and np.mean(error < 0.005) > 0.99
 
 
-def test_an_occluded_keypoint_is_rejected_and_holds_its_estimate():
+@pytest.mark.parametrize("reacquire_frames", [0, 2])
+def test_an_occluded_keypoint_is_rejected_and_holds_its_estimate(reacquire_frames):
+    """The board is steady, so re-acquisition would accept it, but it lies in front of the wrist's estimate."""
     model, data = _tracked_scene(occluder=True)
-    tracker = SkeletonTracker(
-        model, SPEC.model_copy(update={"pixel_noise": 0.0, "depth_noise": 0.0}), np.random.default_rng(0)
-    )
+    exact = {"pixel_noise": 0.0, "depth_noise": 0.0, "reacquire_frames": reacquire_frames}
+    tracker = SkeletonTracker(model, SPEC.model_copy(update=exact), np.random.default_rng(0))
     _run(model, data, tracker, 1.0)
     held = tracker.keypoint("r_wrist").copy()
     assert tracker.last_frame.accepted[WRIST]
@@ -101,6 +102,63 @@ def test_an_occluded_keypoint_is_rejected_and_holds_its_estimate():
     frames = _run(model, data, tracker, 1.0)
     assert all(f.occluded[WRIST] and not f.accepted[WRIST] for _, f in frames[1:])
     assert np.allclose(tracker.keypoint("r_wrist"), held)
+
+
+def _background_wrist(tracker, frames: int):
+    """The wrist's pixel window reads the far background in the first ``frames`` captures: a 2-D detector's miss
+    that persists."""
+    capture = tracker.capture
+
+    def missed(data):
+        taken = capture(data)
+        if taken and max(tracker.captures) < frames:
+            tracker.captures[max(tracker.captures)].windows[WRIST] = 2.9
+        return taken
+
+    tracker.capture = missed
+
+
+def _forearm(model, data):
+    wrist, elbow = (data.site_xpos[model.site(C.LEADER + f"r_{k}").id] for k in ("wrist", "elbow"))
+    return float(np.linalg.norm(wrist - elbow))
+
+
+def test_a_detector_miss_in_the_calibration_frames_is_no_bone():
+    """Three of the five calibration frames put the wrist on the background, about 2 m from the elbow: longer than
+    any human bone, they are left out of the bone's calibration and of the wrist's estimate (without the check,
+    their median spoils both)."""
+    exact = {"pixel_noise": 0.0, "depth_noise": 0.0, "calibration_frames": 5}
+    for max_bone, calibrated in ((SPEC.max_bone, True), (10.0, False)):
+        model, data = _tracked_scene()
+        tracker = SkeletonTracker(
+            model, SPEC.model_copy(update=exact | {"max_bone": max_bone}), np.random.default_rng(0)
+        )
+        _background_wrist(tracker, 3)
+        _run(model, data, tracker, 1.0)
+        truth = data.site_xpos[model.site(C.LEADER + "r_wrist").id]
+        assert tracker.calibrated
+        bone_error = abs(tracker.bones[WRIST] - _forearm(model, data))
+        assert bool(bone_error < 0.05) == calibrated, bone_error
+        assert bool(np.linalg.norm(tracker.keypoint("r_wrist") - truth) < 0.03) == calibrated
+
+
+def test_a_steady_keypoint_rejected_by_a_spoilt_bone_is_reacquired():
+    exact = {"pixel_noise": 0.0, "depth_noise": 0.0}
+    for reacquire_frames in (0, 2):
+        model, data = _tracked_scene()
+        tracker = SkeletonTracker(
+            model, SPEC.model_copy(update=exact | {"reacquire_frames": reacquire_frames}), np.random.default_rng(0)
+        )
+        _run(model, data, tracker, 1.0)
+        tracker.bones[WRIST] = 1.0  # as if a detector error had persisted over the calibration
+        frames = _run(model, data, tracker, 1.0)
+        rejected = [not f.accepted[WRIST] for _, f in frames]
+        if reacquire_frames == 0:
+            assert all(rejected) and tracker.bones[WRIST] == 1.0
+        else:
+            assert rejected[:2] == [True, False] and not any(rejected[2:])
+            assert frames[1][1].reacquired[WRIST]
+            assert abs(tracker.bones[WRIST] - _forearm(model, data)) < 0.05
 
 
 @pytest.mark.parametrize(

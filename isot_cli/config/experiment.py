@@ -275,6 +275,21 @@ class TrackingSpec(StrictModel):
         description="a keypoint whose bone to its parent differs from the "
         "calibrated length by more than this share is occluded [-]",
     )
+    max_bone: float = Field(
+        0.7,
+        gt=0,
+        description="calibration: a keypoint farther than this from its parent is a detector error, not a bone; "
+        "the longest COCO-18 bone, neck to hip, is about 0.55 m for a 1.9 m adult (Winter 2009) [m]",
+    )
+    reacquire_frames: int = Field(
+        0,
+        ge=0,
+        description="a keypoint the bone check rejects this many frames in a row, with measurements that agree "
+        "within reacquire_radius, is re-acquired and its bone re-calibrated (0: never) [-]",
+    )
+    reacquire_radius: float = Field(
+        0.05, gt=0, description="re-acquisition: the rejected measurements' largest distance to their median [m]"
+    )
     hold_rise: float = Field(0.15, gt=0, description="holding up: wrist raised this much above its home [m]")
     palm_above_shoulder: float = Field(
         -0.15, description="open palm: wrist higher than this above the shoulder (negative: below it) [m]"

@@ -251,7 +251,8 @@ class PipelinePerception:
             start = time.perf_counter()
             self.tracker.capture(data)
             if self.tracker.update(data) is not None and self.wrist_home is None and self.tracker.calibrated:
-                self.wrist_home = self.tracked_wrist()
+                wrist = self.tracked_wrist()  # NaN while no calibration frame held a plausible wrist
+                self.wrist_home = wrist if np.isfinite(wrist).all() else None
             self._seconds["tracking"] += time.perf_counter() - start
         wrist = self.tracked_wrist()
         shoulder = self.tracker.keypoint(f"{self.side}_shoulder")

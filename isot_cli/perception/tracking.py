@@ -73,8 +73,9 @@ class SkeletonFrame(NamedTuple):
 
     capture_time: float  #: when the image was taken [s]
     measured: np.ndarray  #: (18, 3) deprojected keypoints, base frame, NaN where missing [m]
-    accepted: np.ndarray  #: (18,) bool: passed the depth band and the bone check
+    accepted: np.ndarray  #: (18,) bool: passed the depth band and the bone check, or re-acquired
     occluded: np.ndarray  #: (18,) bool: rejected because the depth is the occluder's (bone check)
+    reacquired: np.ndarray  #: (18,) bool: accepted again after ``reacquire_frames`` rejections that agree
 
 
 class Capture(NamedTuple):
@@ -133,6 +134,8 @@ class SkeletonTracker:
         self.bones: np.ndarray | None = None
         self._calibration: list[np.ndarray] = []  # the calibration frames' bone lengths
         self.history: list[list[np.ndarray]] = [[] for _ in C.COCO18_KEYPOINTS]  # accepted measurements, per keypoint
+        #: per keypoint, the (measurement, bone length) of the frames the bone check has rejected since it last passed
+        self.rejected: list[list[tuple[np.ndarray, float]]] = [[] for _ in C.COCO18_KEYPOINTS]
         self.last_frame: SkeletonFrame | None = None
         self.speeds = np.zeros((len(C.COCO18_KEYPOINTS), 3))  # the One Euro filter's low-passed speeds [m/s]
 
@@ -219,13 +222,18 @@ class SkeletonTracker:
         measured = np.full((len(p_d), 3), np.nan)
         measured[in_band] = to_base(pose, deproject(k, pixels[in_band], p_d[in_band]))
         occluded = np.zeros(len(p_d), dtype=bool)
+        reacquired = np.zeros(len(p_d), dtype=bool)
         if self.bones is None and in_band.any():  # calibration: the first frames (the leader stands at home)
-            self._calibration.append(self._bone_lengths(measured))
+            lengths = self._bone_lengths(measured)
+            implausible = lengths > spec.max_bone  # no human bone: a detector's miss, not this keypoint
+            occluded |= implausible
+            self._calibration.append(np.where(implausible, np.nan, lengths))
             if len(self._calibration) >= spec.calibration_frames:
                 with warnings.catch_warnings():  # a bone never measured stays NaN (unchecked)
                     warnings.simplefilter("ignore", RuntimeWarning)
                     self.bones = np.nanmedian(self._calibration, axis=0)
         if self.bones is not None:
+            estimate_depth = to_camera(pose, np.nan_to_num(self.keypoints, nan=0.0))[:, 2]
             for name, parent in PARENT.items():
                 i, j = _INDEX[name], _INDEX[parent]
                 reference = measured[j] if in_band[j] and not occluded[j] else self.keypoints[j]
@@ -236,7 +244,42 @@ class SkeletonTracker:
                     and not (abs(length - self.bones[i]) <= spec.bone_tolerance * self.bones[i])
                 ):
                     occluded[i] = True
-        return SkeletonFrame(capture_time, measured, in_band & ~occluded, occluded)
+                    # an occluder's depth, in front of an estimate that still fits its parent
+                    held = float(np.linalg.norm(self.keypoints[i] - self.keypoints[j]))
+                    occluder = bool(p_d[i] < estimate_depth[i] - spec.depth_gate) and bool(
+                        abs(held - self.bones[i]) <= spec.bone_tolerance * self.bones[i]
+                    )
+                    reacquired[i] = not occluder and self._reacquire(i, measured[i], length)
+                    if occluder:
+                        self.rejected[i].clear()
+                else:
+                    self.rejected[i].clear()
+        occluded &= ~reacquired
+        return SkeletonFrame(capture_time, measured, in_band & ~occluded, occluded, reacquired)
+
+    def _reacquire(self, i: int, measured: np.ndarray, length: float) -> bool:
+        r"""Keypoint ``i`` is re-acquired when the bone check has rejected its last ``reacquire_frames`` measurements
+        and they agree, all within ``reacquire_radius`` of their median: a steady keypoint whose bone or parent is
+        wrong (a parent's detector error that persists), or whose estimate was lost to one. An occluder is not
+        re-acquired: the caller resets the count on a measurement more than ``depth_gate`` in front of an estimate
+        that still fits its parent's. The bone is re-calibrated to the median of those frames' lengths."""
+        frames = self.spec.reacquire_frames
+        if frames == 0 or length > self.spec.max_bone:  # no bone is that long: a detector's miss
+            self.rejected[i].clear()
+            return False
+        rejected = self.rejected[i] = (self.rejected[i] + [(measured, length)])[-frames:]
+        if len(rejected) < frames:
+            return False
+        points = np.array([m for m, _ in rejected])
+        centre = np.median(points, axis=0)
+        if float(np.linalg.norm(points - centre, axis=1).max()) > self.spec.reacquire_radius:
+            return False
+        assert self.bones is not None, "the bone check runs once calibrated"
+        self.bones[i] = float(np.median([b for _, b in rejected]))
+        self.history[i] = list(points[-self.spec.median_frames :])
+        self.keypoints[i] = np.median(self.history[i], axis=0)
+        rejected.clear()
+        return True
 
     @property
     def calibrated(self) -> bool:
@@ -256,7 +299,7 @@ class SkeletonTracker:
         ``cutoff + speed_gain |v|``, :math:`v` the keypoint's speed low-passed at ``speed_cutoff`` (smooth at rest,
         little lag in a fast gesture)."""
         spec = self.spec
-        for i in np.flatnonzero(frame.accepted):
+        for i in np.flatnonzero(frame.accepted & ~frame.reacquired):  # a re-acquired one restarts at its median
             m = frame.measured[i]
             if np.isnan(self.keypoints[i, 0]):
                 self.keypoints[i], self.history[i] = m, [m]
@@ -292,10 +335,11 @@ def gestures(
     wrist_home: np.ndarray,
     previous: Gestures | None = None,
 ) -> Gestures:
-    """Holding the object up: the wrist raised ``hold_rise`` above its home but below the open-palm height. Open
-    palm: the wrist higher than ``palm_above_shoulder`` above the shoulder. At home: the wrist within
-    ``home_radius``. A gesture already seen (``previous``) holds until its margin is passed by ``hysteresis`` the
-    other way, so that estimate noise near a threshold does not make it flicker."""
+    """Holding the object up: the wrist raised ``hold_rise`` above its home but below the open-palm height, and not
+    at home. Open palm: the wrist higher than ``palm_above_shoulder`` above the shoulder. At home: the wrist within
+    ``home_radius`` (a wrist at home holds nothing up). A gesture already seen (``previous``) holds until its
+    margin is passed by ``hysteresis`` the other way, so that estimate noise near a threshold does not make it
+    flicker."""
     if np.isnan(wrist).any() or np.isnan(wrist_home).any():
         return Gestures(False, False, False)
     was = previous or Gestures(False, False, False)
@@ -307,4 +351,4 @@ def gestures(
     )
     raised = bool(wrist[2] > wrist_home[2] + spec.hold_rise - (h if was.holding_up else 0.0))
     home = bool(np.linalg.norm(wrist - wrist_home) < spec.home_radius + (h if was.at_home else 0.0))
-    return Gestures(raised and not palm, palm, home)
+    return Gestures(raised and not palm and not home, palm, home)
