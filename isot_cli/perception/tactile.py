@@ -270,16 +270,11 @@ class TactilePerception:
                     f"tactile sensor {name!r} has {model.sensor_dim[model.sensor(name).id]} values, expected {n}"
                 )
         self.skin = SkinDeflection(model, marker_sensors, surfaces=surface_geoms, mesh=mesh)
-        self.taxels = (
-            None
-            if taxel_errors is None
-            else TaxelErrorModel(
-                taxel_errors,
-                self.skin.taxels,
-                self.skin.rest_depths(),
-                rng if rng is not None else np.random.default_rng(0),
-            )
-        )
+        self.taxels: TaxelErrorModel | None = None
+        if taxel_errors is not None:
+            if rng is None:
+                raise ValueError("taxel_errors need rng, the stream of their noise")
+            self.taxels = TaxelErrorModel(taxel_errors, self.skin.taxels, self.skin.rest_depths(), rng)
         self._geoms = np.array([model.geom(g).id for g in surface_geoms])
         skin = self.skin
         #: ``_kernels.tactile``'s arguments between the readings and ``out``: the skin model and the force map

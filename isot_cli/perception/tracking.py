@@ -195,14 +195,20 @@ class SkeletonTracker:
         self.last_frame = frame
         return frame
 
-    def window_depth(self, windows: np.ndarray, pose: CameraPose) -> np.ndarray:
+    def estimate_depths(self, pose: CameraPose) -> np.ndarray:
+        """Each keypoint's current estimate's depth in the camera at ``pose`` (18,) [m] (meaningless where it has
+        none yet)."""
+        return to_camera(pose, np.nan_to_num(self.keypoints, nan=0.0))[:, 2]
+
+    def window_depth(self, windows: np.ndarray, estimated: np.ndarray) -> np.ndarray:
         """Each keypoint's depth [m] from its pixel window (18, w): the median of the window's depths within
-        ``depth_gate`` of the depth its current estimate predicts (the visible surface, ``surface_offset`` in front
-        of it); the whole window's median before the first estimate or when none is near."""
+        ``depth_gate`` of the depth its estimate predicts (``estimated``, :meth:`estimate_depths`: the visible
+        surface lies ``surface_offset`` in front of it); the whole window's median before the first estimate or
+        when none is near."""
         with warnings.catch_warnings():  # a window wholly outside the image stays NaN
             warnings.simplefilter("ignore", RuntimeWarning)
             depth = np.nanmedian(windows, axis=1)
-            predicted = to_camera(pose, np.nan_to_num(self.keypoints, nan=0.0))[:, 2] - self.spec.surface_offset
+            predicted = estimated - self.spec.surface_offset
             near = np.isfinite(self.keypoints[:, 0])[:, None] & (
                 np.abs(windows - predicted[:, None]) <= self.spec.depth_gate
             )
@@ -214,7 +220,8 @@ class SkeletonTracker:
     def measure(self, capture_time: float, pixels: np.ndarray, windows: np.ndarray, pose) -> SkeletonFrame:
         """Eq. 40 and 41 for every keypoint from its (noisy) pixel [px] and its window's depth
         (:meth:`window_depth`) [m], with depth noise, the limb radius, the depth band and the bone check."""
-        depth = self.window_depth(windows, pose)
+        estimated = self.estimate_depths(pose)
+        depth = self.window_depth(windows, estimated)
         spec, k = self.spec, self.camera.intrinsics
         noise = self.rng.normal(0.0, spec.depth_noise, depth.shape) if self.errors is None else 0.0
         p_d = depth + noise + spec.surface_offset
@@ -233,7 +240,6 @@ class SkeletonTracker:
                     warnings.simplefilter("ignore", RuntimeWarning)
                     self.bones = np.nanmedian(self._calibration, axis=0)
         if self.bones is not None:
-            estimate_depth = to_camera(pose, np.nan_to_num(self.keypoints, nan=0.0))[:, 2]
             for name, parent in PARENT.items():
                 i, j = _INDEX[name], _INDEX[parent]
                 reference = measured[j] if in_band[j] and not occluded[j] else self.keypoints[j]
@@ -244,27 +250,26 @@ class SkeletonTracker:
                     and not (abs(length - self.bones[i]) <= spec.bone_tolerance * self.bones[i])
                 ):
                     occluded[i] = True
-                    # an occluder's depth, in front of an estimate that still fits its parent
-                    held = float(np.linalg.norm(self.keypoints[i] - self.keypoints[j]))
-                    occluder = bool(p_d[i] < estimate_depth[i] - spec.depth_gate) and bool(
-                        abs(held - self.bones[i]) <= spec.bone_tolerance * self.bones[i]
-                    )
-                    reacquired[i] = not occluder and self._reacquire(i, measured[i], length)
-                    if occluder:
-                        self.rejected[i].clear()
+                    in_front = bool(p_d[i] < estimated[i] - spec.depth_gate)
+                    reacquired[i] = self._reacquire(i, j, measured[i], length, in_front)
                 else:
                     self.rejected[i].clear()
         occluded &= ~reacquired
         return SkeletonFrame(capture_time, measured, in_band & ~occluded, occluded, reacquired)
 
-    def _reacquire(self, i: int, measured: np.ndarray, length: float) -> bool:
-        r"""Keypoint ``i`` is re-acquired when the bone check has rejected its last ``reacquire_frames`` measurements
-        and they agree, all within ``reacquire_radius`` of their median: a steady keypoint whose bone or parent is
-        wrong (a parent's detector error that persists), or whose estimate was lost to one. An occluder is not
-        re-acquired: the caller resets the count on a measurement more than ``depth_gate`` in front of an estimate
-        that still fits its parent's. The bone is re-calibrated to the median of those frames' lengths."""
-        frames = self.spec.reacquire_frames
-        if frames == 0 or length > self.spec.max_bone:  # no bone is that long: a detector's miss
+    def _reacquire(self, i: int, parent: int, measured: np.ndarray, length: float, in_front: bool) -> bool:
+        r"""Keypoint ``i``, just rejected by the bone check (``measured`` at ``length`` from ``parent``), is
+        re-acquired when its last ``reacquire_frames`` measurements were all rejected and agree, all within
+        ``reacquire_radius`` of their median: a steady keypoint whose bone or parent is wrong (a parent's detector
+        error that persists), or whose estimate was lost to one. The count restarts on an occluder's measurement
+        (``in_front``: more than ``depth_gate`` in front of an estimate that still fits its parent) and on a length
+        no bone has (``max_bone``). The bone is re-calibrated to the median of those frames' lengths."""
+        spec, bones = self.spec, self.bones
+        assert bones is not None, "the bone check runs once calibrated"
+        held = float(np.linalg.norm(self.keypoints[i] - self.keypoints[parent]))
+        occluder = in_front and abs(held - bones[i]) <= spec.bone_tolerance * bones[i]
+        frames = spec.reacquire_frames
+        if frames == 0 or occluder or length > spec.max_bone:
             self.rejected[i].clear()
             return False
         rejected = self.rejected[i] = (self.rejected[i] + [(measured, length)])[-frames:]
@@ -272,11 +277,10 @@ class SkeletonTracker:
             return False
         points = np.array([m for m, _ in rejected])
         centre = np.median(points, axis=0)
-        if float(np.linalg.norm(points - centre, axis=1).max()) > self.spec.reacquire_radius:
+        if float(np.linalg.norm(points - centre, axis=1).max()) > spec.reacquire_radius:
             return False
-        assert self.bones is not None, "the bone check runs once calibrated"
-        self.bones[i] = float(np.median([b for _, b in rejected]))
-        self.history[i] = list(points[-self.spec.median_frames :])
+        bones[i] = float(np.median([b for _, b in rejected]))
+        self.history[i] = list(points[-spec.median_frames :])
         self.keypoints[i] = np.median(self.history[i], axis=0)
         rejected.clear()
         return True
