@@ -19,8 +19,9 @@ import mujoco
 
 from isot_cli import constants as C
 from isot_cli.agents.follower import contract_problems
-from isot_cli.config.experiment import ProtocolSpec, TaskFile
+from isot_cli.config.experiment import FusionProtocolSpec, ProtocolSpec, TaskFile
 from isot_cli.config.kinds import validate_any
+from isot_cli.config.overrides import validate_overridden
 from isot_cli.config.references import Resolved, protocol_references, task_references
 from isot_cli.config.source import Loc, did_you_mean, load_yaml
 from isot_cli.config.stack import HumanDistanceSpec, JointLimitAvoidanceSpec, PostureSpec, StackSpec
@@ -166,6 +167,8 @@ def check_file(path: str | Path, robot: RobotKinematics) -> Checked:
         return _check_task(model, robot)
     if isinstance(model, ProtocolSpec):
         return _check_protocol(model)
+    if isinstance(model, FusionProtocolSpec):
+        return _check_fusion_protocol(model, robot)
     if isinstance(model, SweepFile):
         return _check_sweep(path, robot)
     return Checked(kind.name, [], [])
@@ -183,6 +186,23 @@ def _check_protocol(protocol: ProtocolSpec) -> Checked:
     if problems:
         raise InputError(problems)
     return Checked("protocol", [], references)
+
+
+def _check_fusion_protocol(protocol: FusionProtocolSpec, robot: RobotKinematics) -> Checked:
+    """Every task the protocol names is valid under every arm's overrides, its stacks compiled (problems in a task or
+    stack file are reported against it, a bad override against ``--set``)."""
+    references = protocol_references(protocol)
+    problems, warnings = [], []
+    for reference in references:
+        for arm in protocol.arms.values():
+            try:
+                task = validate_overridden(TaskFile, load_yaml(reference.path), protocol.overrides + arm.overrides)
+                warnings += _check_task(task, robot).warnings
+            except InputError as exc:
+                problems += [p for p in exc.problems if p not in problems]
+    if problems:
+        raise InputError(problems)
+    return Checked("fusion", list(dict.fromkeys(warnings)), references)
 
 
 def _check_sweep(path: Path, robot: RobotKinematics) -> Checked:
@@ -307,6 +327,6 @@ def bundled_files() -> list[Path]:
     from isot_cli.perception import models
 
     files = sorted(C.STACKS_DIR.glob("*.yaml")) + sorted(C.TASKS_DIR.glob("*.yaml"))
-    files += sorted((C.LIBRARY_DIR / "sweeps").glob("*.yaml"))
+    files += sorted((C.LIBRARY_DIR / "sweeps").glob("*.yaml")) + sorted(C.PROTOCOLS_DIR.glob("*.yaml"))
     files += sorted(C.SCENES_DIR.glob("*.xml")) + sorted(C.ROBOTS_DIR.glob("*/*.xml"))
     return files + [models.DEFAULT_DIR / name for name in models.DATASETS]

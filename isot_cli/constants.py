@@ -21,6 +21,7 @@ ROBOTS_DIR = LIBRARY_DIR / "robots"
 SCENES_DIR = LIBRARY_DIR / "scenes"
 STACKS_DIR = LIBRARY_DIR / "stacks"
 TASKS_DIR = LIBRARY_DIR / "tasks"
+PROTOCOLS_DIR = LIBRARY_DIR / "protocols"
 #: Default parent of run and compare directories: ``reports/`` under the current directory.
 REPORTS_DIR = Path("reports")
 

@@ -26,11 +26,12 @@ SOURCES = (
     "stacks",
     "tasks",
     "sweeps",
+    "protocols",
     "uv.lock",
     "tests",
 )
 #: The library's folders, each copied whole into the wheel.
-LIBRARY = ("robots", "scenes", "stacks", "tasks", "sweeps")
+LIBRARY = ("robots", "scenes", "stacks", "tasks", "sweeps", "protocols")
 
 
 def test_library_is_found_in_a_checkout():

@@ -6,6 +6,7 @@ from conftest import random_q
 from isot_cli import constants as C
 from isot_cli.config.stack import (
     CartesianSpec,
+    ForceSpec,
     JointLimitAvoidanceSpec,
     ManipulabilitySpec,
     OrientationSpec,
@@ -46,6 +47,18 @@ def error_fd_jacobian(task, robot, q, eps=1e-6):
     return np.array(cols).T
 
 
+def frame_fd_jacobian(robot, q, frame, axes, eps=1e-6):
+    """d(axes^T p(q))/dq of ``frame``'s origin p by central differences, the axes held fixed."""
+    cols = []
+    for k in range(7):
+        dq = np.zeros(7)
+        dq[k] = eps
+        plus = robot.configuration(q + dq).pose(frame).position
+        minus = robot.configuration(q - dq).pose(frame).position
+        cols.append(axes.T @ (plus - minus) / (2 * eps))
+    return np.array(cols).T
+
+
 def _skew(v):
     return np.array([[0.0, -v[2], v[1]], [v[2], 0.0, -v[0]], [-v[1], v[0], 0.0]])
 
@@ -61,6 +74,8 @@ EVERY_TASK = [
     ManipulabilitySpec(name="m", type="manipulability", form="yoshikawa"),
     JointLimitAvoidanceSpec(name="j", type="joint_limit_avoidance"),
     RegularizationSpec(name="r", type="regularization"),
+    ForceSpec(name="f", type="force", mask=[1, 0, 1]),
+    ForceSpec(name="f", type="force", force_frame="ee"),
 ]
 
 
@@ -88,6 +103,11 @@ def test_every_task_jacobian_matches_finite_differences_away_from_the_target(rob
             rotation=rotation_about([0.3, -0.5, 0.8], 0.5) @ pose.rotation,
         )
     rows = task.rows(cfg, 1e9)
+    if spec.type == "force":  # the rows map qdot to the frame's velocity in the force axes (held at q)
+        axes = task.axes(cfg)
+        numeric = frame_fd_jacobian(robot, q, task.frame, axes)[task.mask]
+        np.testing.assert_allclose(rows.jacobian, numeric, atol=2e-6)
+        return
     if spec.type == "regularization":
         np.testing.assert_array_equal(rows.jacobian, np.eye(7))
         assert not rows.error.any()

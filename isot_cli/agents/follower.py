@@ -18,6 +18,7 @@ import numpy as np
 from isot_cli.config.experiment import StateKind, StateSpec, TaskFile
 from isot_cli.config.references import task_references
 from isot_cli.config.stack import StackSpec
+from isot_cli.control.fusion import traded_switch_problems
 from isot_cli.errors import Problem
 
 if TYPE_CHECKING:
@@ -197,12 +198,15 @@ def stack_contract(kind: StateKind, stack: StackSpec) -> str | None:
 
 def contract_problems(task: TaskFile, stacks: Mapping[Path, StackSpec]) -> list[Problem]:
     """One problem per state whose stack (validated, by its file in ``stacks``) the follower cannot run in a
-    state of that kind (:func:`stack_contract`), at the task file's ``states.<name>.stack``."""
-    problems = []
+    state of that kind (:func:`stack_contract`), at the task file's ``states.<name>.stack``; and per transition
+    that switches a traded stack from vision to touch on no tactile threshold
+    (:func:`~isot_cli.control.fusion.traded_switch_problems`)."""
+    problems, by_state = [], {}
     for reference in task_references(task):
         if reference.key[-1] != "stack" or reference.path not in stacks:
             continue
         state = str(reference.key[1])  # ("states", name, "stack")
+        by_state[state] = stacks[reference.path]
         if message := stack_contract(task.states[state].kind, stacks[reference.path]):
             problems.append(task.source.problem(reference.key, f"{message} (stack file {reference.path})"))
-    return problems
+    return problems + traded_switch_problems(task, by_state)

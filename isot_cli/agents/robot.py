@@ -46,6 +46,8 @@ REAIM_DISTANCE = 0.05
 REAIM_SHARE = 0.5
 #: The two pads' contact forces, measured on the simulator's state (the grip-force task's input).
 PadForces = Callable[[mujoco.MjData], Sequence[PadForce]]
+#: The net force the pads exert on the object, base frame [N] (the force tasks' chi_f).
+HandForce = Callable[[mujoco.MjData], np.ndarray]
 #: A grasp outside the friction cone this long after closing is re-seated once, its fingers opened to the
 #: object's half width plus RESEAT_CLEARANCE for REOPEN_TIME [s], [m].
 SETTLE_TIME = 0.5
@@ -72,12 +74,14 @@ class RobotFollower:
         contact_force: float,
         mu: float = np.inf,
         pad_forces: PadForces | None = None,
+        hand_force: HandForce | None = None,
     ):
         """``states``: the task's states; ``obj``: its object; ``horizon``: the trial's timeout, the length of the
         limits monitor's record [s]; ``contact_force``: a pad touches above this [N] (``perception.tactile``);
         ``mu``: the friction coefficient of the grasp's friction-cone guard (:func:`friction_threshold`).
         ``pad_forces(data)`` measures the two pads' contact forces for the stacks' grip-force task: the tactile
-        estimate, or the oracle's."""
+        estimate, or the oracle's; ``hand_force(data)`` the net force they exert on the object, base frame [N], for
+        the stacks' force tasks (:class:`~isot_cli.control.tasks.force.ForceTask`)."""
         self.model, self.data, self.states, self.obj, self.stacks, self.robot = model, data, states, obj, stacks, robot
         self.controller = StackController(robot, model.opt.timestep)
         self.loop = ControlLoop(model, data, self.controller, HumanCapsules(model))
@@ -98,6 +102,7 @@ class RobotFollower:
         self.mu = mu
         self.grasp_point: np.ndarray | None = None
         self.pad_forces = pad_forces
+        self.hand_force = hand_force
         self.contact_force = contact_force
         self.grip_log = (np.nan, np.nan)  # f_d, f_n of the grip-force task [N]
         self.grasps = 0  # grasps of a localized object so far
@@ -253,8 +258,8 @@ class RobotFollower:
             self.phase, self.phase_time, self.reseated = "reopen", t, True
 
     def tick(self) -> None:
-        """The grip-force task (in manipulate, and in a grasp while closing, once both pads touch), then the
-        control tick."""
+        """The grip-force task (in manipulate, and in a grasp while closing, once both pads touch), the force tasks'
+        measurement, then the control tick."""
         grip = self.controller.active.grip if self.controller.active is not None else None
         if (
             grip is not None
@@ -269,6 +274,11 @@ class RobotFollower:
                 )
                 self._grip(command.opening)
                 self.grip_log = (command.desired, command.normal)
+        if self.controller.active is not None and self.controller.active.force_tasks:
+            assert self.hand_force is not None, "a stack with a force task runs with the hand's force measured"
+            force = self.hand_force(self.data)
+            for task in self.controller.active.force_tasks:
+                task.measure(force, self.data.time)
         self.loop.tick()
 
     def _count_attempt(self, previous: StateSpec | None, spec: StateSpec, signals: Mapping[str, float]) -> None:

@@ -11,10 +11,12 @@ from rich.progress import Progress
 
 from isot_cli import constants as C
 from isot_cli.cli.common import console, error_edge
-from isot_cli.config.experiment import ProtocolSpec
+from isot_cli.config.experiment import FusionProtocolSpec, ProtocolSpec
 from isot_cli.config.references import file_record, protocol_references
 from isot_cli.config.validation import load
+from isot_cli.metrics.fusion import fusion_table
 from isot_cli.metrics.run import table_cell, table_text
+from isot_cli.report.fusion import FIGURE, TABLE, fusion_figure, render_fusion
 from isot_cli.report.markdown import render
 from isot_cli.trial.plan import TrialPlan, plan_trial
 from isot_cli.trial.runner import RunSpec, load_task, run_all
@@ -84,3 +86,46 @@ def hhc_hrc(
         (directory / "table.json").write_text(table_text(table))
         (directory / "report.md").write_text(render(directory))
     console.print(f"{protocol.name}: {directory / 'table.json'}, {directory / 'report.md'}")
+
+
+@compare_app.command("fusion")
+def fusion(
+    protocol_file: Annotated[Path, typer.Argument(help="fusion protocol file")] = C.PROTOCOLS_DIR / "fusion.yaml",
+    trials: Annotated[int | None, typer.Option(min=1, help="override the protocol's trials")] = None,
+    seed: Annotated[int | None, typer.Option(min=0, help="override the protocol's seed")] = None,
+    jobs: Annotated[int | None, typer.Option(min=1, help="parallel processes; default one per core")] = None,
+    out: Annotated[Path | None, typer.Option(help="default: ./reports/fusion-<time>")] = None,
+    set_: Annotated[
+        list[str] | None,
+        typer.Option("--set", help="override in every task and arm: dotted.key=value (e.g. perception.realism=ideal)"),
+    ] = None,
+) -> None:
+    """Run every task of the protocol under each of its arms (the fusion topologies, HRC, paired trials); write
+    DIR/fusion.json, DIR/report.md, DIR/figures/fusion.png and one run directory per arm and task."""
+    with error_edge():
+        protocol = load(FusionProtocolSpec, protocol_file)
+        trials = trials or protocol.trials
+        seed = protocol.seed if seed is None else seed
+        record = file_record(protocol_file)
+        paths = [r.path for r in protocol_references(protocol)]
+        common = [*protocol.overrides, *(set_ or [])]
+        directory = out or C.REPORTS_DIR / f"fusion-{datetime.datetime.now().strftime('%Y%m%d-%H%M%S')}"
+        runs = [
+            (arm, number, load_task(path, [*common, *spec.overrides], record))
+            for arm, spec in protocol.arms.items()
+            for number, path in enumerate(paths)
+        ]
+        specs = [
+            RunSpec(plan_trial(task, "hrc"), trials, seed, directory / f"{arm}_{task.name}", number)
+            for arm, number, task in runs
+        ]
+        with Progress(console=console, transient=True) as progress:
+            bar = progress.add_task("trials", total=trials * len(specs))
+            run_all(specs, jobs, progress=lambda n: progress.advance(bar, n))
+        table = fusion_table(protocol, [(arm, task, spec.out) for (arm, _, task), spec in zip(runs, specs)], common)
+        table["trials"], table["seed"] = trials, seed
+        directory.mkdir(parents=True, exist_ok=True)
+        (directory / TABLE).write_text(table_text(table))
+        fusion_figure(table, directory / FIGURE)
+        (directory / "report.md").write_text(render_fusion(table))
+    console.print(f"{protocol.name}: {directory / TABLE}, {directory / 'report.md'}")

@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import json
 from pathlib import Path
 from typing import Annotated
 
@@ -9,6 +10,7 @@ import typer
 
 from isot_cli.cli.common import error_edge
 from isot_cli.errors import InputError, Problem
+from isot_cli.report.fusion import FIGURE, TABLE, fusion_figure, render_fusion
 from isot_cli.report.markdown import find_runs, render
 
 
@@ -17,13 +19,19 @@ def report(
     format: Annotated[str, typer.Option("--format", help="markdown")] = "markdown",
     output: Annotated[Path | None, typer.Option("-o", "--output", help="default: DIR/report.md")] = None,
 ) -> None:
-    """Write the Table-I-style report (and its figures) of saved runs."""
+    """Write the Table-I-style report (and its figures) of saved runs, or a fusion comparison's report from its
+    fusion.json."""
     with error_edge():
         if format != "markdown":
             raise InputError([Problem("--format", None, "format", f"unknown format {format!r} (valid: markdown)")])
-        if not find_runs(directory):
+        if (directory / TABLE).is_file():  # a fusion comparison: its report from fusion.json
+            table = json.loads((directory / TABLE).read_text())
+            fusion_figure(table, directory / FIGURE)
+            text = render_fusion(table)
+        elif not find_runs(directory):
             raise InputError([Problem(str(directory), None, "", "no run here (no metrics.json)")])
-        text = render(directory)
+        else:
+            text = render(directory)
     target = output or directory / "report.md"
     target.write_text(text)
     typer.echo(str(target))

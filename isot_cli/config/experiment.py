@@ -494,3 +494,25 @@ class ProtocolSpec(FileModel):
     trials: int = Field(5, ge=1, description="trials per task and condition")
     seed: int = Field(0, ge=0, description="trial k of task t uses the seed (seed, t, k) in every condition")
     ablation: bool = Field(True, description="also run HRC with the ground-truth oracle (a pipeline ablation)")
+
+
+ArmName = Annotated[str, Field(pattern=r"^[A-Za-z0-9_-]+$", description="the arm's label (a directory name)")]
+
+
+class ArmSpec(StrictModel):
+    """One arm of a comparison: the protocol's tasks under these overrides, HRC."""
+
+    description: str = ""
+    overrides: list[str] = Field([], description="dotted.key=value overrides of every task (as --set)")
+
+
+class FusionProtocolSpec(FileModel):
+    """The fusion comparison (docs/fusion.md): every task under every arm, HRC, trials paired by index (trial k of
+    task t sees the same object pose and leader draw in every arm)."""
+
+    name: str
+    tasks: list[str] = Field(min_length=1, description="task files in tasks/ (without .yaml)")
+    arms: dict[ArmName, ArmSpec] = Field(min_length=2, description="arm label -> its overrides")
+    trials: int = Field(40, ge=1, description="trials per task and arm")
+    seed: int = Field(0, ge=0, description="trial k of task t uses the seed (seed, t, k) in every arm")
+    overrides: list[str] = Field([], description="dotted.key=value overrides of every task in every arm")

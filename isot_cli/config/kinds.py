@@ -5,7 +5,7 @@ from __future__ import annotations
 from collections.abc import Callable
 from typing import NamedTuple
 
-from isot_cli.config.experiment import ProtocolSpec, TaskFile
+from isot_cli.config.experiment import FusionProtocolSpec, ProtocolSpec, TaskFile
 from isot_cli.config.source import Source
 from isot_cli.config.stack import StackSpec
 from isot_cli.config.sweep import SweepFile
@@ -31,6 +31,9 @@ KINDS: dict[str, FileKind] = {
     "sweep": FileKind(
         "sweep", SweepFile, lambda data: "grid" in data or "random" in data, "a sweep (has 'grid' or 'random')"
     ),  # before protocol: a sweep has 'trials' too
+    "fusion": FileKind(
+        "fusion", FusionProtocolSpec, lambda data: "arms" in data, "a fusion comparison protocol (has 'arms')"
+    ),  # before protocol: it has 'trials' too
     "protocol": FileKind(
         "protocol",
         ProtocolSpec,

@@ -98,6 +98,52 @@ class JointLimitAvoidanceSpec(TaskSpec):
     joints: list[str] | None = Field(None, description="joints to centre; default: every arm joint")
 
 
+class ForceSpec(TaskSpec):
+    r"""The force-based task of Section III-A on the arm: :math:`\chi_f = \sum_p R_{s_p}^b f_c^{s_p}`, the force the
+    hand's pads exert on the grasped object (the tactile estimate), driven to the desired force :math:`f_d` by
+    admittance, :math:`\Gamma_f J_p \dot q = \Gamma_f K_f (f_d - \chi_f)` (the kineto-static duality of Eq. 5:
+    its minimum-norm solution is :math:`\dot q = J_p^T (J_p J_p^T)^{-1} K_f (f_d - \chi_f)`). Force rows only:
+    two pads give no torque estimate worth controlling. See docs/fusion.md."""
+
+    type: Literal["force"]
+    frame: str = Field("tcp", description="robot frame (body or site) whose linear velocity the force task commands")
+    force_frame: Literal["base", "ee"] = Field(
+        "base",
+        description="axes of chi_f, f_d and the mask: 'base' (robot base) or 'ee' (the controlled frame's own axes)",
+    )
+    mask: Mask = Field([1, 1, 1], description="Gamma_f: which force components are controlled")
+    desired: Annotated[list[float], Field(min_length=3, max_length=3)] = Field(
+        [0.0, 0.0, 0.0], description="f_d: the force the hand exerts on the object [N]"
+    )
+    tare: bool = Field(
+        False, description="f_d relative to chi_f when the stack becomes active (a force/torque sensor's bias reset)"
+    )
+    cutoff: float | None = Field(
+        None, gt=0, description="first-order low-pass on chi_f before the error (None: unfiltered) [Hz]"
+    )
+    deadband: float = Field(
+        0.0,
+        ge=0,
+        description="force errors within +-deadband command no motion, larger ones less it (a sensor's bias or "
+        "noise below it does not make the hand drift) [N]",
+    )
+    gain: float = Field(0.002, gt=0, description="K_f: admittance, commanded speed per newton of force error [m/(N s)]")
+    integral: float = Field(
+        0.0,
+        ge=0,
+        description="K_i: integral action on the force error (0: none), so that a blocked hand still presses until "
+        "the error vanishes; its share of the command is capped at max_speed [m/(N s^2)]",
+    )
+    max_speed: float = Field(0.05, gt=0, description="cap on the commanded linear speed [m/s]")
+
+    @field_validator("mask")
+    @classmethod
+    def _selects(cls, value: list[int]) -> list[int]:
+        if not any(value):
+            raise ValueError("selects no force direction: set at least one of x, y, z to 1")
+        return value
+
+
 class RegularizationSpec(TaskSpec):
     """Minimum joint velocity: qdot = 0 as a (normally low-weight) task."""
 
@@ -111,6 +157,7 @@ AnyTask = Annotated[
     | PostureSpec
     | ManipulabilitySpec
     | JointLimitAvoidanceSpec
+    | ForceSpec
     | RegularizationSpec,
     Field(discriminator="type"),
 ]
@@ -204,6 +251,16 @@ class GripForceSpec(StrictModel):
     )
 
 
+Fusion = Annotated[
+    Literal["traded", "hybrid", "shared"],
+    Field(
+        description="how vision and touch share the arm (paper Section I; docs/fusion.md): 'traded' - one of them "
+        "at a time, switched by the state machine on a tactile threshold; 'hybrid' - both at once, a force task and "
+        "a pose task on complementary directions of one task frame; 'shared' - both at once on the same directions"
+    ),
+]
+
+
 class LevelSpec(StrictModel):
     tasks: list[AnyTask] = Field(min_length=1)
 
@@ -219,6 +276,7 @@ class StackSpec(FileModel):
         "of the levels above; 'weighted': one QP with hard/soft priorities (Eq. 4-5)",
     )
     levels: list[LevelSpec] = Field(min_length=1)
+    fusion: Fusion = "traded"
     constraints: list[AnyConstraint] = []
     grip_force: GripForceSpec | None = Field(
         None, description="the gripper's force-based primary task (grasp and manipulate stacks)"

@@ -28,9 +28,10 @@ from isot_cli.control.constraints import (
     VelocityLimitsConstraint,
     box_parameters,
 )
+from isot_cli.control.fusion import blended, fusion_problems
 from isot_cli.control.grip import GripForceTask
 from isot_cli.control.kinematics import Configuration, RobotKinematics, robot_mj_model
-from isot_cli.control.tasks import TASK_TYPES, RegularizationTask, Task
+from isot_cli.control.tasks import TASK_TYPES, ForceTask, RegularizationTask, Task
 from isot_cli.errors import CompileError, InfeasibleError, Problem
 from isot_cli.geometry import Capsules
 from isot_cli.kernels import kernels
@@ -72,6 +73,7 @@ class CompiledStack:
         self.constraints = constraints
         self.warnings = warnings
         self.tasks = {task.name: task for level in levels for task in level}
+        self.force_tasks = [task for task in self.tasks.values() if isinstance(task, ForceTask)]
         self.workspace = qp.Workspace()
         self.needs_obstacles = any(isinstance(c, HumanDistanceConstraint) for c in constraints)
         self.grip = GripForceTask(spec.grip_force) if spec.grip_force is not None else None
@@ -240,19 +242,23 @@ def _check_names(spec: StackSpec, levels: list[list[Task]], constraints: list[Co
     return problems
 
 
+def counted(spec: StackSpec, level: int, task: Task) -> bool:
+    """Whether ``task`` in ``level`` counts in the dimension and rank checks: not a regularization (a tie-break),
+    nor a shared stack's force task blended with a pose task on its directions
+    (:func:`~isot_cli.control.fusion.blended`)."""
+    return not isinstance(task, RegularizationTask) and not blended(spec, level, task.spec)
+
+
 def _check_dimensions(spec: StackSpec, levels: list[list[Task]], n: int) -> tuple[list[Problem], list[Problem]]:
-    """The paper's n - pi_0 >= pi_1, generalised to every level; regularization rows are a tie-break and exempt."""
+    """The paper's n - pi_0 >= pi_1, generalised to every level, over the :func:`counted` tasks."""
     source = spec.source
     errors: list[Problem] = []
     warnings: list[Problem] = []
-    dims = [sum(t.dim for t in level if not isinstance(t, RegularizationTask)) for level in levels]
+    dims = [sum(t.dim for t in level if counted(spec, k, t)) for k, level in enumerate(levels)]
     if spec.resolution == "weighted":
         stack = CompiledStack(spec, levels, [], [])
         hard = sum(
-            t.dim
-            for i, level in enumerate(levels)
-            for t in level
-            if stack.is_hard(i, t) and not isinstance(t, RegularizationTask)
+            t.dim for i, level in enumerate(levels) for t in level if stack.is_hard(i, t) and counted(spec, i, t)
         )
         if hard > n:
             errors.append(source.problem(("levels",), f"hard tasks need {hard} rows but the arm has n = {n} joints"))
@@ -285,7 +291,7 @@ def _check_rank(spec: StackSpec, stack: CompiledStack, config: Configuration) ->
     warnings: list[Problem] = []
     basis = np.eye(config.n)
     for k, level in enumerate(stack.levels):
-        tasks = [t for t in level if not isinstance(t, RegularizationTask)]
+        tasks = [t for t in level if counted(spec, k, t)]
         if not tasks or basis.shape[1] == 0:
             continue
         J = np.vstack([t.rows(config, 0.0).jacobian for t in tasks])
@@ -355,7 +361,7 @@ def compile_stack(spec: StackSpec, robot: RobotKinematics, q_start: np.ndarray |
     """
     levels = [[TASK_TYPES[t.type](t, robot) for t in level.tasks] for level in spec.levels]
     constraints = _constraints(spec, robot)
-    problems = _check_names(spec, levels, constraints)
+    problems = _check_names(spec, levels, constraints) + fusion_problems(spec)
     if problems:
         raise CompileError(problems)
     dim_errors, warnings = _check_dimensions(spec, levels, robot.n)

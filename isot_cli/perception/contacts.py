@@ -22,6 +22,7 @@ class GraspContacts:
     def __init__(self, model: mujoco.MjModel, pad_bodies: tuple[str, str], body: str):
         self.model = model
         self.pads = [set(np.flatnonzero(model.geom_bodyid == model.body(b).id)) for b in pad_bodies]
+        self._pad_geoms = set().union(*self.pads)
         self.body = model.body(body).id
         pad_of = np.full(model.ngeom, -1)  # geom -> pad index, -1 for other geoms
         for index, pad in enumerate(self.pads):
@@ -42,6 +43,26 @@ class GraspContacts:
         for i, row in enumerate(forces):
             mujoco.mj_contactForce(self.model, data, i, row)
         return np.ascontiguousarray(forces[:, :3])
+
+    def applied_force(self, data: mujoco.MjData, shear: bool = False) -> np.ndarray:
+        """The net force the pads exert on the body, base frame (3,) [N]: each pad contact's ``mj_contactForce``
+        (the force on the contact's second geom, by its first) in the base frame, signed for the body; with
+        ``shear`` only its tangential part (the contact frame's tangent plane)."""
+        total, wrench = np.zeros(3), np.empty(6)
+        first_row = 1 if shear else 0
+        for i in range(data.ncon):
+            contact = data.contact[i]
+            first, second = int(contact.geom[0]), int(contact.geom[1])
+            if first < 0 or second < 0 or self._pair_pad[first, second] < 0:
+                continue
+            mujoco.mj_contactForce(self.model, data, i, wrench)
+            force = contact.frame.reshape(3, 3)[first_row:].T @ wrench[first_row:3]
+            total += force if first in self._pad_geoms else -force
+        return total
+
+    def shear_force(self, data: mujoco.MjData) -> np.ndarray:
+        """:meth:`applied_force`'s tangential part: the pads' shear on the body, base frame (3,) [N]."""
+        return self.applied_force(data, shear=True)
 
     def measure(self, data: mujoco.MjData) -> list[PadContact]:
         """Per pad: the normal forces of its contacts with the body summed, their tangential forces in the base

@@ -238,6 +238,11 @@ class PipelinePerception:
             self._seconds["tactile"] += time.perf_counter() - start
         return self.last_estimates
 
+    def shear_force(self, data: mujoco.MjData) -> np.ndarray:
+        r""":math:`\chi_f`, the pads' shear on the object by the tactile estimate: the sum of the tangential parts of
+        :math:`R_{s_p}^b f^{s_p}`, base frame (3,) [N] (the arm's force task reads it)."""
+        return np.sum([estimate.tangential for estimate in self.pad_forces(data)], axis=0)
+
     def tracked_wrist(self) -> np.ndarray:
         return self.tracker.keypoint(f"{self.side}_wrist").copy()
 

@@ -132,13 +132,14 @@ def run_trial(plan: TrialPlan, setup: TrialSetup) -> TrialResult:
     truth = ground_truth_instrument(model, data, leader, task.object, human)
     perception: Perception
     pad_forces = truth.contacts.measure  # what the robot's grip-force task reads
+    hand_force = truth.contacts.shear_force  # and its force tasks
     if pipeline:
         from isot_cli.perception.pipeline import PipelinePerception  # imports Open3D and scikit-learn
 
         pipelines = PipelinePerception(
             model, task.perception, task.leader.side, truth, stream(PERCEPTION_STREAM), stream(SENSOR_ERROR_STREAM)
         )
-        perception, pad_forces = pipelines, pipelines.pad_forces
+        perception, pad_forces, hand_force = pipelines, pipelines.pad_forces, pipelines.shear_force
     elif human:
         perception = HumanPerception(truth, task.human_follower.perception, stream(HUMAN_PERCEPTION_STREAM))
     else:
@@ -159,6 +160,7 @@ def run_trial(plan: TrialPlan, setup: TrialSetup) -> TrialResult:
             contact_force=task.perception.tactile.contact_force,
             mu=friction_threshold(task),
             pad_forces=pad_forces,
+            hand_force=hand_force,
         )
     machine = StateMachine(plan.transitions, task.initial, data.time)
     press_fit = PressFit.in_model(model)
@@ -297,6 +299,7 @@ class Recorder:
                 "pad_contacts",
                 "pad_normal",
                 "pad_tangential",
+                "hand_force",
                 "taxels",
                 "manipulability",
                 "joint_deviation",
@@ -347,6 +350,7 @@ class Recorder:
         r["pad_contacts"].append(pads if len(pads) else np.full((2, 3), np.nan))
         r["pad_normal"].append(np.array([c.normal for c in contacts]) if contacts else np.zeros(2))
         r["pad_tangential"].append(np.array([c.tangential for c in contacts]) if contacts else np.zeros((2, 3)))
+        r["hand_force"].append(self.perception.truth.contacts.applied_force(data))
         r["taxels"].append(np.concatenate([data.sensordata[a : a + n] for a, n in self.tactile]))
         if self.middle is None:
             r["manipulability"].append(np.nan)

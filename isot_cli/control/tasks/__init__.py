@@ -2,6 +2,7 @@
 
 from isot_cli.control.tasks.base import Task, TaskRows
 from isot_cli.control.tasks.cartesian import CartesianTask, OrientationTask, PositionTask
+from isot_cli.control.tasks.force import ForceTask
 from isot_cli.control.tasks.joint_limit_avoidance import JointLimitAvoidanceTask
 from isot_cli.control.tasks.manipulability import ManipulabilityTask
 from isot_cli.control.tasks.posture import PostureTask
@@ -14,6 +15,7 @@ TASK_TYPES: dict[str, type[Task]] = {
     "posture": PostureTask,
     "manipulability": ManipulabilityTask,
     "joint_limit_avoidance": JointLimitAvoidanceTask,
+    "force": ForceTask,
     "regularization": RegularizationTask,
 }
 
@@ -27,5 +29,6 @@ __all__ = [
     "PostureTask",
     "ManipulabilityTask",
     "JointLimitAvoidanceTask",
+    "ForceTask",
     "RegularizationTask",
 ]
