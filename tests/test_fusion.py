@@ -162,6 +162,16 @@ def test_shared_and_hybrid_compile_with_their_rows_counted_once(tmp_path, robot)
     assert [t.name for t in shared.force_tasks] == ["push"]
 
 
+def test_weighted_shared_needs_a_soft_side(tmp_path, robot):
+    """Both hard on the same directions are conflicting equalities; the force task soft blends them."""
+    text = PUSH.replace("FUSION", "shared\nresolution: weighted").replace("POSITION", "[1, 1, 1]")
+    text = text.replace("FORCE", "[0, 0, 1]")
+    with pytest.raises(CompileError, match="make the force or the pose task soft"):
+        compile_stack(load(StackSpec, write(tmp_path, "push.yaml", text)), robot)
+    soft = text.replace("max_speed: 0.05}", "max_speed: 0.05, priority: soft}")
+    assert compile_stack(load(StackSpec, write(tmp_path, "push.yaml", soft)), robot).warnings == []
+
+
 def test_a_force_mask_must_select_something(tmp_path):
     with pytest.raises(InputError, match="selects no force direction"):
         push_stack(tmp_path, force="[0, 0, 0]")
@@ -239,14 +249,14 @@ def test_findings_decide_on_the_paired_differences():
         arm: {"bolt_nut": rows(shift)}
         for arm, shift in (("traded", np.zeros(20)), ("hybrid", np.full(20, -0.01)), ("shared", noise - 0.01))
     }
-    traded, hybrid = (fusion_cell(by_arm[a]["bolt_nut"], a)["latency_s_ci95"] for a in ("traded", "hybrid"))
-    assert hybrid[1] > traded[0]  # the arms' intervals overlap
-    latency = next(f for f in fusion_findings(by_arm) if f["value"] == "latency_s")
+    cells = {arm: {"bolt_nut": fusion_cell(by_arm[arm]["bolt_nut"], arm)} for arm in by_arm}
+    assert cells["hybrid"]["bolt_nut"]["latency_s_ci95"][1] > cells["traded"]["bolt_nut"]["latency_s_ci95"][0]
+    latency = next(f for f in fusion_findings(by_arm, cells) if f["value"] == "latency_s")  # intervals overlap
     assert latency["beats"]["hybrid"] == ["traded"] and "hybrid" not in latency["beats"]["shared"]
     pair = next(p for p in latency["pairs"] if p["arms"] == ["traded", "hybrid"])
     assert pair["difference"] == pytest.approx(0.01) and pair["n"] == 20
     assert latency["winner"] is None  # hybrid does not beat shared
-    assert "success_rate" not in {f["value"] for f in fusion_findings(by_arm)}
+    assert "success_rate" not in {f["value"] for f in fusion_findings(by_arm, cells)}
 
 
 def test_the_bundled_fusion_protocol_names_the_three_topologies():

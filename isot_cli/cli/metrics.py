@@ -11,6 +11,7 @@ import typer
 from isot_cli.cli.common import error_edge
 from isot_cli.errors import InputError, Problem
 from isot_cli.metrics.run import table_cell, table_text
+from isot_cli.report.fusion import TABLE as FUSION_TABLE
 from isot_cli.report.markdown import render
 from isot_cli.trial.runner import metrics_text, recompute_metrics
 
@@ -23,6 +24,18 @@ def _run_label(manifest: dict) -> str:
 def recompute(directory: Path) -> dict[Path, str]:
     """The recomputed files and their text: ``metrics.json`` of a run directory, or of each run of a compare
     directory with its ``table.json``; ``report.md`` where there is one."""
+    if (directory / FUSION_TABLE).exists():
+        raise InputError(
+            [
+                Problem(
+                    str(directory),
+                    None,
+                    "",
+                    f"a fusion comparison: isot compare fusion computes its {FUSION_TABLE}; isot report re-renders "
+                    "its report, and isot metrics recomputes each of its run directories",
+                )
+            ]
+        )
     if (directory / "manifest.json").exists():
         runs, table = [directory], None
     elif (directory / "table.json").exists():

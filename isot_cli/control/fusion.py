@@ -52,6 +52,12 @@ def _names(selected: list[bool], prefix: str = "") -> str:
     return ", ".join(prefix + axis for axis, on in zip(AXES, selected) if on)
 
 
+def _hard(key: tuple, task: Any) -> bool:
+    """A task of a weighted stack, at ``key`` (("levels", i, "tasks", j)), is an equality: declared hard, or in the
+    first level with no priority declared."""
+    return task.priority == "hard" or (task.priority is None and key[1] == 0)
+
+
 def fusion_problems(stack: StackSpec) -> list[Problem]:
     """Every way ``stack`` breaks its declared ``fusion`` topology's rule (module docstring)."""
     source = stack.source
@@ -117,6 +123,20 @@ def fusion_problems(stack: StackSpec) -> list[Problem]:
                 )
             )
     else:
+        hard = [t.name for (key, t) in poses + forces if _hard(key, t)]
+        if (
+            stack.resolution == "weighted"
+            and any(_hard(k, t) for k, t in forces)
+            and any(_hard(k, t) for k, t in poses)
+        ):
+            problems.append(
+                source.problem(
+                    ("fusion",),
+                    f"shared under weighted resolution: {', '.join(repr(n) for n in hard)} are all hard, equalities "
+                    "that conflict on the shared directions; make the force or the pose task soft (priority: soft) "
+                    "to blend them by their weights",
+                )
+            )
         alone = [f and not p for p, f in zip(position, force)]
         if any(alone):
             problems.append(

@@ -118,11 +118,14 @@ def _paired(rows_a: Sequence[Mapping], rows_b: Sequence[Mapping], key: str, labe
     return {"difference": float(np.mean(pairs)), "ci95": [interval.lo, interval.hi], "n": len(pairs)}
 
 
-def fusion_findings(rows: Mapping[str, Mapping[str, Sequence[Mapping]]]) -> list[dict]:
+def fusion_findings(
+    rows: Mapping[str, Mapping[str, Sequence[Mapping]]], cells: Mapping[str, Mapping[str, Mapping]]
+) -> list[dict]:
     """Per value (but success) and task, from each arm's per-trial ``rows`` (arm -> task -> rows, as
-    :func:`fusion_cell` takes them): every pair of arms' paired difference (:func:`_paired`); an arm *beats*
-    another when the difference's interval lies wholly on the better side of 0; the ranking by mean, best first,
-    equal means tied; the winner, the arm that beats every other (None when the trials do not decide it)."""
+    :func:`fusion_cell` takes them) and their ``cells`` (arm -> task -> :func:`fusion_cell`): every pair of arms'
+    paired difference (:func:`_paired`); an arm *beats* another when the difference's interval lies wholly on the
+    better side of 0; the ranking by mean, best first, equal means tied; the winner, the arm that beats every other
+    (None when the trials do not decide it)."""
     arms = list(rows)
     tasks = list(next(iter(rows.values()))) if rows else []
     findings = []
@@ -130,8 +133,7 @@ def fusion_findings(rows: Mapping[str, Mapping[str, Sequence[Mapping]]]) -> list
         if key == "success_rate":
             continue
         for task in tasks:
-            cells = {a: fusion_cell(rows[a][task], f"{a}/{task}") for a in arms}
-            present = [a for a in arms if cells[a][key] is not None]
+            present = [a for a in arms if cells[a][task][key] is not None]
             pairs: list[dict] = []
             beats: dict[str, list[str]] = {a: [] for a in present}
             for i, a in enumerate(present):
@@ -147,9 +149,9 @@ def fusion_findings(rows: Mapping[str, Mapping[str, Sequence[Mapping]]]) -> list
                         beats[a].append(b)
                     elif b_better:
                         beats[b].append(a)
-            ranked = sorted(present, key=lambda a: cells[a][key], reverse=better == "higher")
+            ranked = sorted(present, key=lambda a: cells[a][task][key], reverse=better == "higher")
             winner = next((a for a in ranked if len(present) > 1 and len(beats[a]) == len(present) - 1), None)
-            ranking = [[a, cells[a][key]] for a in ranked]
+            ranking = [[a, cells[a][task][key]] for a in ranked]
             findings.append(
                 {"value": key, "task": task, "ranking": ranking, "winner": winner, "beats": beats, "pairs": pairs}
             )
@@ -195,5 +197,5 @@ def fusion_table(
         "overrides": list(overrides),
         "arms": arms,
         "cells": cells,
-        "findings": fusion_findings(rows),
+        "findings": fusion_findings(rows, cells),
     }
