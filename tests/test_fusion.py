@@ -304,7 +304,7 @@ def test_compare_fusion_one_trial_per_arm(tmp_path):
     result = runner.invoke(app, ["compare", "fusion", small_protocol(tmp_path, arms), "--out", str(out)])
     assert result.exit_code == 0, result.output
     table = json.loads((out / "fusion.json").read_text())
-    assert [table["arms"][a]["fusion"] for a in table["arms"]] == ["traded", "hybrid", "shared"]
+    assert [table["arms"][a]["fusion"] for a in table["arm_order"]] == ["traded", "hybrid", "shared"]
     for arm in table["arms"]:
         cell = table["cells"][arm]["marker_cap"]
         assert cell["trials"] == 1 and cell["success_rate"] == 1.0, cell["failures"]

@@ -196,6 +196,7 @@ def fusion_table(
         "tasks": list(next(iter(rows.values()))),
         "overrides": list(overrides),
         "arms": arms,
+        "arm_order": list(arms),  # the protocol's order (fusion.json's keys are sorted)
         "cells": cells,
         "findings": fusion_findings(rows, cells),
     }

@@ -39,7 +39,7 @@ def _ranking(ranking: list) -> str:
 
 def render_fusion(table: dict) -> str:
     """``report.md`` of a fusion comparison from its ``fusion.json`` content."""
-    arms, tasks = table["arms"], table["tasks"]
+    arms, tasks = {arm: table["arms"][arm] for arm in table["arm_order"]}, table["tasks"]
     cells = table["cells"]
     lines = [
         f"# isot fusion comparison: {table['protocol']}",
@@ -103,7 +103,7 @@ def render_fusion(table: dict) -> str:
 
 def fusion_figure(table: dict, path: Path) -> Path:
     """One panel per value: each arm's mean and 95 % interval, per task."""
-    arms, tasks = list(table["arms"]), table["tasks"]
+    arms, tasks = table["arm_order"], table["tasks"]
     keys = list(FUSION_VALUES)
     columns = 4
     rows = -(-len(keys) // columns)
