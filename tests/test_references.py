@@ -81,7 +81,8 @@ def test_unresolved_reference_lists_the_candidates_and_the_names(tmp_path):
         f"(tried: {path.parent / 'grsp.yaml'}, {path.parent / 'stacks' / 'grsp.yaml'}, "
     )
     assert str(C.STACKS_DIR / "grsp.yaml") in str(problem)
-    assert "available: grasp, home, manipulate, pregrasp, pregrasp_weighted, release)" in str(problem)
+    bundled = "grasp, home, manipulate, manipulate_hybrid, manipulate_shared, pregrasp, pregrasp_weighted, release"
+    assert f"available: {bundled})" in str(problem)
     result = runner.invoke(app, ["validate", str(path)])
     assert result.exit_code == 2 and result.stderr.strip() == str(problem)
     with pytest.raises(InputError) as info:
