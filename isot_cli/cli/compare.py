@@ -24,12 +24,18 @@ from isot_cli.trial.runner import RunSpec, load_task, run_all
 compare_app = typer.Typer(help="Comparative experiments.", no_args_is_help=True)
 
 
+#: The options every comparison takes.
+Trials = Annotated[int | None, typer.Option(min=1, help="override the protocol's trials")]
+Seed = Annotated[int | None, typer.Option(min=0, help="override the protocol's seed")]
+Jobs = Annotated[int | None, typer.Option(min=1, help="parallel processes; default one per core")]
+
+
 @compare_app.command("hhc-hrc")
 def hhc_hrc(
     protocol_file: Annotated[Path, typer.Argument(help="protocol file")] = C.TASKS_DIR / "protocol.yaml",
-    trials: Annotated[int | None, typer.Option(min=1, help="override the protocol's trials")] = None,
-    seed: Annotated[int | None, typer.Option(min=0, help="override the protocol's seed")] = None,
-    jobs: Annotated[int | None, typer.Option(min=1, help="parallel processes; default one per core")] = None,
+    trials: Trials = None,
+    seed: Seed = None,
+    jobs: Jobs = None,
     out: Annotated[Path | None, typer.Option(help="default: ./reports/compare-<time>")] = None,
     set_: Annotated[
         list[str] | None,
@@ -91,13 +97,13 @@ def hhc_hrc(
 @compare_app.command("fusion")
 def fusion(
     protocol_file: Annotated[Path, typer.Argument(help="fusion protocol file")] = C.PROTOCOLS_DIR / "fusion.yaml",
-    trials: Annotated[int | None, typer.Option(min=1, help="override the protocol's trials")] = None,
-    seed: Annotated[int | None, typer.Option(min=0, help="override the protocol's seed")] = None,
-    jobs: Annotated[int | None, typer.Option(min=1, help="parallel processes; default one per core")] = None,
+    trials: Trials = None,
+    seed: Seed = None,
+    jobs: Jobs = None,
     out: Annotated[Path | None, typer.Option(help="default: ./reports/fusion-<time>")] = None,
     set_: Annotated[
         list[str] | None,
-        typer.Option("--set", help="override in every task and arm: dotted.key=value (e.g. perception.realism=ideal)"),
+        typer.Option("--set", help="override in every task and arm: dotted.key=value (e.g. perception.realism=lab)"),
     ] = None,
 ) -> None:
     """Run every task of the protocol under each of its arms (the fusion topologies, HRC, paired trials); write
