@@ -7,9 +7,10 @@ same functions in numpy (``isot_cli/_kernels_numpy.py``; ``isot_cli.kernels`` ch
 which). They use only Python's stable ABI (the limited API of 3.11: the buffer protocol, METH_FASTCALL), so one
 build serves every CPython from 3.11 on and the wheel is tagged ``cp311-abi3``.
 
-The library - ``robots/``, ``scenes/``, ``stacks/``, ``tasks/``, ``sweeps/``, ``protocols/`` and the lock ``uv.lock`` - stays at
-the repository's top level for editing; building a wheel copies it into the package as ``isot_cli/library/``, where
-``isot_cli.constants.library_dir`` finds it in an installed package. An editable install reads it in place.
+The library - ``robots/``, ``scenes/``, ``stacks/``, ``tasks/``, ``sweeps/``, ``protocols/`` and the lock
+``uv.lock`` - stays at the repository's top level for editing; building a wheel copies it into the package as
+``isot_cli/library/``, where ``isot_cli.constants.library_dir`` finds it in an installed package. An editable
+install reads it in place.
 """
 
 import hashlib
