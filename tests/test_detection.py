@@ -2,6 +2,8 @@
 
 from __future__ import annotations
 
+import time
+
 import mujoco
 import numpy as np
 import pytest
@@ -76,13 +78,18 @@ def test_clustering_separates_two_objects_on_a_table():
     model, data, truth = two_objects_scene()
     depth, k, pose = render(model, data, "test_camera")
     detector = ObjectDetector(OPEN, None)
+    start = time.perf_counter()
     cloud = detector.segment(depth, k, pose)
+    elapsed = time.perf_counter() - start
     clusters = detector.clusters(cloud)
     assert len(clusters) == 2  # the table plane went with RANSAC
     centres = sorted((c.mean(axis=0) for c in clusters), key=lambda c: c[0])  # by x: the sponge first
     for centre, name in zip(centres, ("sponge", "apple")):
         assert np.linalg.norm(centre[:2] - truth[name]) < 0.01
-    assert all(v >= 0 for v in detector.stage_seconds.values()) and detector.frames == 1
+    # segment ran the four stages before classify, each once and inside the call's wall time
+    seconds = detector.stage_seconds
+    assert all(seconds[stage] > 0.0 for stage in ("cloud", "filter", "ransac", "cluster"))
+    assert seconds["classify"] == 0.0 and sum(seconds.values()) <= elapsed and detector.frames == 1
 
 
 @pytest.fixture(scope="module")

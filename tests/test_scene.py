@@ -44,8 +44,16 @@ def test_human_has_the_coco18_keypoints_and_servoed_arms():
 
 
 def test_cameras_exist():
+    """The tracking camera is fixed in the work cell and sees the leader's nose in front of it; the detection camera
+    rides on the hand."""
     model = load_scene("workcell").model
-    assert model.cam(C.TRACKING_CAMERA).id >= 0
+    data = mujoco.MjData(model)
+    mujoco.mj_forward(model, data)
+    camera = model.cam(C.TRACKING_CAMERA).id
+    assert model.cam_bodyid[camera] == 0  # the world body
+    nose = data.site_xpos[model.site(C.LEADER + "nose").id]
+    in_camera = data.cam_xmat[camera].reshape(3, 3).T @ (nose - data.cam_xpos[camera])
+    assert in_camera[2] < 0.0  # MuJoCo cameras look along their -z
     hand = model.body(C.HAND_BODY).id
     assert model.cam_bodyid[model.cam(C.DETECTION_CAMERA).id] == hand
 

@@ -14,10 +14,10 @@ from isot_cli.cli.common import console, error_edge
 from isot_cli.config.experiment import FusionProtocolSpec, ProtocolSpec
 from isot_cli.config.references import file_record, protocol_references
 from isot_cli.config.validation import load
-from isot_cli.metrics.fusion import fusion_table
 from isot_cli.metrics.run import table_cell, table_text
 from isot_cli.report.fusion import FIGURE, TABLE, fusion_figure, render_fusion
 from isot_cli.report.markdown import render
+from isot_cli.trial.fusion import fusion_table
 from isot_cli.trial.plan import TrialPlan, plan_trial
 from isot_cli.trial.runner import RunSpec, load_task, run_all
 
