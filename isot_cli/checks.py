@@ -137,11 +137,11 @@ def check_mjcf(path: Path) -> None:
 
 def check_dataset(path: Path) -> Checked:
     """A perception dataset: a warning when it was made from other model files, another generated model or
-    another protocol than ``isot train`` would use now (:func:`~isot_cli.perception.models.stale`)."""
-    from isot_cli.perception import models
+    another protocol than ``isot train`` would use now (:func:`~isot_cli.perception.provenance.stale`)."""
+    from isot_cli.perception import provenance
 
     try:
-        reason = models.stale(path)
+        reason = provenance.stale(path)
     except (ValueError, OSError, zipfile.BadZipFile) as exc:  # not an isot dataset, or not a readable npz
         raise InputError([Problem(str(path), None, "dataset", " ".join(str(exc).split()))]) from None
     return Checked("dataset", [Problem(str(path), None, "dataset", reason)] if reason else [], [])
@@ -324,9 +324,9 @@ def _check_task(task: TaskFile, robot: RobotKinematics) -> Checked:
 def bundled_files() -> list[Path]:
     """Every file the project ships that isot reads (the library, :data:`~isot_cli.constants.LIBRARY_DIR`, and
     the perception datasets)."""
-    from isot_cli.perception import models
+    from isot_cli.perception import store
 
     files = sorted(C.STACKS_DIR.glob("*.yaml")) + sorted(C.TASKS_DIR.glob("*.yaml"))
     files += sorted((C.LIBRARY_DIR / "sweeps").glob("*.yaml")) + sorted(C.PROTOCOLS_DIR.glob("*.yaml"))
     files += sorted(C.SCENES_DIR.glob("*.xml")) + sorted(C.ROBOTS_DIR.glob("*/*.xml"))
-    return files + [models.DEFAULT_DIR / name for name in models.DATASETS]
+    return files + [store.DEFAULT_DIR / name for name in store.DATASETS]

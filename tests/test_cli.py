@@ -25,15 +25,15 @@ def test_validate_bundled_files():
 
 
 def test_validate_warns_of_a_stale_dataset_and_refuses_a_foreign_npz(tmp_path):
-    from isot_cli.perception import models
+    from isot_cli.perception import store
 
-    with np.load(models.DEFAULT_DIR / models.TACTILE_DATASET) as data:
+    with np.load(store.DEFAULT_DIR / store.TACTILE_DATASET) as data:
         arrays = {k: data[k] for k in data.files}
-    made = json.loads(str(arrays[models.PROVENANCE]))
+    made = json.loads(str(arrays[store.PROVENANCE]))
     now = made["model_files"]["robots/panda/panda.xml"]
     made["model_files"]["robots/panda/panda.xml"] = "ab" * 32
-    made["versions"]["mujoco"] = models.mujoco.__version__  # the clause naming another MuJoCo is tested elsewhere
-    arrays[models.PROVENANCE] = models.provenance_entry(made)
+    made["versions"]["mujoco"] = store.mujoco.__version__  # the clause naming another MuJoCo is tested elsewhere
+    arrays[store.PROVENANCE] = store.provenance_entry(made)
     stale = tmp_path / "tactile_dataset.npz"
     np.savez_compressed(stale, **arrays)
     result = runner.invoke(app, ["validate", str(stale)])

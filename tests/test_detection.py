@@ -9,7 +9,7 @@ import numpy as np
 import pytest
 
 from isot_cli.models.scene import build_spec, load_scene
-from isot_cli.perception import models
+from isot_cli.perception import store
 from isot_cli.perception.camera import DepthCamera
 from isot_cli.perception.detection import (
     DetectionParams,
@@ -100,7 +100,7 @@ def classifier():
 def test_the_shipped_model_is_the_fit_of_the_shipped_dataset(classifier):
     """The model file holds what ``isot train detector`` fits from the shipped dataset (to round-off across
     library versions, bit for bit within the lock), and its numpy evaluation is scikit-learn's predict_proba."""
-    dataset = models.DEFAULT_DIR / models.DETECTOR_DATASET
+    dataset = store.DEFAULT_DIR / store.DETECTOR_DATASET
     refit = fit_dataset(dataset).model
     assert (refit.class_names, refit.feature_params) == (classifier.class_names, classifier.feature_params)
     with np.load(dataset) as data:
@@ -115,7 +115,7 @@ def test_the_shipped_model_is_the_fit_of_the_shipped_dataset(classifier):
 
 
 def test_classifier_beats_the_goal_on_held_out_views(classifier):
-    with np.load(models.DEFAULT_DIR / models.DETECTOR_DATASET) as data:
+    with np.load(store.DEFAULT_DIR / store.DETECTOR_DATASET) as data:
         features, labels, train = data["features"], data["labels"], data["train_mask"]
     accuracy = np.mean(classify(classifier.probabilities, features[~train])[0] == labels[~train])
     assert accuracy >= 0.9

@@ -10,7 +10,7 @@ from pathlib import Path
 
 from isot_cli import constants as C
 from isot_cli import environment
-from isot_cli.perception import models
+from isot_cli.perception import store
 
 ROOT = Path(__file__).resolve().parent.parent
 #: What a wheel is built from (a copy, so that the build leaves no build/ nor egg-info in the working tree).
@@ -88,7 +88,7 @@ def test_sdist_then_wheel_then_install_carries_every_library_file(tmp_path):
         for p in (ROOT / "isot_cli/perception/data").iterdir()
         if p.suffix in (".npz", ".json", ".png")
     }
-    assert {f"isot_cli/perception/data/{n}" for n in (models.DETECTOR_MODEL, models.TACTILE_MODEL)} <= data <= names
+    assert {f"isot_cli/perception/data/{n}" for n in (store.DETECTOR_MODEL, store.TACTILE_MODEL)} <= data <= names
     assert "isot_cli/cli/init.py" in names and "isot_cli/config/references.py" in names
     assert not any(name.startswith(("tests/", "benchmarks/")) for name in names)
     assert any(name.endswith(".dist-info/licenses/LICENSE") for name in names)

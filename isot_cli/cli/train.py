@@ -10,7 +10,7 @@ from typing import Annotated
 import typer
 
 from isot_cli.cli.common import console, error_edge
-from isot_cli.perception import models as trained
+from isot_cli.perception import store
 
 train_app = typer.Typer(no_args_is_help=True, help="Train the perception models (object detector, tactile map).")
 
@@ -24,7 +24,7 @@ RefitOption = Annotated[
 
 @train_app.command()
 def detector(
-    out: OutOption = trained.DEFAULT_DIR,
+    out: OutOption = store.DEFAULT_DIR,
     seed: SeedOption = 0,
     orientations: Annotated[int, typer.Option(min=2, help="orientations rendered per class")] = 60,
     test_fraction: Annotated[float, typer.Option(min=0.05, max=0.9, help="held-out share")] = 0.25,
@@ -36,12 +36,12 @@ def detector(
 
     with error_edge():
         result = train_detector(out, seed=seed, orientations=orientations, test_fraction=test_fraction, refit=refit)
-    _finish(out / trained.DETECTOR_SUMMARY, result)
+    _finish(out / store.DETECTOR_SUMMARY, result)
 
 
 @train_app.command()
 def tactile(
-    out: OutOption = trained.DEFAULT_DIR,
+    out: OutOption = store.DEFAULT_DIR,
     seed: SeedOption = 0,
     train_samples: Annotated[int, typer.Option(min=10, help="training grasps")] = 100,
     test_samples: Annotated[int, typer.Option(min=5, help="held-out grasps")] = 20,
@@ -56,14 +56,14 @@ def tactile(
     from isot_cli.perception.tactile_training import train_tactile
 
     with error_edge():
-        _, summary_name = trained.tactile_files(realism)
+        _, summary_name = store.tactile_files(realism)
         result = train_tactile(
             out, seed=seed, train_samples=train_samples, test_samples=test_samples, refit=refit, realism=realism
         )
     _finish(out / summary_name, result)
 
 
-def _finish(summary_path: Path, result: trained.TrainingResult) -> None:
+def _finish(summary_path: Path, result: store.TrainingResult) -> None:
     """Save the summary for the report, list what was written, print the summary as the last line."""
     summary_path.write_text(json.dumps(result.summary, indent=2, sort_keys=True) + "\n")
     for path in [*result.files, summary_path]:

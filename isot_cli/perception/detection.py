@@ -66,7 +66,7 @@ from scipy.spatial.distance import pdist
 from isot_cli.config.experiment import DetectorSettings
 from isot_cli.errors import IsotError
 from isot_cli.kernels import kernels
-from isot_cli.perception import models
+from isot_cli.perception import store
 from isot_cli.perception.camera import CameraPose, Intrinsics, project, to_camera
 from isot_cli.perception.object_library import object_class
 
@@ -249,7 +249,7 @@ def read_model(path: Path) -> DetectorModel:
 def load_classifier(path: Path | None = None) -> DetectorModel:
     """The shipped detector model (``isot_cli/perception/data/detector_model.npz``), or the one at ``path``, read
     once per process; nothing is fitted at run time."""
-    return read_model(Path(path) if path is not None else models.DEFAULT_DIR / models.DETECTOR_MODEL)
+    return read_model(Path(path) if path is not None else store.DEFAULT_DIR / store.DETECTOR_MODEL)
 
 
 class Axes(NamedTuple):

@@ -38,7 +38,7 @@ from sklearn.pipeline import Pipeline, make_pipeline
 from sklearn.preprocessing import StandardScaler
 from sklearn.svm import SVC
 
-from isot_cli.perception import models
+from isot_cli.perception import store
 from isot_cli.perception.camera import camera_pose, deproject, intrinsics, to_base
 from isot_cli.perception.detection import (
     N_FEATURES,
@@ -106,15 +106,15 @@ def build_model() -> mujoco.MjModel:
 def provenance(
     seed: int = 0, orientations: int = 60, test_fraction: float = 0.25, params: DetectionParams | None = None
 ) -> dict:
-    """What the dataset is made from (:func:`~isot_cli.perception.models.provenance`): no MJCF file (the model is
+    """What the dataset is made from (:func:`~isot_cli.perception.store.provenance`): no MJCF file (the model is
     built in Python), the MJCF of :func:`build_spec` (the 24 objects of the object library, the table, the camera),
     the rendering protocol and the detection parameters."""
     protocol = {name: globals()[name] for name in PROTOCOL}
     protocol["DetectionParams"] = (params or DetectionParams()).model_dump()
-    return models.provenance(
-        models.DATASETS[models.DETECTOR_DATASET],
+    return store.provenance(
+        store.DATASETS[store.DETECTOR_DATASET],
         {},
-        {"detection_training.build_spec()": models.mjcf_sha256(build_spec())},
+        {"detection_training.build_spec()": store.mjcf_sha256(build_spec())},
         protocol,
         {"seed": seed, "orientations": orientations, "test_fraction": test_fraction},
     )
@@ -316,7 +316,7 @@ def evaluation(pipeline: Pipeline) -> SVMProbabilities:
     svm = member.estimator
     n = len(svm.classes_)
     if np.any(svm.n_support_ == 0):
-        raise models.TrainingError("a detector class has no support vectors: render more orientations")
+        raise store.TrainingError("a detector class has no support vectors: render more orientations")
     first, second = np.triu_indices(n, 1)  # the one-vs-one pairs i < j, libsvm's order
     ones_first, ones_second = np.zeros((len(first), n)), np.zeros((len(first), n))
     ones_first[np.arange(len(first)), first] = 1.0
@@ -346,7 +346,7 @@ def evaluation(pipeline: Pipeline) -> SVMProbabilities:
 
 def write_model(path: Path, model: DetectorModel, record: dict) -> None:
     """The model file :func:`~isot_cli.perception.detection.read_model` reads: the evaluation's arrays, the class
-    names, the dataset's feature parameters and the fit's :func:`~isot_cli.perception.models.fit_record`."""
+    names, the dataset's feature parameters and the fit's :func:`~isot_cli.perception.store.fit_record`."""
     params = model.feature_params
     np.savez_compressed(
         path,
@@ -357,7 +357,7 @@ def write_model(path: Path, model: DetectorModel, record: dict) -> None:
         param_values=np.array(list(params.values()), float),
         allow_pickle=True,  # numpy's default, given so that the ** mapping below is not typed against it
         **model.probabilities.arrays(),
-        **{models.PROVENANCE: models.provenance_entry(record)},
+        **{store.PROVENANCE: store.provenance_entry(record)},
     )
 
 
@@ -379,7 +379,7 @@ def fit_dataset(dataset: Path) -> Fit:
         params = dict(zip((str(k) for k in data["param_names"]), data["param_values"].tolist()))
         seed = int(data["seed"])
     if features.shape[1] != N_FEATURES:
-        raise models.TrainingError(
+        raise store.TrainingError(
             f"the detector dataset at {dataset} has {features.shape[1]} features, this version computes "
             f"{N_FEATURES}: run `isot train detector` without --refit"
         )
@@ -413,7 +413,7 @@ def render_dataset(
         param_names=np.array(list(scalars)),
         param_values=np.array(list(scalars.values()), float),
         allow_pickle=True,  # numpy's default, given so that the ** mapping below is not typed against it
-        **{models.PROVENANCE: models.provenance_entry(record)},
+        **{store.PROVENANCE: store.provenance_entry(record)},
     )
 
 
@@ -424,7 +424,7 @@ def train_detector(
     test_fraction: float = 0.25,
     params: DetectionParams | None = None,
     refit: bool = False,
-) -> models.TrainingResult:
+) -> store.TrainingResult:
     """Render the dataset (unless ``refit``: the one in ``out``), fit the SVM on the training split, evaluate it on
     the held-out split; write ``detector_dataset.npz``, ``detector_model.npz`` and ``detector_confusion.png`` into
     ``out``."""
@@ -437,20 +437,20 @@ def train_detector(
     start = time.perf_counter()
     out = Path(out)
     out.mkdir(parents=True, exist_ok=True)
-    dataset = out / models.DETECTOR_DATASET
+    dataset = out / store.DETECTOR_DATASET
     if refit:
-        options = models.refit_options(dataset)
+        options = store.refit_options(dataset)
         seed, orientations, test_fraction = options["seed"], options["orientations"], options["test_fraction"]
-        record = models.recorded(dataset)
+        record = store.recorded(dataset)
     else:
         record = provenance(seed, orientations, test_fraction, params)
         render_dataset(dataset, seed, orientations, test_fraction, params or DetectionParams(), record)
     fit = fit_dataset(dataset)
-    model_file = out / models.DETECTOR_MODEL
-    fit_record = models.fit_record(dataset)
+    model_file = out / store.DETECTOR_MODEL
+    fit_record = store.fit_record(dataset)
     write_model(model_file, fit.model, fit_record)
     names = fit.model.class_names
-    figure = out / models.DETECTOR_CONFUSION
+    figure = out / store.DETECTOR_CONFUSION
     confusion_figure(fit.confusion, names, fit.accuracy, figure)
     recall = {n: round(float(fit.confusion[i, i]), 3) for i, n in enumerate(names) if n in ("nut_bolt", "marker_cap")}
     with np.load(dataset, allow_pickle=False) as data:
@@ -468,7 +468,7 @@ def train_detector(
         "features": N_FEATURES,
         "task_recall": recall,
         "seconds": round(time.perf_counter() - start, 1),
-        models.PROVENANCE: record,
-        models.FIT: fit_record,
+        store.PROVENANCE: record,
+        store.FIT: fit_record,
     }
-    return models.TrainingResult(summary, [dataset, model_file, figure])
+    return store.TrainingResult(summary, [dataset, model_file, figure])

@@ -38,7 +38,7 @@ from isot_cli.config.sensing import TaxelErrors
 from isot_cli.errors import IsotError
 from isot_cli.geometry import quat_to_matrix
 from isot_cli.kernels import kernels
-from isot_cli.perception import models as trained
+from isot_cli.perception import store
 from isot_cli.perception.sensor_errors.taxels import TaxelErrorModel
 
 #: Friction coefficient of the paper's grasp stability criterion.
@@ -100,7 +100,7 @@ class TactileForceMap:
 
 
 def load_dataset(path=None) -> dict:
-    path = trained.DEFAULT_DIR / trained.TACTILE_DATASET if path is None else path
+    path = store.DEFAULT_DIR / store.TACTILE_DATASET if path is None else path
     try:
         with np.load(path) as f:
             return {k: f[k] for k in f.files}
@@ -113,7 +113,7 @@ def load_tactile_model(path: Path | None = None, realism: str = "lab") -> Tactil
     """The shipped force map fitted under ``realism`` (``isot_cli/perception/data/tactile_model.npz`` for ``lab``,
     ``tactile_model_ideal.npz`` for ``ideal``), or the one at ``path``, read once per process; nothing is fitted at
     run time."""
-    path = trained.DEFAULT_DIR / trained.tactile_files(realism)[0] if path is None else Path(path)
+    path = store.DEFAULT_DIR / store.tactile_files(realism)[0] if path is None else Path(path)
     if not path.is_file():
         raise TactileModelMissing(f"no tactile model at {path}; run `isot train tactile` to fit it")
     with np.load(path, allow_pickle=False) as data:

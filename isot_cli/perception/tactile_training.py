@@ -30,7 +30,7 @@ from sklearn.neural_network import MLPRegressor
 from isot_cli import constants as C
 from isot_cli.config.sensing import TaxelErrors
 from isot_cli.models.scene import add_compliant_skin, add_tactile_pads, reset_home
-from isot_cli.perception import models as trained
+from isot_cli.perception import store
 from isot_cli.perception.contacts import GraspContacts
 from isot_cli.perception.sensor_errors.taxels import TaxelErrorModel
 from isot_cli.perception.tactile import SENSOR_IN_GEOM, SkinDeflection, TactileForceMap, force_features, load_dataset
@@ -216,12 +216,12 @@ def _sample(rng: np.random.Generator) -> tuple[tuple[np.ndarray, np.ndarray], np
 
 
 def provenance(seed: int = 0, train_samples: int = 100, test_samples: int = 20) -> dict:
-    """What the dataset is made from (:func:`~isot_cli.perception.models.provenance`): ``panda.xml`` (and what it
+    """What the dataset is made from (:func:`~isot_cli.perception.store.provenance`): ``panda.xml`` (and what it
     includes), the rig's MJCF (:func:`rig_spec`: the skins, the pads, the solver options), the grasp protocol."""
-    return trained.provenance(
-        trained.DATASETS[trained.TACTILE_DATASET],
-        trained.model_files(C.PANDA_XML),
-        {"tactile_training.rig_spec()": trained.mjcf_sha256(rig_spec())},
+    return store.provenance(
+        store.DATASETS[store.TACTILE_DATASET],
+        store.model_files(C.PANDA_XML),
+        {"tactile_training.rig_spec()": store.mjcf_sha256(rig_spec())},
         {
             "OBJECTS": OBJECTS,
             "OBJECT_FRICTION": OBJECT_FRICTION,
@@ -320,7 +320,7 @@ def write_force_map(path: Path, force_map: TactileForceMap, record: dict) -> Non
         path,
         allow_pickle=True,  # numpy's default, given so that the ** mapping below is not typed against it
         **force_map.arrays(),
-        **{trained.PROVENANCE: trained.provenance_entry(record)},
+        **{store.PROVENANCE: store.provenance_entry(record)},
     )
 
 
@@ -365,13 +365,13 @@ def read_deformation(arrays: dict[str, np.ndarray], realism: str) -> np.ndarray:
 
 
 def train_tactile(
-    out: Path = trained.DEFAULT_DIR,
+    out: Path = store.DEFAULT_DIR,
     seed: int = 0,
     train_samples: int = 100,
     test_samples: int = 20,
     refit: bool = False,
     realism: str = "lab",
-) -> trained.TrainingResult:
+) -> store.TrainingResult:
     """Collect ``train_samples + test_samples`` grasps (unless ``refit``: the dataset in ``out``), fit on the
     first, evaluate on the held-out ones; write ``tactile_dataset.npz``, the model and the parity plot. ``realism``:
     ``lab`` reads the taxels through their errors (``tactile_model.npz``), ``ideal`` exactly
@@ -380,11 +380,11 @@ def train_tactile(
 
     out = Path(out)
     out.mkdir(parents=True, exist_ok=True)
-    dataset = out / trained.TACTILE_DATASET
+    dataset = out / store.TACTILE_DATASET
     if refit:
-        options = trained.refit_options(dataset)
+        options = store.refit_options(dataset)
         seed, train_samples, test_samples = options["seed"], options["train_samples"], options["test_samples"]
-        record, arrays = trained.recorded(dataset), load_dataset(dataset)
+        record, arrays = store.recorded(dataset), load_dataset(dataset)
     else:
         record = provenance(seed, train_samples, test_samples)
         arrays = _dataset_arrays(collect(train_samples + test_samples, seed), train_samples, seed)
@@ -392,14 +392,14 @@ def train_tactile(
             dataset,
             allow_pickle=True,  # numpy's default, given so that the ** mapping below is not typed against it
             **arrays,
-            **{trained.PROVENANCE: trained.provenance_entry(record)},
+            **{store.PROVENANCE: store.provenance_entry(record)},
         )
     force, n = arrays["force"], int(arrays["train"])
     deformation = read_deformation(arrays, realism)
     force_map = fit_force_map(force_features(deformation[:n]), force[:n], seed=seed).force_map
-    model_name, summary_name = trained.tactile_files(realism)
+    model_name, summary_name = store.tactile_files(realism)
     model_file = out / model_name
-    fit_record = trained.fit_record(dataset) | {"realism": realism}
+    fit_record = store.fit_record(dataset) | {"realism": realism}
     if realism == "lab":
         fit_record["taxel_errors"] = TaxelErrors().model_dump()
     write_force_map(model_file, force_map, fit_record)
@@ -429,8 +429,8 @@ def train_tactile(
         "pad_rows": int(len(force)),
         "seed": seed,
         "attempts": int(arrays["attempts"]) if "attempts" in arrays else None,  # older datasets did not keep it
-        trained.PROVENANCE: record,
-        trained.FIT: fit_record,
+        store.PROVENANCE: record,
+        store.FIT: fit_record,
     }
     files = [dataset, model_file]
     try:
@@ -439,4 +439,4 @@ def train_tactile(
         files.append(parity)
     except ImportError:
         pass
-    return trained.TrainingResult(summary, files)
+    return store.TrainingResult(summary, files)

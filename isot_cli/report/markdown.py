@@ -9,7 +9,7 @@ from pathlib import Path
 from isot_cli import environment
 from isot_cli.metrics.findings import CLAIMS, SIMILAR_MARGIN, trials_to_resolve, verdict
 from isot_cli.metrics.table1 import LAG_PARTS, ONE_FINDING, WINDOWS, WRIST_VALUES
-from isot_cli.perception import models as trained
+from isot_cli.perception import store
 from isot_cli.report.figures import RunData, figure_jobs, shown_trial
 from isot_cli.report.pool import Job, run_jobs
 from isot_cli.report.video import REPORT_GIF_BYTES, report_gif
@@ -217,15 +217,15 @@ def _perception_section(directory: Path, runs: dict, oracle: dict) -> list[str]:
         return []
     lines = ["## Perception", ""]
     realism = run_realism(next(iter(pipeline.values()))[1])
-    detector = trained.DEFAULT_DIR / trained.DETECTOR_SUMMARY
-    tactile = trained.DEFAULT_DIR / trained.tactile_files(realism)[1]
+    detector = store.DEFAULT_DIR / store.DETECTOR_SUMMARY
+    tactile = store.DEFAULT_DIR / store.tactile_files(realism)[1]
     if detector.exists():
         d = json.loads(detector.read_text())
         lines.append(
             f"- Object detector (SVM, {d.get('classes')} classes, {d.get('test')} held-out views): "
             f"accuracy **{_f(d.get('accuracy'), 3)}** (paper: 0.843)."
         )
-        confusion = trained.DEFAULT_DIR / trained.DETECTOR_CONFUSION
+        confusion = store.DEFAULT_DIR / store.DETECTOR_CONFUSION
         if confusion.exists():
             (directory / "figures").mkdir(parents=True, exist_ok=True)
             shutil.copy(confusion, directory / "figures" / confusion.name)

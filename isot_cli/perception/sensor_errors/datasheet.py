@@ -25,7 +25,7 @@ import numpy as np
 from isot_cli import constants as C
 from isot_cli.config.experiment import TaskFile
 from isot_cli.config.sensing import SensorErrors, StereoDepth
-from isot_cli.perception import models as trained
+from isot_cli.perception import store
 from isot_cli.perception.camera import DepthCamera, Intrinsics, camera_pose, intrinsics, project, to_camera
 from isot_cli.perception.sensor_errors.calibration import draw_offset
 from isot_cli.perception.sensor_errors.depth import DepthErrorModel
@@ -170,7 +170,7 @@ def datasheet(task: TaskFile, seed: int, trial_errors: np.random.Generator) -> l
         Figure("keypoints_wrist_median_px", "keypoints: wrist median error [px]", rates["wrist_median_px"], "—")
     )
     width = taxel_hysteresis(errors)
-    summary_path = trained.DEFAULT_DIR / trained.tactile_files("lab")[1]
+    summary_path = store.DEFAULT_DIR / store.tactile_files("lab")[1]
     summary = json.loads(summary_path.read_text()) if summary_path.exists() else {}
     full_scale = summary.get("full_scale_n") or float("nan")
     figures += [
