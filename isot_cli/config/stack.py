@@ -101,7 +101,7 @@ class JointLimitAvoidanceSpec(TaskSpec):
 class ForceSpec(TaskSpec):
     r"""The force-based task of Section III-A on the arm: :math:`\chi_f = \sum_p R_{s_p}^b f_c^{s_p}`, the force the
     hand's pads exert on the grasped object (the tactile estimate), driven to the desired force :math:`f_d` by
-    admittance, :math:`\Gamma_f J_p \dot q = \Gamma_f K_f (f_d - \chi_f)` (the kineto-static duality of Eq. 5:
+    admittance, :math:`\Gamma_f J_p \dot q = \Gamma_f K_f (f_d - \chi_f)` (the kineto-static duality of Section III-A:
     its minimum-norm solution is :math:`\dot q = J_p^T (J_p J_p^T)^{-1} K_f (f_d - \chi_f)`). Force rows only:
     two pads give no torque estimate worth controlling. See docs/fusion.md."""
 
@@ -233,7 +233,7 @@ class GripForceSpec(StrictModel):
     r"""The force-based primary task of the gripper (paper III-A, Algorithm 1 "Grasp/Manipulation"):
     :math:`\chi_f = R_s^b f_c^s` from the tactile estimate, driven to a grip that keeps the contact inside the
     friction cone, :math:`f_d = \max(f_{min},\ s\,\lVert f_t\rVert / \mu)`, by integral action on the
-    gripper's position command, :math:`\dot u = -k\,(f_d - f_n)` (Eq. 5's :math:`\dot q = J^T f` for the
+    gripper's position command, :math:`\dot u = -k\,(f_d - f_n)` (Section III-A's :math:`\dot q = J^T f` for the
     gripper's closing direction). It acts once both pads touch the object."""
 
     min_force: float = Field(4.0, gt=0, description="f_min: normal force per pad with no tangential load [N]")

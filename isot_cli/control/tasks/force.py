@@ -29,7 +29,7 @@ class ForceTask(Task):
     ``max_speed`` [m/s]. The arm's position servos turn a commanded speed against a blocked hand into a force, so
     with :math:`K_i = 0` a hand pressing on a stiff object settles short of :math:`f_d` (a proportional loop's
     offset); the integral removes it, as the gripper's integral grip law does. The rows are the minimum-norm form of
-    :math:`\dot q = J_p^T K (f_d - \chi_f)` (Eq. 5, :math:`K = (J_p J_p^T)^{-1} K_f`): the hand moves along the
+    :math:`\dot q = J_p^T K (f_d - \chi_f)` (Section III-A, :math:`K = (J_p J_p^T)^{-1} K_f`): the hand moves along the
     force error until the environment's reaction makes it vanish. Without a measurement :math:`\chi_f = 0`
     (nothing touches). With ``tare`` the first measurement after :meth:`reset` is added to :math:`f_d`. The task's
     error is the force error before the deadband."""
