@@ -10,7 +10,7 @@ import sys
 import pytest
 
 from isot_cli.errors import InputError
-from isot_cli.trial.engine import WORKER_DIED, LocalBackend, TrialJob, make_backend, run_jobs
+from isot_cli.trial.engine import WORKER_DIED, LocalBackend, TrialJob, make_backend, run_trial_jobs
 
 
 def _die_once(job, result, marker):
@@ -52,7 +52,7 @@ def _check(results, tmp_path):
 
 def test_local_backend_retries_a_killed_workers_trial_once(tmp_path):
     results = []
-    run_jobs(_jobs(tmp_path), 2, results.append, LocalBackend(2))
+    run_trial_jobs(_jobs(tmp_path), 2, results.append, LocalBackend(2))
     assert len(results) == 3
     _check(results, tmp_path)
 
@@ -71,6 +71,6 @@ def test_ray_backend_retries_a_killed_workers_trial_once(tmp_path):
     ray = pytest.importorskip("ray")
     ray.cloudpickle.register_pickle_by_value(sys.modules[__name__])  # the Ray workers do not import tests/
     results = []
-    run_jobs(_jobs(tmp_path), 2, results.append, make_backend("ray", 2))
+    run_trial_jobs(_jobs(tmp_path), 2, results.append, make_backend("ray", 2))
     assert len(results) == 3 and not ray.is_initialized()
     _check(results, tmp_path)

@@ -11,7 +11,7 @@ from isot_cli.metrics.findings import CLAIMS, SIMILAR_MARGIN, trials_to_resolve,
 from isot_cli.metrics.table1 import LAG_PARTS, ONE_FINDING, WINDOWS, WRIST_VALUES
 from isot_cli.perception import store
 from isot_cli.report.figures import RunData, figure_jobs, shown_trial
-from isot_cli.report.pool import Job, run_jobs
+from isot_cli.report.pool import Job, run_renders
 from isot_cli.report.video import REPORT_GIF_BYTES, report_gif
 from isot_cli.trial.runner import load_run, load_timing
 
@@ -361,7 +361,7 @@ def render(directory: Path) -> str:
             runs[(manifest["condition"], manifest["task"])] = entry
     figure_list = figure_jobs(directory / "figures", {k: RunData(v[0], v[1], v[3]) for k, v in runs.items()})
     video_list = _video_jobs(directory, runs)
-    rendered = run_jobs([*figure_list, *video_list.values()])
+    rendered = run_renders([*figure_list, *video_list.values()])
     figures = [f for f in rendered[: len(figure_list)] if f is not None]
     gifs = {key: (job.args[1], gif) for (key, job), gif in zip(video_list.items(), rendered[len(figure_list) :])}
     lines = [

@@ -30,7 +30,7 @@ class Job(NamedTuple):
     cost: float = 1.0  #: rough duration [s]: the longest jobs are handed out first
 
 
-def run_jobs(jobs: Sequence[Job], workers: int | None = None) -> list[Any]:
+def run_renders(jobs: Sequence[Job], workers: int | None = None) -> list[Any]:
     """Every job's result, in the order given. With one worker (or one job) they run in this process, in that
     order; otherwise on ``workers`` processes (default: one per core), the costliest first."""
     workers = min(len(jobs), workers or os.cpu_count() or 1)

@@ -390,7 +390,7 @@ def make_backend(name: str, jobs: int | None = None, address: str | None = None)
     )
 
 
-def run_jobs(
+def run_trial_jobs(
     jobs: Iterable[TrialJob], workers: int, on_result: Callable[[Finished], None], backend: Backend | None = None
 ) -> None:
     """Run every job, longest first, on ``backend`` (default: ``workers`` processes; 1: in this process);

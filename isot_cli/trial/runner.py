@@ -28,7 +28,7 @@ from isot_cli.errors import InputError, Problem
 from isot_cli.metrics.measurement import MeasurementChain, camera_entry, chain_from_manifest
 from isot_cli.metrics.run import run_metrics
 from isot_cli.metrics.table1 import Kinds, state_kinds
-from isot_cli.trial.engine import Finished, TrialJob, run_jobs
+from isot_cli.trial.engine import Finished, TrialJob, run_trial_jobs
 from isot_cli.trial.plan import TrialPlan, load_stacks
 from isot_cli.trial.replay import manifest_entry
 
@@ -143,7 +143,7 @@ def run_all(runs: list[RunSpec], jobs: int | None = None, progress: Callable[[in
         for run in runs
         for k in range(run.trials)
     ]
-    run_jobs(work, jobs, finished)
+    run_trial_jobs(work, jobs, finished)
     out = []
     for run in runs:
         key = str(run.out)

@@ -45,7 +45,7 @@ from isot_cli.config.validation import load
 from isot_cli.errors import InputError, Problem
 from isot_cli.metrics.statistics import bootstrap_interval, wilson_interval
 from isot_cli.trial.collab import TrialResult, trial_setup
-from isot_cli.trial.engine import Backend, Finished, TrialJob, job_task, run_jobs
+from isot_cli.trial.engine import Backend, Finished, TrialJob, job_task, run_trial_jobs
 from isot_cli.trial.plan import plan_trial
 from isot_cli.trial.runner import _to_json, _write_trial, config_hash, load_task, metrics_from_results
 
@@ -543,7 +543,7 @@ def run_sweep(
 
         try:
             if state.jobs:
-                run_jobs(state.jobs, jobs or 1, arrived, backend)
+                run_trial_jobs(state.jobs, jobs or 1, arrived, backend)
         finally:
             _note_invocation(state, ran, time.perf_counter() - started, backend_name, jobs)
     records = read_records(state.out / TRIALS)
