@@ -14,8 +14,9 @@ import matplotlib.pyplot as plt  # noqa: E402
 from matplotlib.patches import Patch  # noqa: E402
 
 from isot_cli import constants as C  # noqa: E402
-from isot_cli.config.stack import CartesianSpec, ForceSpec, StackSpec  # noqa: E402
+from isot_cli.config.stack import StackSpec  # noqa: E402
 from isot_cli.config.validation import load  # noqa: E402
+from isot_cli.control.fusion import directions  # noqa: E402
 
 OUT = Path(__file__).resolve().parent.parent / "docs" / "figures" / "fusion_topologies.png"
 STACKS = ("manipulate", "manipulate_hybrid", "manipulate_shared")
@@ -24,14 +25,9 @@ COLOURS = {"vision": "#4c72b0", "touch": "#dd8452", "both": "#8172b2", "free": "
 
 
 def split(stack: StackSpec) -> list[str]:
-    """Who controls each of DIRECTIONS in the stack's first level (the hand's)."""
-    tasks = stack.levels[0].tasks
-    pose = [t for t in tasks if isinstance(t, CartesianSpec)]
-    force = [t for t in tasks if isinstance(t, ForceSpec)]
-    vision = [any(t.position_mask[k] for t in pose) for k in range(3)] + [
-        any(t.orientation_mask[k] for t in pose) for k in range(3)
-    ]
-    touch = [any(t.mask[k] for t in force) for k in range(3)] + [False] * 3
+    """Who controls each of DIRECTIONS (``control.fusion.directions``; the gripper: its grip-force law)."""
+    position, rotation, force = directions(stack)
+    vision, touch = position + rotation, force + [False] * 3
     owners = ["both" if v and f else "vision" if v else "touch" if f else "free" for v, f in zip(vision, touch)]
     return owners + ["touch" if stack.grip_force is not None else "free"]
 

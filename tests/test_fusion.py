@@ -123,6 +123,7 @@ def test_force_frame_ee_turns_the_rows_into_the_tool_axes(tmp_path, robot, rng):
         task.reset(cfg, 0.0)
         task.measure(np.array([1.0, -2.0, 3.0]), 0.0)
     R = cfg.pose(C.TCP_SITE).rotation
+    np.testing.assert_allclose(base.rows(cfg, 0.0).jacobian, cfg.jacobian(C.TCP_SITE)[2:3])  # mask z, base axes
     np.testing.assert_allclose(tool.rows(cfg, 0.0).jacobian, R.T @ cfg.jacobian(C.TCP_SITE)[:3])
     np.testing.assert_allclose(tool.force_error(cfg), [0.0, 0.0, -5.0] - R.T @ [1.0, -2.0, 3.0])
 

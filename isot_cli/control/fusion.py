@@ -10,7 +10,7 @@ r"""The static rules of the three visuo-tactile fusion topologies (paper Section
 
 from __future__ import annotations
 
-from typing import Any
+from typing import Any, NamedTuple
 
 from isot_cli.config.experiment import TaskFile
 from isot_cli.config.stack import CartesianSpec, ForceSpec, OrientationSpec, PositionSpec, StackSpec
@@ -46,6 +46,25 @@ def _orientation_mask(task: PoseSpec) -> list[int]:
     if isinstance(task, CartesianSpec):
         return list(task.orientation_mask)
     return list(task.mask) if isinstance(task, OrientationSpec) else [0, 0, 0]
+
+
+class Directions(NamedTuple):
+    """Which of the hand's directions a stack's tasks select, base axes (rotations: the pose tasks' own axes)."""
+
+    position: list[bool]  #: x, y, z under a pose task
+    rotation: list[bool]  #: rx, ry, rz under a pose task
+    force: list[bool]  #: x, y, z under a force task
+
+
+def directions(stack: StackSpec) -> Directions:
+    """The directions of :class:`Directions` over every level of ``stack``."""
+    poses = [t for _, t in _tasks(stack, POSE_SPECS)]
+    forces = [t for _, t in _tasks(stack, ForceSpec)]
+    return Directions(
+        [any(_position_mask(t)[k] for t in poses) for k in range(3)],
+        [any(_orientation_mask(t)[k] for t in poses) for k in range(3)],
+        [any(t.mask[k] for t in forces) for k in range(3)],
+    )
 
 
 def _names(selected: list[bool], prefix: str = "") -> str:
@@ -97,9 +116,7 @@ def fusion_problems(stack: StackSpec) -> list[Problem]:
                 f"{topology} splits one task frame: the pose and force tasks act on {', '.join(sorted(frames))}",
             )
         )
-    position = [any(_position_mask(t)[k] for _, t in poses) for k in range(3)]
-    rotation = [any(_orientation_mask(t)[k] for _, t in poses) for k in range(3)]
-    force = [any(t.mask[k] for _, t in forces) for k in range(3)]
+    position, rotation, force = directions(stack)
     if topology == "hybrid":
         both = [p and f for p, f in zip(position, force)]
         neither = [not (p or f) for p, f in zip(position, force)]

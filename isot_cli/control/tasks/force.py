@@ -77,14 +77,16 @@ class ForceTask(Task):
 
     def force_error(self, config: Configuration) -> np.ndarray:
         r""":math:`f_d - \bar\chi_f` in the force frame, every component (3,) [N]."""
-        R = self.axes(config)
+        return self._error(self.axes(config))
+
+    def _error(self, R: np.ndarray) -> np.ndarray:
         offset = np.zeros(3) if self._offset is None else self._offset
         return self.desired + R.T @ (offset - self.chi)
 
     def rows(self, config: Configuration, t: float) -> TaskRows:
         R = self.axes(config)
         jacobian = (R.T @ config.jacobian(self.frame)[:3])[self.mask]
-        spec, full = self.force_spec, self.force_error(config)
+        spec, full = self.force_spec, self._error(R)
         if spec.integral > 0.0 and t > self._integrated_at:
             step = spec.integral * full * (t - self._integrated_at)
             self._integral = np.clip(self._integral + step, -self.max_speed, self.max_speed)
