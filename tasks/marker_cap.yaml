@@ -20,7 +20,9 @@ perception:                # the paper's three pipelines; mode: ground_truth is 
     hold_rise: 0.12        # [m]; the leader raises the wrist 0.2 m
     palm_above_shoulder: -0.2   # [m]: open palm with the wrist at most 0.2 m below the shoulder (midway between
                                 # the hold-up pose, 0.38 m below, and the open palm, level with it)
-    home_radius: 0.12      # [m]: three times the filtered wrist's median error under realism lab
+    home_radius: 0.18      # [m]: half the way to the hold-up pose (0.36 m from home); the filtered wrist's error
+                           # at rest is 4 cm median, 10 cm at the 90th percentile under realism lab
+    duplicate_radius: 0.1  # [m]: a left/right pair this close is one detection reported twice (an inversion)
     hysteresis: 0.04       # [m]: a gesture seen holds until 4 cm past its threshold
     active: all
   detection:               # eye-in-hand object detection (paper III-C)

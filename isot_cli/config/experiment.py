@@ -285,6 +285,12 @@ class TrackingSpec(StrictModel):
         description="calibration: a keypoint farther than this from its parent is a detector error, not a bone; "
         "the longest COCO-18 bone, neck to hip, is about 0.55 m for a 1.9 m adult (Winter 2009) [m]",
     )
+    duplicate_radius: float = Field(
+        0.0,
+        ge=0,
+        description="a left/right pair of limb keypoints measured closer than this is one detection reported twice "
+        "(an inversion): neither is used (0: no check) [m]",
+    )
     reacquire_frames: int = Field(
         0,
         ge=0,

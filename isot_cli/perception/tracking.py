@@ -61,6 +61,12 @@ PARENT = {
     "l_ear": "l_eye",
 }
 _INDEX = {name: i for i, name in enumerate(C.COCO18_KEYPOINTS)}
+#: The left/right pairs of limb keypoints (indices), at least a hip width apart in the standing pose; the eyes and
+#: ears are close by anatomy and not checked.
+LIMB_PAIRS = tuple(
+    (_INDEX["l_" + joint], _INDEX["r_" + joint]) for joint in ("shoulder", "elbow", "wrist", "hip", "knee", "ankle")
+)
+_SHOULDERS, _HIPS = LIMB_PAIRS[0], LIMB_PAIRS[3]
 
 
 def _alpha(cutoff: float, period: float) -> float:
@@ -75,6 +81,7 @@ class SkeletonFrame(NamedTuple):
     measured: np.ndarray  #: (18, 3) deprojected keypoints, base frame, NaN where missing [m]
     accepted: np.ndarray  #: (18,) bool: passed the depth band and the bone check, or re-acquired
     occluded: np.ndarray  #: (18,) bool: rejected because the depth is the occluder's (bone check)
+    duplicate: np.ndarray  #: (18,) bool: rejected as one of a left/right pair reported at one place (an inversion)
     reacquired: np.ndarray  #: (18,) bool: accepted again after ``reacquire_frames`` rejections that agree
 
 
@@ -101,6 +108,28 @@ class KeypointFrame(NamedTuple):
     truth: np.ndarray  #: (18, 2) [px]
     measured: np.ndarray  #: (18, 2) [px]
     scale: float  #: the person's scale s [px]
+
+
+def wrong_side(measured: np.ndarray, duplicate: np.ndarray) -> np.ndarray:
+    """(18,) bool: in the calibration pose (the leader faces the camera, arms at the sides), the limb keypoints
+    measured on the other side of the body's midplane than they belong to. The midplane is normal to the line
+    joining the shoulders, through their midpoint; the hips' when a shoulder is not measured or is a duplicate.
+    A persistent left/right inversion whose counterpart is not measured escapes
+    :meth:`SkeletonTracker.duplicates`, not this. No test without either pair."""
+    wrong = np.zeros(len(measured), dtype=bool)
+    for reference in (_SHOULDERS, _HIPS):
+        pair = list(reference)
+        left, right = measured[pair]
+        across = left - right
+        width = float(np.linalg.norm(across))
+        if duplicate[pair].any() or not np.isfinite(width) or width == 0.0:
+            continue
+        side = (measured - 0.5 * (left + right)) @ (across / width)  # > 0: the left side
+        for i, j in LIMB_PAIRS:
+            if (i, j) != reference:
+                wrong[i], wrong[j] = bool(side[i] < 0.0), bool(side[j] > 0.0)
+        return wrong
+    return wrong
 
 
 class SkeletonTracker:
@@ -133,6 +162,7 @@ class SkeletonTracker:
         self.keypoints = np.full((len(C.COCO18_KEYPOINTS), 3), np.nan)
         self.bones: np.ndarray | None = None
         self._calibration: list[np.ndarray] = []  # the calibration frames' bone lengths
+        self._calibration_points: list[np.ndarray] = []  # the calibration frames' accepted measurements (NaN: not)
         self.history: list[list[np.ndarray]] = [[] for _ in C.COCO18_KEYPOINTS]  # accepted measurements, per keypoint
         #: per keypoint, the (measurement, bone length) of the frames the bone check has rejected since it last passed
         self.rejected: list[list[tuple[np.ndarray, float]]] = [[] for _ in C.COCO18_KEYPOINTS]
@@ -187,11 +217,15 @@ class SkeletonTracker:
         pixels = np.column_stack([data.sensordata[self.sensor_adr], data.sensordata[self.sensor_adr + 1]])
         calibrated = self.calibrated
         frame = self.measure(k * self.period, pixels + seen.pixel_noise, seen.windows, seen.pose)
+        if not calibrated:
+            self._calibration_points.append(np.where(frame.accepted[:, None], frame.measured, np.nan))
         self._filter(frame)
-        if self.calibrated and not calibrated:  # the calibration frames' median, not the first frame's reading
-            for i, history in enumerate(self.history):
-                if history:
-                    self.keypoints[i] = np.median(history, axis=0)
+        if self.calibrated and not calibrated:  # the median of every calibration frame's accepted measurement
+            with warnings.catch_warnings():  # a keypoint never accepted keeps no estimate
+                warnings.simplefilter("ignore", RuntimeWarning)
+                median = np.nanmedian(self._calibration_points, axis=0)
+            for i in np.flatnonzero(np.isfinite(median[:, 0])):
+                self.keypoints[i], self.history[i] = median[i], [median[i]]
         self.last_frame = frame
         return frame
 
@@ -228,10 +262,12 @@ class SkeletonTracker:
         in_band = np.isfinite(p_d) & (p_d > spec.depth_band[0]) & (p_d < spec.depth_band[1])
         measured = np.full((len(p_d), 3), np.nan)
         measured[in_band] = to_base(pose, deproject(k, pixels[in_band], p_d[in_band]))
+        duplicate = self.duplicates(measured)
         occluded = np.zeros(len(p_d), dtype=bool)
         reacquired = np.zeros(len(p_d), dtype=bool)
         if self.bones is None and in_band.any():  # calibration: the first frames (the leader stands at home)
-            lengths = self._bone_lengths(measured)
+            duplicate |= wrong_side(measured, duplicate)
+            lengths = self._bone_lengths(np.where(duplicate[:, None], np.nan, measured))
             implausible = lengths > spec.max_bone  # no human bone: a detector's miss, not this keypoint
             occluded |= implausible
             self._calibration.append(np.where(implausible, np.nan, lengths))
@@ -242,20 +278,34 @@ class SkeletonTracker:
         if self.bones is not None:
             for name, parent in PARENT.items():
                 i, j = _INDEX[name], _INDEX[parent]
-                reference = measured[j] if in_band[j] and not occluded[j] else self.keypoints[j]
-                length = float(np.linalg.norm(measured[i] - reference))
-                if (
-                    in_band[i]
-                    and np.isfinite(self.bones[i])
-                    and not (abs(length - self.bones[i]) <= spec.bone_tolerance * self.bones[i])
-                ):
+                if duplicate[i]:
+                    continue
+                fresh = bool(in_band[j] and not (occluded[j] or duplicate[j]))  # the parent was measured now
+                references = [measured[j], self.keypoints[j]] if fresh else [self.keypoints[j]]
+                lengths = [float(np.linalg.norm(measured[i] - reference)) for reference in references]
+                tolerance = spec.bone_tolerance * self.bones[i]
+                fits = any(abs(length - self.bones[i]) <= tolerance for length in lengths)
+                in_front = bool(p_d[i] < estimated[i] - spec.depth_gate)
+                if in_band[i] and np.isfinite(self.bones[i]) and not fits and (fresh or in_front):
                     occluded[i] = True
-                    in_front = bool(p_d[i] < estimated[i] - spec.depth_gate)
-                    reacquired[i] = self._reacquire(i, j, measured[i], length, in_front)
+                    reacquired[i] = self._reacquire(i, j, measured[i], lengths[0], in_front)
                 else:
                     self.rejected[i].clear()
         occluded &= ~reacquired
-        return SkeletonFrame(capture_time, measured, in_band & ~occluded, occluded, reacquired)
+        return SkeletonFrame(capture_time, measured, in_band & ~occluded & ~duplicate, occluded, duplicate, reacquired)
+
+    def duplicates(self, measured: np.ndarray) -> np.ndarray:
+        """(18,) bool: the limb keypoints (:data:`LIMB_PAIRS`) measured within ``duplicate_radius`` of their left/right
+        counterpart. A 2-D detector's left/right inversion reports a keypoint at its counterpart's place, so one of
+        the two is wrong and which one is unknown: neither is used this frame (both hold their estimates)."""
+        duplicate = np.zeros(len(measured), dtype=bool)
+        if self.spec.duplicate_radius == 0.0:
+            return duplicate
+        for left, right in LIMB_PAIRS:
+            gap = measured[left] - measured[right]
+            if np.isfinite(gap).all() and float(np.linalg.norm(gap)) < self.spec.duplicate_radius:
+                duplicate[[left, right]] = True
+        return duplicate
 
     def _reacquire(self, i: int, parent: int, measured: np.ndarray, length: float, in_front: bool) -> bool:
         r"""Keypoint ``i``, just rejected by the bone check (``measured`` at ``length`` from ``parent``), is
