@@ -168,3 +168,94 @@ def test_gestures_from_wrist_and_shoulder_heights(wrist_z, expected):
     home = np.array([0.59, 0.68, -0.09])
     shoulder = np.array([0.5, 0.6, 0.49])
     assert tuple(gestures(SPEC, np.array([0.59, 0.68, wrist_z]), shoulder, home)) == expected
+
+
+ELBOW, LEFT_WRIST = C.COCO18_KEYPOINTS.index("r_elbow"), C.COCO18_KEYPOINTS.index("l_wrist")
+
+
+class _Inversion:
+    """The tracker's noise stream with no noise but the right wrist's pixel displaced onto the left wrist's: a
+    2-D detector's left/right inversion that persists (the leader stands still at home)."""
+
+    def __init__(self, model, data):
+        from isot_cli.perception.camera import DepthCamera, project, to_camera
+
+        camera = DepthCamera(model, C.TRACKING_CAMERA)
+        sites = [model.site(C.LEADER + k).id for k in ("r_wrist", "l_wrist")]
+        right, left = project(camera.intrinsics, to_camera(camera.pose(data), data.site_xpos[sites]))
+        camera.close()
+        self.offset, self.on = left - right, True
+
+    def normal(self, loc, scale, size):
+        noise = np.zeros(size)
+        if self.on and size == (len(C.COCO18_KEYPOINTS), 2):
+            noise[WRIST] = self.offset
+        return noise
+
+
+def test_an_inverted_wrist_measured_beside_its_counterpart_is_not_used():
+    """Reported at the left wrist's pixel, the right wrist is measured where the left one is: one detection
+    reported twice. After calibration, with the duplicate check neither wrist is used; without it the right
+    wrist's estimate is the left wrist."""
+    for radius, used in ((0.1, False), (0.0, True)):
+        model, data = _tracked_scene()
+        inversion = _Inversion(model, data)
+        tracker = SkeletonTracker(model, SPEC.model_copy(update={"duplicate_radius": radius}), inversion)
+        frames = _run(model, data, tracker, 1.5)[SPEC.calibration_frames :]  # (in calibration: wrong_side)
+        assert all(f.accepted[WRIST] == used and f.duplicate[WRIST] != used for _, f in frames)
+        assert all(f.accepted[LEFT_WRIST] == used for _, f in frames)
+        on_left = np.linalg.norm(tracker.keypoint("r_wrist") - tracker.keypoint("l_wrist")) < 0.03
+        assert bool(on_left) == used and np.isfinite(tracker.keypoint("r_wrist")).all() == used
+
+
+def test_in_the_calibration_pose_a_keypoint_on_the_wrong_side_is_not_calibrated(monkeypatch):
+    """The inversion of the calibration frames, with the left wrist not measured (its window out of the image):
+    the duplicate check cannot see it, the midplane test does. Without it the right wrist's estimate and its
+    bone are calibrated on the left wrist, and the true wrist then fails the bone check."""
+    from isot_cli.perception import tracking
+
+    truth_errors = []
+    for side_test in (True, False):
+        if not side_test:
+            monkeypatch.setattr(tracking, "wrong_side", lambda measured, duplicate: np.zeros(len(measured), bool))
+        model, data = _tracked_scene()
+        inversion = _Inversion(model, data)
+        tracker = SkeletonTracker(model, SPEC.model_copy(update={"duplicate_radius": 0.1}), inversion)
+        capture = tracker.capture
+
+        def unseen_left_wrist(data, capture=capture, tracker=tracker):
+            taken = capture(data)
+            if taken:
+                tracker.captures[max(tracker.captures)].windows[LEFT_WRIST] = np.nan
+            return taken
+
+        tracker.capture = unseen_left_wrist
+        _run(model, data, tracker, 1.0)  # the five calibration frames
+        assert tracker.calibrated
+        inversion.on = False  # the detector finds the right wrist again
+        _run(model, data, tracker, 1.5)
+        truth = data.site_xpos[model.site(C.LEADER + "r_wrist").id]
+        truth_errors.append(float(np.linalg.norm(tracker.keypoint("r_wrist") - truth)))
+    assert truth_errors[0] < 0.03 and truth_errors[1] > 0.2, truth_errors
+
+
+def test_a_keypoint_whose_parent_was_not_measured_is_checked_against_nothing_stale():
+    """The elbow is not measured (its window out of the image) and its held estimate is 0.3 m off, as after a
+    fast movement it missed: the wrist's bone to that estimate is wrong, but the wrist is not in front of its own
+    estimate (no occluder), so it is accepted. The elbow measured again, the wrist fits it."""
+    exact = {"pixel_noise": 0.0, "depth_noise": 0.0}
+    model, data = _tracked_scene()
+    tracker = SkeletonTracker(model, SPEC.model_copy(update=exact), np.random.default_rng(0))
+    _run(model, data, tracker, 1.0)
+    capture = tracker.capture
+
+    def unseen_elbow(data):
+        taken = capture(data)
+        if taken:
+            tracker.captures[max(tracker.captures)].windows[ELBOW] = np.nan
+        return taken
+
+    tracker.capture = unseen_elbow
+    tracker.keypoints[ELBOW] += [0.0, 0.0, 0.3]
+    frames = _run(model, data, tracker, 1.0)
+    assert all(not f.accepted[ELBOW] and f.accepted[WRIST] and not f.occluded[WRIST] for _, f in frames)
