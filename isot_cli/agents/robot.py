@@ -40,9 +40,10 @@ POSTURE_TOLERANCE = 0.05
 #: estimate) [m], [s].
 SETTLED_DISTANCE = 0.002
 SETTLED_TIME = 0.5
-#: A pregrasp hand re-aims when the goal from the current wrist estimate is this far from its goal [m]; the move
-#: takes this share of the state's move_time [-].
+#: A pregrasp hand re-aims when the leader's wrist, the median of its estimates over the last REAIM_WINDOW, lies
+#: this far from the wrist its goal was made from [m], [s]; the move takes this share of the state's move_time [-].
 REAIM_DISTANCE = 0.05
+REAIM_WINDOW = 1.0
 REAIM_SHARE = 0.5
 #: The two pads' contact forces, measured on the simulator's state (the grip-force task's input).
 PadForces = Callable[[mujoco.MjData], Sequence[PadForce]]
@@ -114,6 +115,8 @@ class RobotFollower:
         self.withdrawals = 0  # returns from pregrasp to home without the object
         self.aborted: str | None = None  #: why the follower gave up (the trial's failure), once it has
         self._recent: collections.deque[tuple[float, np.ndarray]] = collections.deque()  # (t, hand position)
+        self._wrists: collections.deque[tuple[float, np.ndarray]] = collections.deque()  # (t, wrist estimate)
+        self.aimed_wrist: np.ndarray | None = None  # the wrist estimate the pregrasp goal was made from
 
     # -- logged state ----------------------------------------------------------------------------------------------
     @property
@@ -199,6 +202,8 @@ class RobotFollower:
         elif spec.kind == "pregrasp":
             self._grip(self.gripper_open)
             self.wrist_height, self.goal = pregrasp_goal(spec, signals)
+            self.aimed_wrist = _wrist(signals)
+            self._wrists.clear()
             self._move(ee, self.goal, rotation, spec.move_time)
         elif spec.kind == "grasp":
             seen = seen_object(signals)
@@ -314,19 +319,39 @@ class RobotFollower:
         )
 
     def _reaim(self, signals: Mapping[str, float]) -> None:
-        """Once the hand has reached its pregrasp goal, move it again when the goal made from the current wrist
-        estimate lies more than REAIM_DISTANCE away (the estimate the goal was made from was off)."""
+        """Once the hand has reached its pregrasp goal, move it again when the leader's wrist has moved more than
+        REAIM_DISTANCE from the estimate the goal was made from (that estimate was off, or the leader moved). The
+        wrist is the median of its estimates over the last REAIM_WINDOW: the leader holds the object still, and a
+        2-D detector's error that persists a frame or two is not a move. The test is on the wrist, not on the goal:
+        Algorithm 1's height, ``height_factor`` |Z_w|, multiplies an error of the wrist's height."""
+        wrist = _wrist(signals)
+        t = self.data.time
+        if np.isfinite(wrist).all():
+            self._wrists.append((t, wrist))
+        while self._wrists and self._wrists[0][0] < t - REAIM_WINDOW - 1e-9:
+            self._wrists.popleft()
         stack = self.controller.active
-        if stack is None or self.goal is None or not np.isfinite(signals["leader_wrist_z"]):
+        if stack is None or self.goal is None or not self._wrists:
             return
         ee = _ee(stack)
-        if self.data.time < ee.reference.t0 + ee.reference.duration:
+        if t < ee.reference.t0 + ee.reference.duration:
             return
         assert self.spec is not None, "called in a pregrasp state"
-        wrist_height, goal = pregrasp_goal(self.spec, signals)
-        if float(np.linalg.norm(goal - self.goal)) > REAIM_DISTANCE:
-            self.wrist_height, self.goal = wrist_height, goal
-            self._move(ee, goal, None, REAIM_SHARE * self.spec.move_time)
+        held = np.median([w for _, w in self._wrists], axis=0)
+        if self.aimed_wrist is None or not np.isfinite(self.aimed_wrist).all():
+            moved = True
+        else:
+            moved = float(np.linalg.norm(held - self.aimed_wrist)) > REAIM_DISTANCE
+        if moved:
+            held_signals = {f"leader_wrist_{c}": float(v) for c, v in zip("xyz", held)}
+            self.wrist_height, self.goal = pregrasp_goal(self.spec, held_signals)
+            self.aimed_wrist = held
+            self._move(ee, self.goal, None, REAIM_SHARE * self.spec.move_time)
+
+
+def _wrist(signals: Mapping[str, float]) -> np.ndarray:
+    """The leader's wrist estimate in ``signals``, base frame (NaN while unseen) [m]."""
+    return np.array([signals["leader_wrist_x"], signals["leader_wrist_y"], signals["leader_wrist_z"]])
 
 
 def _ee(stack: CompiledStack) -> PoseTask:

@@ -11,9 +11,13 @@ Per frame, for each of the 18 COCO keypoints of the leader:
    plus depth noise and the limb radius (a joint centre lies behind the visible surface);
 3. Eq. 40 deprojects it into the camera frame and Eq. 41 maps it to the robot base frame;
 4. the paper's band-pass: a keypoint is accepted only when its depth lies in ``depth_band`` and its bone to the
-   parent keypoint is within ``bone_tolerance`` of the length calibrated on the first ``calibration_frames``
-   frames (their median; this rejects occluded keypoints, whose depth is the occluder's); rejected ones hold their
-   last estimate;
+   parent keypoint (the parent's measurement in this frame or its estimate) is within ``bone_tolerance`` of the
+   length calibrated on the first ``calibration_frames`` frames (their median; this rejects occluded keypoints,
+   whose depth is the occluder's). A keypoint whose parent was not measured in this frame is rejected only when it
+   lies in front of its own estimate (an occluder): the parent's estimate may be stale. A left/right pair of limb
+   keypoints measured at one place is a 2-D detector's inversion and neither is used
+   (:meth:`~SkeletonTracker.duplicates`; in the calibration frames also :func:`wrong_side`). Rejected keypoints
+   hold their last estimate;
 5. an accepted keypoint passes the median of its last ``median_frames`` measurements and a One Euro filter
    (``cutoff``, ``speed_gain``, ``speed_cutoff``): what a 2-D detector's jitter, misses and left/right inversions
    need (docs/sensing.md).
@@ -282,13 +286,13 @@ class SkeletonTracker:
                     continue
                 fresh = bool(in_band[j] and not (occluded[j] or duplicate[j]))  # the parent was measured now
                 references = [measured[j], self.keypoints[j]] if fresh else [self.keypoints[j]]
-                lengths = [float(np.linalg.norm(measured[i] - reference)) for reference in references]
+                spans = [float(np.linalg.norm(measured[i] - reference)) for reference in references]
                 tolerance = spec.bone_tolerance * self.bones[i]
-                fits = any(abs(length - self.bones[i]) <= tolerance for length in lengths)
+                fits = any(abs(span - self.bones[i]) <= tolerance for span in spans)
                 in_front = bool(p_d[i] < estimated[i] - spec.depth_gate)
                 if in_band[i] and np.isfinite(self.bones[i]) and not fits and (fresh or in_front):
                     occluded[i] = True
-                    reacquired[i] = self._reacquire(i, j, measured[i], lengths[0], in_front)
+                    reacquired[i] = self._reacquire(i, j, measured[i], spans[0], in_front)
                 else:
                     self.rejected[i].clear()
         occluded &= ~reacquired
