@@ -41,8 +41,9 @@ POSTURE_TOLERANCE = 0.05
 SETTLED_DISTANCE = 0.002
 SETTLED_TIME = 0.5
 #: A pregrasp hand re-aims when the leader's wrist, the median of its estimates over the last REAIM_WINDOW, lies
-#: this far from the wrist its goal was made from [m], [s]; the move takes this share of the state's move_time [-].
-REAIM_DISTANCE = 0.05
+#: this far from the wrist its goal was made from (the goal's height moves height_factor times as far) [m], [s]; the
+#: move takes this share of the state's move_time [-].
+REAIM_DISTANCE = 0.02
 REAIM_WINDOW = 1.0
 REAIM_SHARE = 0.5
 #: The two pads' contact forces, measured on the simulator's state (the grip-force task's input).
