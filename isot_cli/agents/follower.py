@@ -130,13 +130,15 @@ class PregraspGoal(NamedTuple):
     position: np.ndarray  #: above the leader's wrist at ``height_factor`` x |Z_w| [m]
 
 
-def pregrasp_goal(spec: StateSpec, signals: Mapping[str, float]) -> PregraspGoal:
-    """Where the hand goes in a pregrasp state ``spec`` (Algorithm 1): over the leader's wrist."""
-    wrist_height = abs(signals["leader_wrist_z"])
-    return PregraspGoal(
-        wrist_height,
-        np.array([signals["leader_wrist_x"], signals["leader_wrist_y"], spec.height_factor * wrist_height]),
-    )
+def leader_wrist(signals: Mapping[str, float]) -> np.ndarray:
+    """The leader's wrist in ``signals``, robot base frame (NaN while unseen) [m]."""
+    return np.array([signals["leader_wrist_x"], signals["leader_wrist_y"], signals["leader_wrist_z"]])
+
+
+def pregrasp_goal(spec: StateSpec, wrist: np.ndarray) -> PregraspGoal:
+    """Where the hand goes in a pregrasp state ``spec`` (Algorithm 1): over the leader's ``wrist`` [m]."""
+    wrist_height = abs(float(wrist[2]))
+    return PregraspGoal(wrist_height, np.array([wrist[0], wrist[1], spec.height_factor * wrist_height]))
 
 
 def lift_height(spec: StateSpec, wrist_height: float | None, z: float) -> float:

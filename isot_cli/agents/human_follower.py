@@ -21,6 +21,7 @@ from isot_cli.agents.follower import (
     approach_opening,
     closed_on_nothing,
     closing_too_long,
+    leader_wrist,
     lift_height,
     pregrasp_goal,
     seen_object,
@@ -250,7 +251,7 @@ class HumanFollower:
             self._reach(None, self._seen_response(), q_goal=self.q_home)
         elif spec.kind == "pregrasp":
             self._open()
-            self.wrist_height, self.goal = pregrasp_goal(spec, signals)
+            self.wrist_height, self.goal = pregrasp_goal(spec, leader_wrist(signals))
             self._reach(self.goal, self._seen_response(), self.axis)
         elif spec.kind == "grasp":
             self._open()

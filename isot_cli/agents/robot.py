@@ -15,6 +15,7 @@ from isot_cli.agents.follower import (
     approach_opening,
     closed_on_nothing,
     closing_too_long,
+    leader_wrist,
     lift_height,
     pregrasp_goal,
     seen_object,
@@ -202,8 +203,8 @@ class RobotFollower:
             self.goal = None
         elif spec.kind == "pregrasp":
             self._grip(self.gripper_open)
-            self.wrist_height, self.goal = pregrasp_goal(spec, signals)
-            self.aimed_wrist = _wrist(signals)
+            self.aimed_wrist = leader_wrist(signals)
+            self.wrist_height, self.goal = pregrasp_goal(spec, self.aimed_wrist)
             self._wrists.clear()
             self._move(ee, self.goal, rotation, spec.move_time)
         elif spec.kind == "grasp":
@@ -325,8 +326,7 @@ class RobotFollower:
         wrist is the median of its estimates over the last REAIM_WINDOW: the leader holds the object still, and a
         2-D detector's error that persists a frame or two is not a move. The test is on the wrist, not on the goal:
         Algorithm 1's height, ``height_factor`` |Z_w|, multiplies an error of the wrist's height."""
-        wrist = _wrist(signals)
-        t = self.data.time
+        wrist, t = leader_wrist(signals), self.data.time
         if np.isfinite(wrist).all():
             self._wrists.append((t, wrist))
         while self._wrists and self._wrists[0][0] < t - REAIM_WINDOW - 1e-9:
@@ -337,22 +337,12 @@ class RobotFollower:
         ee = _ee(stack)
         if t < ee.reference.t0 + ee.reference.duration:
             return
-        assert self.spec is not None, "called in a pregrasp state"
+        assert self.spec is not None and self.aimed_wrist is not None, "called in a pregrasp state, once entered"
         held = np.median([w for _, w in self._wrists], axis=0)
-        if self.aimed_wrist is None or not np.isfinite(self.aimed_wrist).all():
-            moved = True
-        else:
-            moved = float(np.linalg.norm(held - self.aimed_wrist)) > REAIM_DISTANCE
-        if moved:
-            held_signals = {f"leader_wrist_{c}": float(v) for c, v in zip("xyz", held)}
-            self.wrist_height, self.goal = pregrasp_goal(self.spec, held_signals)
+        if not float(np.linalg.norm(held - self.aimed_wrist)) <= REAIM_DISTANCE:  # also when aimed at no wrist (NaN)
             self.aimed_wrist = held
+            self.wrist_height, self.goal = pregrasp_goal(self.spec, held)
             self._move(ee, self.goal, None, REAIM_SHARE * self.spec.move_time)
-
-
-def _wrist(signals: Mapping[str, float]) -> np.ndarray:
-    """The leader's wrist estimate in ``signals``, base frame (NaN while unseen) [m]."""
-    return np.array([signals["leader_wrist_x"], signals["leader_wrist_y"], signals["leader_wrist_z"]])
 
 
 def _ee(stack: CompiledStack) -> PoseTask:

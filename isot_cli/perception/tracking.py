@@ -230,6 +230,7 @@ class SkeletonTracker:
                 median = np.nanmedian(self._calibration_points, axis=0)
             for i in np.flatnonzero(np.isfinite(median[:, 0])):
                 self.keypoints[i], self.history[i] = median[i], [median[i]]
+            self._calibration_points.clear()
         self.last_frame = frame
         return frame
 
