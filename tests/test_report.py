@@ -6,6 +6,7 @@ from pathlib import Path
 import pytest
 
 from isot_cli import constants as C
+from isot_cli.report import figures
 from isot_cli.report.figure_style import RunData, state_colours
 from isot_cli.report.markdown import render
 from isot_cli.report.replay_figures import snapshot_instants
@@ -97,3 +98,13 @@ def test_the_measurement_section_sets_both_sources_and_their_verdicts_side_by_si
     assert len(verdicts) == 4  # the four claims that read the wrist, for the one task with both conditions
     assert all(line.split("|")[3].strip() and line.split("|")[4].strip() for line in verdicts)
     assert _measurement_section({("HRC", "bolt_nut"): (None, {}, {"summary": {}}, [])}) == []
+
+
+def test_figures_of_runs_whose_trials_all_failed_without_a_log(tmp_path):
+    """A trial that raised keeps its cause in its JSON and has no log: the figures are drawn empty, not refused."""
+    failed = ({"index": 0, "success": False, "failure": "exception: ValueError: bad"}, {})
+    runs = {("HRC", "bolt_nut"): RunData(tmp_path, {"config": {"states": ["home", "grasp"]}}, [failed])}
+    colours = state_colours(runs)
+    for draw in (figures.grasp_force, figures.trajectories, figures.manipulability):
+        figure = draw(tmp_path, runs, colours)
+        assert figure is None or figure.path.is_file()

@@ -81,6 +81,7 @@ def state_handles(shown, colours: dict) -> list[Patch]:
 
 
 def legend_below(fig, handles: list) -> None:
-    """One legend for the whole figure, under its axes."""
-    fig.legend(handles=handles, loc="lower center", ncol=min(len(handles), 7), fontsize=7, frameon=False)
+    """One legend for the whole figure, under its axes (none without handles: a run with no logged trial)."""
+    if handles:
+        fig.legend(handles=handles, loc="lower center", ncol=min(len(handles), 7), fontsize=7, frameon=False)
     fig.tight_layout(rect=(0, 0.08, 1, 1))
