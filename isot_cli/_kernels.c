@@ -47,9 +47,9 @@
    d = d0 + rows (q - q0) of the tracked pairs; those with d <= activation, with the velocity damper's lower bound
    min(-gain (d - margin), 0), into the first k rows of out_rows and out_bound.
 
-   pose_rows(position, rotation, J, reference, selected, settings, out_J, out_rate, out_error) -> k: a pose task's
+   pose_rows(position, quat, J, reference, selected, settings, out_J, out_rate, out_error) -> k: a pose task's
    rows (control.tasks.cartesian.PoseTask, paper Eq. 6): the error [p_d - p; e_o], e_o the vector part of
-   q_d (x) q^-1 on the short way round (q from the rotation by MuJoCo's mju_mat2Quat); the task's k rows of it, of J
+   q_d (x) q^-1 on the short way round (q the frame's unit quaternion, by MuJoCo's mju_mat2Quat in the caller); the task's k rows of it, of J
    (6 x n) and of the reference twist (selected: 6 flags), on the desired tool axes (the rows of diag(I, R_d^T))
    when in_target_frame; the rate twist_d + gain error with its linear and angular parts capped in norm. reference:
    position_d (3), quat_d (4), rotation_d (9, row-major), twist_d (6); settings: gain, max_speed, max_angular_speed,
@@ -702,46 +702,6 @@ static int damper(int k, int n, const double *rows, const double *distances, con
 /* Pose tasks (control.tasks.cartesian) */
 enum { REFERENCE_POSITION = 0, REFERENCE_QUAT = 3, REFERENCE_ROTATION = 7, REFERENCE_TWIST = 16, REFERENCE_COLUMNS = 22 };
 enum { SETTING_GAIN = 0, SETTING_SPEED = 1, SETTING_ANGULAR_SPEED = 2, SETTING_TARGET_FRAME = 3, SETTINGS = 4 };
-#define MIN_VALUE 1e-15 /* MuJoCo's mjMINVAL */
-
-/* MuJoCo's mju_normalize4 */
-static void normalize4(double *q) {
-    double norm = sqrt(q[0] * q[0] + q[1] * q[1] + q[2] * q[2] + q[3] * q[3]);
-    if (norm < MIN_VALUE) {
-        q[0] = 1.0;
-        q[1] = q[2] = q[3] = 0.0;
-    } else if (fabs(norm - 1.0) > MIN_VALUE) {
-        double inverse = 1.0 / norm;
-        for (int i = 0; i < 4; i++) q[i] *= inverse;
-    }
-}
-
-/* MuJoCo's mju_mat2Quat: the unit quaternion of a rotation matrix (row-major), from its largest component */
-static void mat2quat(const double *m, double *q) {
-    if (m[0] + m[4] + m[8] > 0) {
-        q[0] = 0.5 * sqrt(1 + m[0] + m[4] + m[8]);
-        q[1] = 0.25 * (m[7] - m[5]) / q[0];
-        q[2] = 0.25 * (m[2] - m[6]) / q[0];
-        q[3] = 0.25 * (m[3] - m[1]) / q[0];
-    } else if (m[0] > m[4] && m[0] > m[8]) {
-        q[1] = 0.5 * sqrt(1 + m[0] - m[4] - m[8]);
-        q[0] = 0.25 * (m[7] - m[5]) / q[1];
-        q[2] = 0.25 * (m[1] + m[3]) / q[1];
-        q[3] = 0.25 * (m[2] + m[6]) / q[1];
-    } else if (m[4] > m[8]) {
-        q[2] = 0.5 * sqrt(1 - m[0] + m[4] - m[8]);
-        q[0] = 0.25 * (m[2] - m[6]) / q[2];
-        q[1] = 0.25 * (m[1] + m[3]) / q[2];
-        q[3] = 0.25 * (m[5] + m[7]) / q[2];
-    } else {
-        q[3] = 0.5 * sqrt(1 - m[0] - m[4] + m[8]);
-        q[0] = 0.25 * (m[3] - m[1]) / q[3];
-        q[1] = 0.25 * (m[2] + m[6]) / q[3];
-        q[2] = 0.25 * (m[5] + m[7]) / q[3];
-    }
-    normalize4(q);
-}
-
 /* The vector part of a (x) b^-1 for unit quaternions, on the short way round (its scalar part >= 0) */
 static void quaternion_error(const double *a, const double *b, double *e) {
     double w = a[0] * b[0] + a[1] * b[1] + a[2] * b[2] + a[3] * b[3];
@@ -757,12 +717,11 @@ static void cap_norm(int k, double *v, double limit) {
         for (int i = 0; i < k; i++) v[i] *= limit / norm;
 }
 
-static int pose_rows(int n, const double *position, const double *rotation, const double *J, const double *reference,
+static int pose_rows(int n, const double *position, const double *quat, const double *J, const double *reference,
                      const double *selected, const double *settings, double *out_J, double *out_rate, double *out_error) {
-    double full[6], quat[4], axes[6][6] = {{0.0}};
+    double full[6], axes[6][6] = {{0.0}};
     const double *twist = reference + REFERENCE_TWIST, *rotation_d = reference + REFERENCE_ROTATION;
     for (int i = 0; i < 3; i++) full[i] = reference[REFERENCE_POSITION + i] - position[i];
-    mat2quat(rotation, quat);
     quaternion_error(reference + REFERENCE_QUAT, quat, full + 3);
     for (int i = 0; i < 3; i++) {
         axes[i][i] = 1.0;
@@ -1210,14 +1169,14 @@ done:
 
 static PyObject *py_pose_rows(PyObject *self, PyObject *const *args, Py_ssize_t nargs) {
     (void)self;
-    if (!expect_args(nargs, 9, "pose_rows(position, rotation, J, reference, selected, settings, out_J, out_rate, "
+    if (!expect_args(nargs, 9, "pose_rows(position, quat, J, reference, selected, settings, out_J, out_rate, "
                                "out_error)"))
         return NULL;
     Py_buffer v[9] = {{0}};
     Py_buffer *views[9];
     for (int i = 0; i < 9; i++) views[i] = &v[i];
-    static const int dimensions[9] = {1, 2, 2, 1, 1, 1, 2, 1, 1};
-    static const char *const names[9] = {"position", "rotation", "J", "reference", "selected", "settings", "out_J",
+    static const int dimensions[9] = {1, 1, 2, 1, 1, 1, 2, 1, 1};
+    static const char *const names[9] = {"position", "quat", "J", "reference", "selected", "settings", "out_J",
                                          "out_rate", "out_error"};
     PyObject *result = NULL;
     for (int i = 0; i < 9; i++)
@@ -1227,10 +1186,10 @@ static PyObject *py_pose_rows(PyObject *self, PyObject *const *args, Py_ssize_t 
         }
     Py_ssize_t n = v[2].shape[1], k = 0;
     for (Py_ssize_t r = 0; r < rows_of(&v[4]); r++) k += ((const double *)v[4].buf)[r] != 0.0;
-    if (rows_of(&v[0]) != 3 || rows_of(&v[1]) != 3 || v[1].shape[1] != 3 || rows_of(&v[2]) != 6 ||
+    if (rows_of(&v[0]) != 3 || rows_of(&v[1]) != 4 || rows_of(&v[2]) != 6 ||
         rows_of(&v[3]) != REFERENCE_COLUMNS || rows_of(&v[4]) != 6 || rows_of(&v[5]) != SETTINGS ||
         rows_of(&v[6]) != k || v[6].shape[1] != n || rows_of(&v[7]) != k || rows_of(&v[8]) != k) {
-        PyErr_Format(PyExc_ValueError, "pose_rows: position (3), rotation (3 x 3), J (6 x n), reference (%d), "
+        PyErr_Format(PyExc_ValueError, "pose_rows: position (3), quat (4), J (6 x n), reference (%d), "
                      "selected (6 flags, k set), settings (%d), out_J (k x n), out_rate and out_error (k)",
                      REFERENCE_COLUMNS, SETTINGS);
         goto done;
@@ -1372,7 +1331,7 @@ static PyMethodDef methods[] = {
     {"damper", (PyCFunction)(void (*)(void))py_damper, METH_FASTCALL,
      "damper(rows, distances, q, q0, activation, margin, gain, out_rows, out_bound) -> k: the active dampers."},
     {"pose_rows", (PyCFunction)(void (*)(void))py_pose_rows, METH_FASTCALL,
-     "pose_rows(position, rotation, J, reference, selected, settings, out_J, out_rate, out_error) -> k: a pose "
+     "pose_rows(position, quat, J, reference, selected, settings, out_J, out_rate, out_error) -> k: a pose "
      "task's rows."},
     {"pad_contacts", (PyCFunction)(void (*)(void))py_pad_contacts, METH_FASTCALL,
      "pad_contacts(geom, pair_pad, efc_address, dim, efc_force, frame, pos, forces, out): each pad's contacts summed "

@@ -78,7 +78,7 @@ def tactile(
 ) -> None: ...
 def pose_rows(
     position: np.ndarray,
-    rotation: np.ndarray,
+    quat: np.ndarray,
     J: np.ndarray,
     reference: np.ndarray,
     selected: np.ndarray,

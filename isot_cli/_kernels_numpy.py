@@ -361,7 +361,7 @@ def _cap(part: np.ndarray, limit: float) -> None:
 
 def pose_rows(
     position: np.ndarray,
-    rotation: np.ndarray,
+    quat: np.ndarray,
     J: np.ndarray,
     reference: np.ndarray,
     selected: np.ndarray,
@@ -371,14 +371,13 @@ def pose_rows(
     out_error: np.ndarray,
 ) -> int:
     r"""A pose task's rows (paper Eq. 6): the error :math:`[p_d - p;\ e_o]`, :math:`e_o` the vector part of
-    :math:`q_d \otimes q^{-1}` on the short way round (q from the rotation by MuJoCo's ``mju_mat2Quat``); its rows
+    :math:`q_d \otimes q^{-1}` on the short way round (q the frame's unit quaternion, by ``mju_mat2Quat``); its rows
     selected by the 6 flags ``selected``, and those of J (6 x n) and of the reference twist, on the desired tool
     axes (the rows of :math:`\mathrm{diag}(I, R_d^T)`) with ``in_target_frame``; the rate :math:`\dot x_d +`
     ``gain`` error with its linear and angular parts capped in norm. ``reference``: :math:`p_d` (3),
     :math:`q_d` (4), :math:`R_d` (9, row-major), :math:`\dot x_d` (6); ``settings``: gain, max_speed,
     max_angular_speed, in_target_frame. Into ``out_J`` (k x n), ``out_rate`` and ``out_error`` (k); returns k."""
-    quat, inverse, product = np.empty(4), np.empty(4), np.empty(4)
-    mujoco.mju_mat2Quat(quat, np.ascontiguousarray(rotation).ravel())
+    inverse, product = np.empty(4), np.empty(4)
     mujoco.mju_negQuat(inverse, quat)
     mujoco.mju_mulQuat(product, reference[_REFERENCE_QUAT:_REFERENCE_ROTATION], inverse)
     full = np.concatenate([reference[:_REFERENCE_QUAT] - position, product[1:] if product[0] >= 0.0 else -product[1:]])

@@ -349,7 +349,9 @@ def test_pose_rows_agree(compiled):
         selected = rng.integers(0, 2, 6).astype(float)
         settings = np.array([3.0, [0.05, np.inf][trial % 2], [0.3, 10.0][trial % 3 == 0], float(trial // 2 % 2)])
         k, n = int(selected.sum()), 7
-        arguments = (rng.normal(0.0, 0.3, 3), rotation, rng.normal(size=(6, n)), reference, selected, settings)
+        quat = np.empty(4)
+        mujoco.mju_mat2Quat(quat, rotation.ravel())
+        arguments = (rng.normal(0.0, 0.3, 3), quat, rng.normal(size=(6, n)), reference, selected, settings)
         outputs = (np.empty((k, n)), np.empty(k), np.empty(k))
         (count, (*_, J, rate, error)), (expected, (*_, J_ref, rate_ref, error_ref)) = both(
             "pose_rows", compiled, *arguments, *outputs

@@ -121,6 +121,7 @@ class PoseTask(Task):
         super().__init__(spec, robot)
         self.frame = robot.description.frame(spec.frame)
         self.reference = _Reference()
+        self._quat = np.empty(4)  # the frame's orientation at the last rows
 
     in_target_frame = False
 
@@ -157,9 +158,10 @@ class PoseTask(Task):
         capped rate."""
         pose = config.pose(self.frame)
         J, rate, error = np.empty((self._dim, config.n)), np.empty(self._dim), np.empty(self._dim)
+        mujoco.mju_mat2Quat(self._quat, pose.rotation.reshape(9))
         kernels.pose_rows(
             pose.position,
-            pose.rotation,
+            self._quat,
             config.jacobian(self.frame),
             self.reference.state(t),
             self._selected,
