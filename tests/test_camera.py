@@ -59,3 +59,21 @@ def test_rendered_depth_is_the_distance_along_the_optical_axis():
     camera.close()
     points = to_base(camera.pose(data), depth_image_points(camera.intrinsics, depth, 2.0))
     assert np.abs(points[:, 2]).max() < 2e-3  # the table top lies at z = 0
+
+
+def test_depth_render_without_multisampling_reads_the_multisampled_depth():
+    scene = load_scene("bolt_nut")
+    model, data = scene.model, mujoco.MjData(scene.model)
+    reset_home(model, data)
+    mujoco.mj_forward(model, data)
+    camera = DepthCamera(model, C.DETECTION_CAMERA)
+    depth = camera.render(data)
+    camera.close()
+    assert model.vis.quality.offsamples == 4  # the model's own setting is left as it was
+    k = intrinsics(model, model.cam(C.DETECTION_CAMERA).id)
+    with mujoco.Renderer(model, k.height, k.width) as multisampled:
+        multisampled.enable_depth_rendering()
+        multisampled.update_scene(data, camera=C.DETECTION_CAMERA, scene_option=camera.scene_option)
+        reference = multisampled.render()
+    assert np.ptp(depth[np.isfinite(depth) & (depth < 5)]) > 0.05  # edges in view
+    np.testing.assert_array_equal(depth, reference)

@@ -102,7 +102,12 @@ class DepthCamera:
     def render(self, data: mujoco.MjData) -> np.ndarray:
         """The depth image (H, W) float32 [m], MuJoCo's renderer output (already linear in metres)."""
         if self.renderer is None:
-            self.renderer = mujoco.Renderer(self.model, self.intrinsics.height, self.intrinsics.width)
+            # without multisampling: the depth read back is the same (tested), a software render costs less
+            samples, self.model.vis.quality.offsamples = self.model.vis.quality.offsamples, 0
+            try:
+                self.renderer = mujoco.Renderer(self.model, self.intrinsics.height, self.intrinsics.width)
+            finally:
+                self.model.vis.quality.offsamples = samples
             self.renderer.enable_depth_rendering()
         self.renderer.update_scene(data, camera=self.id, scene_option=self.scene_option)
         return self.renderer.render()
