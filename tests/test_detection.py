@@ -9,10 +9,11 @@ import numpy as np
 import pytest
 
 from isot_cli.models.scene import build_spec, load_scene
+from isot_cli.perception import detection as detection_module
 from isot_cli.perception import store
 from isot_cli.perception.camera import DepthCamera
 from isot_cli.perception.classifier import DetectorError, classify, load_classifier
-from isot_cli.perception.detection import ObjectDetector, locate
+from isot_cli.perception.detection import ObjectDetector, locate, match
 from isot_cli.perception.detection_training import _look_at, fit_classifier, fit_dataset
 from isot_cli.perception.features import DetectionParams
 from isot_cli.perception.object_library import BOX, CLASS_NAMES, add_object, object_class
@@ -145,6 +146,34 @@ def test_detect_is_deterministic(classifier):
         assert a.label == b.label and a.score == b.score and a.n_points == b.n_points
         for x, y in zip(a[2:], b[2:]):
             np.testing.assert_array_equal(x, y)
+
+
+def test_a_matched_cluster_keeps_its_class_without_features(classifier, monkeypatch):
+    model, data, _ = two_objects_scene()
+    depth, k, pose = render(model, data, "test_camera")
+    detector = ObjectDetector(OPEN, classifier)
+    first = detector.detect(depth, k, pose)
+    relabelled = [d._replace(label=f"was_{d.label}", score=0.5) for d in first]
+    calls = []
+    features = detection_module.cluster_features
+    monkeypatch.setattr(detection_module, "cluster_features", lambda *a: calls.append(1) or features(*a))
+    tracked = detector.detect(depth, k, pose, known=relabelled[:1], gate=0.01)
+    assert len(calls) == 1  # only the unmatched cluster is classified
+    by_label = {d.label: d for d in tracked}
+    assert set(by_label) == {relabelled[0].label, first[1].label}
+    np.testing.assert_array_equal(by_label[relabelled[0].label].centroid, first[0].centroid)
+    assert by_label[relabelled[0].label].score == 0.5
+
+
+def test_match_gates_on_distance_and_size(classifier):
+    model, data, _ = two_objects_scene()
+    known = ObjectDetector(OPEN, classifier).detect(*render(model, data, "test_camera"))[0]
+    shape = detection_module.Shape(known.centroid + [0.02, 0.0, 0.0], known.axis, known.extent, known.top)
+    assert match(shape, [known], 0.025) is known
+    assert match(shape, [known], 0.015) is None  # too far
+    assert match(shape._replace(extent=1.6 * known.extent), [known], 0.025) is None  # another size
+    assert match(shape._replace(extent=1.4 * known.extent), [known], 0.025) is known
+    assert match(shape, [], 1.0) is None
 
 
 @pytest.mark.parametrize(

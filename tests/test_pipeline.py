@@ -203,3 +203,36 @@ def test_under_lab_realism_the_log_records_each_frames_keypoints_and_the_calibra
     classes = classify(log["keypoints_measured_px"], log["keypoints_true_px"], log["keypoints_scale_px"][:, None])
     assert classes.shape == (6, 18) and (classes == 0).mean() > 0.5  # mostly good, recomputable from the log
     assert np.linalg.norm(log["calibration_hand_eye"][:3]) > 0 and np.linalg.norm(log["calibration_tracking"][3:]) > 0
+
+
+def test_tracked_frames_search_the_last_sighting_and_every_nth_frame_is_full(model, task, monkeypatch):
+    data = scene_data(model, task, in_view=True)
+    stage = stage_for(model, task, method="tracked", reclassify_frames=3)
+    calls = []
+    detect = stage.detector.detect
+    monkeypatch.setattr(stage.detector, "detect", lambda *a, **kw: calls.append(kw) or detect(*a, **kw))
+    grasp = data.site(task.object.grasp_site).xpos.copy()
+    run(stage, data, 0.0, 0.28, focus=grasp)  # 7 frames
+    kinds = ["tracked" if kw.get("known") else "full" for kw in calls]
+    assert kinds == ["full", "tracked", "tracked", "full", "tracked", "tracked", "full"]
+    tracked = calls[1]
+    assert tracked["radius"] == task.perception.detection.track_radius
+    assert np.linalg.norm(tracked["focus"] - grasp) < 0.03  # around the object, not the wrist given
+    assert stage.current is not None and np.linalg.norm(stage.current.grasp_point - grasp) < 0.012
+
+    calls.clear()
+    stage = stage_for(model, task, method="full")
+    monkeypatch.setattr(stage.detector, "detect", lambda *a, **kw: calls.append(kw) or detect(*a, **kw))
+    run(stage, data, 0.0, 0.12, focus=grasp)
+    assert len(calls) == 3 and not any(kw.get("known") for kw in calls)
+
+
+def test_a_miss_makes_the_next_frame_full(model, task):
+    stage = stage_for(model, task, method="tracked")
+    run(stage, scene_data(model, task, in_view=True), 0.0, 0.05)
+    assert stage.known
+    empty = scene_data(model, task, in_view=False)
+    run(stage, empty, 0.05, 0.09)  # a tracked frame at 0.08 s misses the object
+    assert not stage.known and stage.tracked_frames == 2
+    run(stage, empty, 0.09, 0.13)
+    assert stage.tracked_frames == 0  # the frame at 0.12 s was a full one

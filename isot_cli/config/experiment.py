@@ -361,6 +361,17 @@ class DetectionSpec(DetectorSettings):
     hold: float = Field(0.2, ge=0, description="a sighting persists this long through frames that miss the object [s]")
     min_score: float = Field(0.3, ge=0, le=1, description="a detection of the class counts from this probability [-]")
     focus_on_wrist: bool = Field(True, description="keep only points within focus_radius of the tracked wrist")
+    method: Literal["full", "tracked"] = Field(
+        "full",
+        description="full: every frame searches the wrist's focus ball and classifies every cluster; tracked: "
+        "after a sighting, frames search track_radius around it and classify only the clusters no detection of "
+        "the last frame matches, with a full frame every reclassify_frames",
+    )
+    track_radius: float = Field(0.12, gt=0, description="tracked: the search ball around the last sighting [m]")
+    track_gate: float = Field(
+        0.025, ge=0, description="tracked: a cluster within this of a last frame's detection keeps its class [m]"
+    )
+    reclassify_frames: int = Field(5, ge=1, description="tracked: every this many frames is a full frame [-]")
     axis_prior: tuple[float, float, float] = Field(
         (0.0, 0.0, 1.0), description="where the axis estimate starts from: the object's axis as it is held (up) [-]"
     )

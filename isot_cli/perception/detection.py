@@ -21,6 +21,8 @@ Stages of :meth:`ObjectDetector.detect` (their wall time accumulates in :attr:`O
     wider than ``max_cluster_size``, are dropped.
 ``classify``
     shape features per cluster (:func:`cluster_features`), the SVM and the pose: centroid, PCA axis, extents, top.
+    A cluster that matches one of the ``known`` detections of the last frame (:func:`match`) keeps its class and
+    probability without features or SVM (the ``tracked`` method, ``docs/detection.md``).
 
 
 Its shape features: :mod:`isot_cli.perception.features`; its classifier: :mod:`isot_cli.perception.classifier`.
@@ -29,6 +31,7 @@ Its shape features: :mod:`isot_cli.perception.features`; its classifier: :mod:`i
 from __future__ import annotations
 
 import time
+from collections.abc import Sequence
 from typing import NamedTuple
 
 import numpy as np
@@ -50,6 +53,8 @@ from isot_cli.perception.object_library import object_class
 
 #: Clusters of the same class this close to each other are parts of one object (:func:`locate`) [m].
 PART_RADIUS = 0.1
+#: A cluster matches a known detection only when their bounding-box diagonals differ by at most this factor [-].
+MATCH_SIZE_RATIO = 1.5
 
 
 class Detection(NamedTuple):
@@ -138,21 +143,33 @@ class ObjectDetector:
         self.stage_seconds[stage] += now - start
         return now
 
-    def segment(self, depth: np.ndarray, k: Intrinsics, pose: CameraPose, focus: np.ndarray | None = None) -> Cloud:
+    def segment(
+        self,
+        depth: np.ndarray,
+        k: Intrinsics,
+        pose: CameraPose,
+        focus: np.ndarray | None = None,
+        radius: float | None = None,
+    ) -> Cloud:
         """Stages ``cloud`` to ``cluster``: the processed base-frame cloud and its DBSCAN labels. With ``focus``
-        (3,) [m] only points within ``focus_radius`` of it are kept."""
-        return self.separate(self.filtered(depth, k, pose, focus))
+        (3,) [m] only points within ``radius`` (default ``focus_radius``) [m] of it are kept."""
+        return self.separate(self.filtered(depth, k, pose, focus, radius))
 
     def filtered(
-        self, depth: np.ndarray, k: Intrinsics, pose: CameraPose, focus: np.ndarray | None = None
+        self,
+        depth: np.ndarray,
+        k: Intrinsics,
+        pose: CameraPose,
+        focus: np.ndarray | None = None,
+        radius: float | None = None,
     ) -> o3d.geometry.PointCloud:
-        """Stages ``cloud`` and ``filter``: the base-frame cloud in the workspace crop (and the focus ball), on the
-        voxel grid, without its statistical outliers."""
+        """Stages ``cloud`` and ``filter``: the base-frame cloud in the workspace crop (and the focus ball of
+        ``radius``, default ``focus_radius`` [m]), on the voxel grid, without its statistical outliers."""
         p = self.params
         self.frames += 1
         start = time.perf_counter()
         camera = np.concatenate([[k.fx, k.fy, k.cx, k.cy, p.max_depth], pose.rotation.ravel(), pose.translation])
-        ball = None if focus is None else np.append(focus, p.focus_radius)
+        ball = None if focus is None else np.append(focus, p.focus_radius if radius is None else radius)
         points = np.empty((depth.size, 3))
         count = kernels.depth_cloud(np.ascontiguousarray(depth, dtype=np.float32), camera, self._box, ball, points)
         cloud = o3d.geometry.PointCloud(o3d.utility.Vector3dVector(points[:count]))
@@ -195,28 +212,44 @@ class ObjectDetector:
         return [c for c in clusters if np.linalg.norm(np.ptp(c, axis=0)) <= p.max_cluster_size]
 
     def detect(
-        self, depth: np.ndarray, k: Intrinsics, pose: CameraPose, focus: np.ndarray | None = None
+        self,
+        depth: np.ndarray,
+        k: Intrinsics,
+        pose: CameraPose,
+        focus: np.ndarray | None = None,
+        radius: float | None = None,
+        known: Sequence[Detection] = (),
+        gate: float = 0.0,
     ) -> list[Detection]:
         """Every candidate object of a depth image (H, W) [m], classified, with its pose in the base frame; most
         probable first. ``focus`` (3,) [m], e.g. the tracked hand of the partner, restricts the search to a ball
-        of ``focus_radius`` around it (fewer clusters: faster, fewer false candidates)."""
+        of ``radius`` (default ``focus_radius``) [m] around it (fewer clusters: faster, fewer false candidates).
+        A cluster that :func:`match` es one of ``known`` (the last frame's detections) within ``gate`` [m] takes
+        its class and probability; only the others are classified."""
         if self.classifier is None:
             raise DetectorError("ObjectDetector.detect needs a classifier (load_classifier())")
-        clusters = self.clusters(self.segment(depth, k, pose, focus))
+        clusters = self.clusters(self.segment(depth, k, pose, focus, radius))
         start = time.perf_counter()
         detections = []
         if clusters:
             camera = pose.translation
             axes = [principal_axes(c) for c in clusters]
-            features = np.array([cluster_features(c, k, pose, self.params, a) for c, a in zip(clusters, axes)])
-            labels, scores = classify(self.classifier.probabilities, features)
-            for points, cluster_axes, index, score in zip(clusters, axes, labels, scores):
-                label = self.classifier.class_names[int(index)]
-                shape = cluster_shape(points, cluster_axes)
+            shapes = [cluster_shape(c, a) for c, a in zip(clusters, axes)]
+            matched = [match(shape, known, gate) for shape in shapes]
+            new = [i for i, m in enumerate(matched) if m is None]
+            labels: list[tuple[str, float] | None] = [None if m is None else (m.label, m.score) for m in matched]
+            if new:
+                features = np.array([cluster_features(clusters[i], k, pose, self.params, axes[i]) for i in new])
+                indices, scores = classify(self.classifier.probabilities, features)
+                for i, index, score in zip(new, indices, scores):
+                    labels[i] = (self.classifier.class_names[int(index)], float(score))
+            for points, shape, classified in zip(clusters, shapes, labels):
+                assert classified is not None, "every cluster is matched or classified"
+                label, score = classified
                 detections.append(
                     Detection(
                         label,
-                        float(score),
+                        score,
                         shape.centroid,
                         shape.axis,
                         shape.extent,
@@ -229,6 +262,20 @@ class ObjectDetector:
             detections.sort(key=lambda d: -d.score)
         self._lap("classify", start)
         return detections
+
+
+def match(shape: Shape, known: Sequence[Detection], gate: float) -> Detection | None:
+    """The known detection nearest ``shape`` by centroid, if it lies within ``gate`` [m] and the two bounding-box
+    diagonals (of the PCA extents) differ by at most :data:`MATCH_SIZE_RATIO`: the same object seen one frame
+    later. None otherwise (and always without ``known``)."""
+    if not known:
+        return None
+    distances = [float(np.linalg.norm(d.centroid - shape.centroid)) for d in known]
+    nearest = int(np.argmin(distances))
+    size, known_size = np.linalg.norm(shape.extent), np.linalg.norm(known[nearest].extent)
+    if distances[nearest] > gate or max(size, known_size) > MATCH_SIZE_RATIO * min(size, known_size):
+        return None
+    return known[nearest]
 
 
 def locate(

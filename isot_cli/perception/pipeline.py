@@ -87,7 +87,12 @@ def smooth(sightings, prior: npt.ArrayLike) -> SmoothedSighting:
 
 class DetectionStage:
     """Renders the eye-in-hand depth image at ``rate``, runs the detector, and publishes the task object's
-    sighting ``delay`` after the capture."""
+    sighting ``delay`` after the capture.
+
+    With ``method: tracked``, a frame after one that located the object searches only ``track_radius`` around
+    that sighting and classifies only the clusters that no detection of that frame matches (``track_gate``); every
+    ``reclassify_frames``-th frame, and every frame after a miss, is a full one (the wrist's focus ball, every
+    cluster classified)."""
 
     def __init__(
         self,
@@ -120,6 +125,9 @@ class DetectionStage:
         self.recent: deque[ObjectSighting] = deque(maxlen=spec.window)
         self.current: SmoothedSighting | None = None
         self.last_seen = -np.inf  #: when the current sighting was last confirmed [s]
+        self.known: list[Detection] = []  #: the detections of the last frame, when it located the object
+        self.anchor = np.full(3, np.nan)  #: that frame's located object's centroid [m]
+        self.tracked_frames = 0  #: tracked frames since the last full one
         self.seconds = {"detection_render": 0.0, "detection": 0.0}
 
     def reset(self) -> None:
@@ -127,6 +135,27 @@ class DetectionStage:
         self.recent.clear()
         self.current = None
         self.last_seen = -np.inf
+        self.known = []
+
+    def _detect(self, depth: np.ndarray, pose, wrist: np.ndarray | None) -> tuple[list[Detection], Detection | None]:
+        """One frame's detections and the task object among them (see the class docstring for the frame kinds)."""
+        spec, k = self.spec, self.camera.intrinsics
+        tracked = spec.method == "tracked" and bool(self.known) and self.tracked_frames < spec.reclassify_frames - 1
+        if tracked:
+            self.tracked_frames += 1
+            detections = self.detector.detect(
+                depth, k, pose, focus=self.anchor, radius=spec.track_radius, known=self.known, gate=spec.track_gate
+            )
+        else:
+            self.tracked_frames = 0
+            usable = spec.focus_on_wrist and wrist is not None and bool(np.all(np.isfinite(wrist)))
+            detections = self.detector.detect(depth, k, pose, focus=wrist if usable else None)
+        assert spec.object_class is not None, "a detector class: checked on construction"
+        found = locate(detections, spec.object_class, spec.min_score)
+        self.known = detections if found is not None else []
+        if found is not None:
+            self.anchor = found.centroid
+        return detections, found
 
     def step(self, data: mujoco.MjData, focus: np.ndarray | None = None) -> None:
         """At a capture instant, detect (only near ``focus``, the tracked wrist, if given); publish what is due."""
@@ -140,17 +169,12 @@ class DetectionStage:
             elif self.spec.depth_noise > 0:
                 depth = depth + self.rng.normal(0.0, self.spec.depth_noise, depth.shape).astype(depth.dtype)
             middle = time.perf_counter()
-            focus = focus if self.spec.focus_on_wrist and focus is not None and np.all(np.isfinite(focus)) else None
             pose = self.hand_eye.apply(self.camera.pose(data))  # as calibrated
-            detections = self.detector.detect(depth, self.camera.intrinsics, pose, focus=focus)
-            assert self.spec.object_class is not None, "a detector class: checked on construction"
-            found = locate(detections, self.spec.object_class, self.spec.min_score)
+            detections, found = self._detect(depth, pose, focus)
+            sighting = None if found is None else object_sighting(found, detections, pose.translation, self.spec)
             self.seconds["detection_render"] += middle - start
             self.seconds["detection"] += time.perf_counter() - middle
-            camera = pose.translation
-            self.queue.append(
-                (t + self.spec.delay, None if found is None else object_sighting(found, detections, camera, self.spec))
-            )
+            self.queue.append((t + self.spec.delay, sighting))
         while self.queue and self.queue[0][0] <= t + 0.5 * self.timestep:
             _, sighting = self.queue.popleft()
             if sighting is not None:
