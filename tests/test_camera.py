@@ -61,7 +61,7 @@ def test_rendered_depth_is_the_distance_along_the_optical_axis():
     assert np.abs(points[:, 2]).max() < 2e-3  # the table top lies at z = 0
 
 
-def test_depth_render_without_multisampling_reads_the_multisampled_depth():
+def test_depth_render_without_multisampling_or_shadow_map_reads_the_full_render_depth():
     scene = load_scene("bolt_nut")
     model, data = scene.model, mujoco.MjData(scene.model)
     reset_home(model, data)
@@ -69,7 +69,7 @@ def test_depth_render_without_multisampling_reads_the_multisampled_depth():
     camera = DepthCamera(model, C.DETECTION_CAMERA)
     depth = camera.render(data)
     camera.close()
-    assert model.vis.quality.offsamples == 4  # the model's own setting is left as it was
+    assert (model.vis.quality.offsamples, model.vis.quality.shadowsize) == (4, 4096)  # the model's own, as it was
     k = intrinsics(model, model.cam(C.DETECTION_CAMERA).id)
     with mujoco.Renderer(model, k.height, k.width) as multisampled:
         multisampled.enable_depth_rendering()

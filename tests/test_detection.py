@@ -88,6 +88,22 @@ def test_clustering_separates_two_objects_on_a_table():
     assert seconds["classify"] == 0.0 and sum(seconds.values()) <= elapsed and detector.frames == 1
 
 
+def test_a_cloud_smaller_than_a_table_is_not_fitted_a_plane(monkeypatch):
+    """The plane is removed only when its inliers span plane_min_size; a cloud that spans less is not fitted at
+    all (the tracked frames' small balls), and keeps its points."""
+    model, data, truth = two_objects_scene()
+    depth, k, pose = render(model, data, "test_camera")
+    fits = []
+    ransac = detection_module.ransac_plane
+    monkeypatch.setattr(detection_module, "ransac_plane", lambda *a: fits.append(1) or ransac(*a))
+    detector = ObjectDetector(OPEN, None)
+    focus = np.array([*truth["sponge"], 0.0])
+    small = detector.segment(depth, k, pose, focus=focus, radius=0.1)  # the sponge and a disc of table
+    assert not fits and np.ptp(small.points[:, 2]) > 0.03 and (np.abs(small.points[:, 2]) < 0.002).any()
+    detector.segment(depth, k, pose)
+    assert fits == [1]
+
+
 @pytest.fixture(scope="module")
 def classifier():
     return load_classifier()

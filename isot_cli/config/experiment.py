@@ -362,7 +362,7 @@ class DetectionSpec(DetectorSettings):
     min_score: float = Field(0.3, ge=0, le=1, description="a detection of the class counts from this probability [-]")
     focus_on_wrist: bool = Field(True, description="keep only points within focus_radius of the tracked wrist")
     method: Literal["full", "tracked"] = Field(
-        "full",
+        "tracked",
         description="full: every frame searches the wrist's focus ball and classifies every cluster; tracked: "
         "after a sighting, frames search track_radius around it and classify only the clusters no detection of "
         "the last frame matches, with a full frame every reclassify_frames",

@@ -102,12 +102,15 @@ class DepthCamera:
     def render(self, data: mujoco.MjData) -> np.ndarray:
         """The depth image (H, W) float32 [m], MuJoCo's renderer output (already linear in metres)."""
         if self.renderer is None:
-            # without multisampling: the depth read back is the same (tested), a software render costs less
-            samples, self.model.vis.quality.offsamples = self.model.vis.quality.offsamples, 0
+            # without multisampling and with a 1 x 1 shadow map: the depth read back is the same (tested); a
+            # software render costs 1.4 instead of 2.1 ms, its context 32 instead of 135 ms
+            quality = self.model.vis.quality
+            kept = quality.offsamples, quality.shadowsize
+            quality.offsamples, quality.shadowsize = 0, 1
             try:
                 self.renderer = mujoco.Renderer(self.model, self.intrinsics.height, self.intrinsics.width)
             finally:
-                self.model.vis.quality.offsamples = samples
+                quality.offsamples, quality.shadowsize = kept
             self.renderer.enable_depth_rendering()
         self.renderer.update_scene(data, camera=self.id, scene_option=self.scene_option)
         return self.renderer.render()

@@ -13,7 +13,7 @@ Stages of :meth:`ObjectDetector.detect` (their wall time accumulates in :attr:`O
 ``ransac``
     RANSAC plane fit (:func:`ransac_plane`); the plane is removed only when it is the table, i.e. when it holds
     at least ``plane_min_share`` of the points *and* its inliers span at least ``plane_min_size`` (no face of a
-    hand-held object is that large).
+    hand-held object is that large); a cloud that spans less holds no such plane and is not fitted.
 ``cluster``
     Euclidean clustering (Eq. 10, DBSCAN): a point is a core point when at least ``cluster_min_points`` (MinPts)
     points lie within :math:`\xi` = ``cluster_eps``; clusters are the connected sets of core points and their
@@ -186,7 +186,8 @@ class ObjectDetector:
         p = self.params
         start = time.perf_counter()
         points = np.asarray(cloud.points)
-        if len(points) >= max(p.ransac_n, 10):
+        # a cloud smaller than plane_min_size holds no table (the inliers' span is at most the cloud's): no RANSAC
+        if len(points) >= max(p.ransac_n, 10) and np.linalg.norm(np.ptp(points, axis=0)) >= p.plane_min_size:
             inliers = ransac_plane(points, p.plane_distance, p.ransac_n, p.ransac_iterations, p.seed)
             if (
                 inliers.sum() >= p.plane_min_share * len(points)
