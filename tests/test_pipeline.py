@@ -214,8 +214,9 @@ def test_tracked_frames_search_the_last_sighting_and_every_nth_frame_is_full(mod
     grasp = data.site(task.object.grasp_site).xpos.copy()
     run(stage, data, 0.0, 0.28, focus=grasp)  # 7 frames
     kinds = ["tracked" if kw.get("known") else "full" for kw in calls]
-    assert kinds == ["full", "tracked", "tracked", "full", "tracked", "tracked", "full"]
-    tracked = calls[1]
+    # the first sighting is confirmed by the second frame; then two tracked frames to each full one
+    assert kinds == ["full", "full", "tracked", "tracked", "full", "tracked", "tracked"]
+    tracked = calls[2]
     assert tracked["radius"] == task.perception.detection.track_radius
     assert np.linalg.norm(tracked["focus"] - grasp) < 0.03  # around the object, not the wrist given
     assert stage.current is not None and np.linalg.norm(stage.current.grasp_point - grasp) < 0.012
@@ -233,6 +234,20 @@ def test_a_miss_makes_the_next_frame_full(model, task):
     assert stage.known
     empty = scene_data(model, task, in_view=False)
     run(stage, empty, 0.05, 0.09)  # a tracked frame at 0.08 s misses the object
-    assert not stage.known and stage.tracked_frames == 2
+    assert not stage.known and stage.tracked_frames == 1
     run(stage, empty, 0.09, 0.13)
     assert stage.tracked_frames == 0  # the frame at 0.12 s was a full one
+
+
+def test_a_sighting_that_jumps_is_not_tracked(model, task):
+    """A located object farther than track_gate from the frame before's (a misclassified cluster, or this one moved
+    5 cm) makes the next frame a full one."""
+    stage = stage_for(model, task, method="tracked")
+    data = scene_data(model, task, in_view=True)
+    run(stage, data, 0.0, 0.05)  # frames at 0 and 0.04 s: confirmed
+    assert stage.known
+    place_objects(model, data, task.object, np.array([0.05, 0.0, 0.0]))
+    run(stage, data, 0.05, 0.09)  # the tracked frame at 0.08 s finds it 5 cm away
+    assert stage.tracked_frames == 1 and np.isfinite(stage.anchor).all() and not stage.known
+    run(stage, data, 0.09, 0.13)
+    assert stage.tracked_frames == 0 and stage.known  # full at 0.12 s, and it confirms the new place

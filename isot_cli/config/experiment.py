@@ -362,14 +362,18 @@ class DetectionSpec(DetectorSettings):
     min_score: float = Field(0.3, ge=0, le=1, description="a detection of the class counts from this probability [-]")
     focus_on_wrist: bool = Field(True, description="keep only points within focus_radius of the tracked wrist")
     method: Literal["full", "tracked"] = Field(
-        "tracked",
+        "full",
         description="full: every frame searches the wrist's focus ball and classifies every cluster; tracked: "
-        "after a sighting, frames search track_radius around it and classify only the clusters no detection of "
-        "the last frame matches, with a full frame every reclassify_frames",
+        "after a sighting the frame before confirms (within track_gate), frames search track_radius around it and "
+        "classify only the clusters no detection of the last frame matches, with a full frame every "
+        "reclassify_frames",
     )
     track_radius: float = Field(0.12, gt=0, description="tracked: the search ball around the last sighting [m]")
     track_gate: float = Field(
-        0.025, ge=0, description="tracked: a cluster within this of a last frame's detection keeps its class [m]"
+        0.025,
+        ge=0,
+        description="tracked: a cluster within this of a last frame's detection keeps its class, and a sighting "
+        "within this of the frame before's is confirmed [m]",
     )
     reclassify_frames: int = Field(5, ge=1, description="tracked: every this many frames is a full frame [-]")
     axis_prior: tuple[float, float, float] = Field(

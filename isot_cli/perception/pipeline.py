@@ -89,10 +89,10 @@ class DetectionStage:
     """Renders the eye-in-hand depth image at ``rate``, runs the detector, and publishes the task object's
     sighting ``delay`` after the capture.
 
-    With ``method: tracked``, a frame after one that located the object searches only ``track_radius`` around
-    that sighting and classifies only the clusters that no detection of that frame matches (``track_gate``); every
-    ``reclassify_frames``-th frame, and every frame after a miss, is a full one (the wrist's focus ball, every
-    cluster classified)."""
+    With ``method: tracked``, a frame after one that located the object within ``track_gate`` of where the frame
+    before located it searches only ``track_radius`` around that sighting and classifies only the clusters that no
+    detection of that frame matches (``track_gate``); every ``reclassify_frames``-th frame, and every frame after a
+    miss or a jump, is a full one (the wrist's focus ball, every cluster classified)."""
 
     def __init__(
         self,
@@ -126,7 +126,7 @@ class DetectionStage:
         self.current: SmoothedSighting | None = None
         self.last_seen = -np.inf  #: when the current sighting was last confirmed [s]
         self.known: list[Detection] = []  #: the detections of the last frame, when it located the object
-        self.anchor = np.full(3, np.nan)  #: that frame's located object's centroid [m]
+        self.anchor = np.full(3, np.nan)  #: the last frame's located object's centroid (NaN: none) [m]
         self.tracked_frames = 0  #: tracked frames since the last full one
         self.seconds = {"detection_render": 0.0, "detection": 0.0}
 
@@ -136,6 +136,7 @@ class DetectionStage:
         self.current = None
         self.last_seen = -np.inf
         self.known = []
+        self.anchor = np.full(3, np.nan)
 
     def _detect(self, depth: np.ndarray, pose, wrist: np.ndarray | None) -> tuple[list[Detection], Detection | None]:
         """One frame's detections and the task object among them (see the class docstring for the frame kinds)."""
@@ -152,9 +153,10 @@ class DetectionStage:
             detections = self.detector.detect(depth, k, pose, focus=wrist if usable else None)
         assert spec.object_class is not None, "a detector class: checked on construction"
         found = locate(detections, spec.object_class, spec.min_score)
-        self.known = detections if found is not None else []
-        if found is not None:
-            self.anchor = found.centroid
+        # tracked frames follow only a sighting the frame before confirms: one misclassified cluster is not carried
+        confirmed = found is not None and bool(np.linalg.norm(found.centroid - self.anchor) <= spec.track_gate)
+        self.known = detections if confirmed else []
+        self.anchor = found.centroid if found is not None else np.full(3, np.nan)
         return detections, found
 
     def step(self, data: mujoco.MjData, focus: np.ndarray | None = None) -> None:
