@@ -28,6 +28,7 @@ limit_threads()
 
 import mujoco
 import numpy as np
+from trial import bare_steps  # benchmarks/trial.py: the bare mj_step loop
 
 from isot_cli import constants as C
 from isot_cli.control.constraints import distance as distance_module
@@ -113,13 +114,9 @@ def main() -> None:
     args = parser.parse_args()
     task = load_task(args.task, ["perception.mode=ground_truth"])
     pads, capsules = record(task)
-    model = load_scene(task.scene).model
+    bare = 1e6 * bare_steps(task.scene, 5000)
+    model = load_scene(task.scene).model  # each timed call follows an mj_step of the scene
     data = mujoco.MjData(model)
-    reset_home(model, data)
-    start = time.perf_counter()
-    for _ in range(5000):
-        mujoco.mj_step(model, data)
-    bare = 1e6 * (time.perf_counter() - start) / 5000
     reset_home(model, data)
 
     def step():

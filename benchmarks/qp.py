@@ -27,6 +27,7 @@ limit_threads()
 
 import mujoco
 import numpy as np
+from trial import bare_steps  # benchmarks/trial.py: the bare mj_step loop
 
 from isot_cli import constants as C
 from isot_cli.control import controller as controller_module
@@ -173,13 +174,9 @@ def main() -> None:
         tuple(None if a is None else np.array(a, copy=True) if isinstance(a, np.ndarray) else a for a in qp)
         for qp in recording[:: args.every]
     ]
-    model = load_scene(task.scene).model
+    bare = 1e6 * bare_steps(task.scene, 5000)
+    model = load_scene(task.scene).model  # each timed call follows an mj_step of the scene
     data = mujoco.MjData(model)
-    reset_home(model, data)
-    start = time.perf_counter()
-    for _ in range(5000):
-        mujoco.mj_step(model, data)
-    bare = 1e6 * (time.perf_counter() - start) / 5000
     reset_home(model, data)
     reference_us, reference = time_calls(compiled, qps, model, data)
     constrained = sum(qp[3] is not None for qp in qps)
