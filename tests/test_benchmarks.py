@@ -10,7 +10,8 @@ SCRIPTS = sorted((Path(__file__).resolve().parents[1] / "benchmarks").glob("*.py
 
 
 @pytest.mark.parametrize("script", SCRIPTS, ids=lambda p: p.stem)
-def test_every_benchmark_imports(script):
+def test_every_benchmark_imports(script, monkeypatch):
+    monkeypatch.syspath_prepend(str(script.parent))  # as `python benchmarks/<script>.py` does: they share trial.py
     spec = importlib.util.spec_from_file_location(f"benchmark_{script.stem}", script)
     assert spec is not None and spec.loader is not None
     module = importlib.util.module_from_spec(spec)
@@ -19,4 +20,4 @@ def test_every_benchmark_imports(script):
 
 
 def test_the_benchmarks_are_found():
-    assert {p.stem for p in SCRIPTS} >= {"control_loop", "trial", "sweep", "tactile", "compare"}
+    assert {p.stem for p in SCRIPTS} >= {"control_loop", "trial", "sweep", "tactile", "compare", "qp", "kernels"}
