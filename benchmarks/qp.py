@@ -7,8 +7,9 @@ proxsuite``; one that is not is reported as null), in the form that solver takes
 ``f = -2 A^T b``), each QP once per pass, three passes, interleaved with a bare ``mj_step`` of the scene so that each
 call meets the caches a trial tick leaves (a tight loop of one solver alone flatters every call). Reported: the
 median call [us] including the forming of H and f, the largest difference of the solution from the compiled one, the
-share of QPs it solved. Then ``--in-trial`` runs the oracle trial twice more, with the compiled solver and with the
-fastest maintained one in its place, and reports each run's real-time factor and ``control_us``. One thread per
+share of QPs it solved. Then ``--in-trial`` runs the oracle trial ``--pairs`` times with the compiled solver and as
+many with the fastest maintained one in its place, interleaved, and reports each run's real-time factor and
+``control_us`` and the change of the median factor. One thread per
 BLAS / OpenMP pool, as isot's trial workers. Prints, last, one JSON line.
 """
 
@@ -46,6 +47,10 @@ def hessian(A: np.ndarray | None, b: np.ndarray | None, rho: float, n: int) -> t
     if A is None:
         return 2.0 * rho * np.eye(n), np.zeros(n)
     return 2.0 * (A.T @ A + rho * np.eye(n)), -2.0 * (A.T @ b)
+
+
+def copy(array: np.ndarray | None) -> np.ndarray | None:
+    return None if array is None else array.copy()
 
 
 def rows(matrix: np.ndarray | None) -> int:
@@ -118,8 +123,8 @@ def oracle_trial(task, recording: list | None = None, replacement: Callable | No
 
         @staticmethod
         def solve(A, b, rho, G, h, x):
-            if recording is not None:
-                recording.append((A, b, rho, G, h, len(x)))
+            if recording is not None:  # copies: the stacks' rows live in buffers reused every tick
+                recording.append((copy(A), copy(b), rho, copy(G), copy(h), len(x)))
             if replacement is None:
                 return kernels.solve(A, b, rho, G, h, x)
             solution = replacement(A, b, rho, G, h, len(x))
@@ -166,14 +171,12 @@ def main() -> None:
     parser.add_argument("task", nargs="?", default=str(C.TASKS_DIR / "bolt_nut.yaml"))
     parser.add_argument("--every", type=int, default=5, help="keep every this many recorded QPs")
     parser.add_argument("--in-trial", action="store_true", help="also run the trial with the fastest solver")
+    parser.add_argument("--pairs", type=int, default=3, help="--in-trial: interleaved trials per solver")
     args = parser.parse_args()
     task = load_task(args.task, ["perception.mode=ground_truth"])
     recording: list[Recorded] = []
-    wall, simulated, control_us = oracle_trial(task, recording)
-    qps = [
-        tuple(None if a is None else np.array(a, copy=True) if isinstance(a, np.ndarray) else a for a in qp)
-        for qp in recording[:: args.every]
-    ]
+    oracle_trial(task, recording)
+    qps = recording[:: args.every]
     bare = 1e6 * bare_steps(task.scene, 5000)
     model = load_scene(task.scene).model  # each timed call follows an mj_step of the scene
     data = mujoco.MjData(model)
@@ -203,14 +206,21 @@ def main() -> None:
             f"{name}_solved": round(len(solved) / max(1, sum(y is not None for y in reference)), 4),
             f"{name}_max_difference": float(f"{max((np.abs(x - y).max() for x, y in solved), default=0.0):.3g}"),
         }
-    out |= {"trial_real_time_factor": round(simulated / wall, 3), "trial_control_us": round(control_us, 2)}
     if args.in_trial and timings:
         name = min(timings, key=lambda k: timings[k][0])
-        wall_r, simulated_r, control_r = oracle_trial(task, replacement=timings[name][1])
+        runs: dict[str, list[tuple[float, float, float]]] = {"compiled": [], name: []}
+        for _ in range(args.pairs):  # interleaved: the host's speed drifts
+            runs["compiled"].append(oracle_trial(task))
+            runs[name].append(oracle_trial(task, replacement=timings[name][1]))
+        factors = {k: [simulated / wall for wall, simulated, _ in v] for k, v in runs.items()}
+        controls = {k: [control for *_, control in v] for k, v in runs.items()}
         out |= {
             "in_trial_solver": name,
-            "in_trial_real_time_factor": round(simulated_r / wall_r, 3),
-            "in_trial_control_us": round(control_r, 2),
+            "trial_real_time_factor": [round(f, 3) for f in factors["compiled"]],
+            "trial_control_us": [round(c, 2) for c in controls["compiled"]],
+            "in_trial_real_time_factor": [round(f, 3) for f in factors[name]],
+            "in_trial_control_us": [round(c, 2) for c in controls[name]],
+            "in_trial_factor_change": round(float(np.median(factors[name]) / np.median(factors["compiled"]) - 1), 3),
         }
     out["sizes"] = [list(s) for s in out["sizes"]]
     print(json.dumps(out))
